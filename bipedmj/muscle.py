@@ -1,0 +1,139 @@
+"""Hill-type muscle-tendon complex (MTC) of the muscle-driven leg, eqs. (7)-(12).
+
+Pure compiled functions in SI units, shared by the reference integrator and the MuJoCo
+callback. The MTC is a contractile element (CE) in series with an elastic element (SE);
+its force acts on the knee through a constant lever arm d (eq. 7).
+
+* SE: f_se = (eps/eps_ref)^2 for eps = (l_se - l_slack)/l_slack > 0, else 0 (eq. 8, the
+  strain normalised by its value eps_ref at F_max).
+* CE: f_ce = act * f_l(l_ce) * f_v(v_ce) (eq. 9) with f_l = exp(c |(l_ce - l_opt)/(w l_opt)|^3)
+  and the force-velocity relation of the paper's Fig. 4 (lengthening velocity positive):
+  concentric f_v = (v_max + v)/(v_max - K v) (-> 0 at v = -v_max), eccentric
+  f_v = N + (N - 1)(v - v_max)/(7.56 K v + v_max) (-> N + (N - 1)/(7.56 K) ~ 1.513).
+* Equilibrium f_ce = f_se (eq. 12) is solved for the CE velocity by inverting f_v.
+
+Regularisation of that inverse (where it does not exist):
+
+1. ``act * f_l`` is bounded below by ``activation_floor`` so the quotient
+   q = f_se / (act f_l) stays finite for a silent muscle;
+2. the exact inverse diverges as q approaches the eccentric asymptote f_inf. Above
+   q_lin = ``fv_regularization`` * f_inf it is continued by its tangent at q_lin (C1,
+   strictly increasing, defined for every q >= 0). Below q_lin the equilibrium is exact.
+
+Activation (eq. 10) is a first-order low-pass T act' = stim - act; the stimulation (eq. 11)
+stim = stim0 + a f_mtc(t - tau_delay) is clipped to [0, 1].
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+
+#: 7.56 in the eccentric branch of Geyer et al.'s force-velocity relation
+ECC_SHAPE = 7.56
+
+
+@nb.njit(cache=True)
+def mtc_length(psi: float, l_ref: float, d: float, psi_ref: float) -> float:
+    """MTC length (m) at knee angle psi: l_mtc = l_ref - d (psi - psi_ref). A knee extensor."""
+    return l_ref - d * (psi - psi_ref)
+
+
+@nb.njit(cache=True)
+def se_force(l_se: float, l_slack: float, eps_ref: float) -> float:
+    """Normalised SE force f_se = (eps/eps_ref)^2 for a stretched SE, zero when slack (eq. 8)."""
+    eps = (l_se - l_slack) / l_slack
+    if eps <= 0.0:
+        return 0.0
+    x = eps / eps_ref
+    return x * x
+
+
+@nb.njit(cache=True)
+def force_length(l_ce: float, l_opt: float, w: float, c: float) -> float:
+    """CE force-length relation f_l = exp(c |(l_ce - l_opt)/(w l_opt)|^3), maximal 1 at l_opt."""
+    x = abs((l_ce - l_opt) / (w * l_opt))
+    return math.exp(c * x * x * x)
+
+
+@nb.njit(cache=True)
+def force_velocity(v: float, vmax: float, K: float, N: float) -> float:
+    """CE force-velocity relation f_v(v), v > 0 lengthening (paper's Fig. 4)."""
+    if v <= 0.0:
+        if v <= -vmax:
+            return 0.0
+        return (vmax + v) / (vmax - K * v)
+    return N + (N - 1.0) * (v - vmax) / (ECC_SHAPE * K * v + vmax)
+
+
+@nb.njit(cache=True)
+def fv_asymptote(K: float, N: float) -> float:
+    """lim f_v for v -> +inf: N + (N - 1)/(7.56 K)."""
+    return N + (N - 1.0) / (ECC_SHAPE * K)
+
+
+@nb.njit(cache=True)
+def _fv_inverse_exact(q: float, vmax: float, K: float, N: float) -> float:
+    if q <= 1.0:
+        return vmax * (q - 1.0) / (1.0 + K * q)
+    return vmax * (q - 1.0) / ((N - 1.0) + ECC_SHAPE * K * (N - q))
+
+
+@nb.njit(cache=True)
+def ce_velocity(q: float, vmax: float, K: float, N: float, reg: float) -> float:
+    """CE velocity (m/s) at which f_v = q (q = f_se / (act f_l) >= 0), regularised (module doc)."""
+    if q <= 0.0:
+        return -vmax
+    q_lin = reg * fv_asymptote(K, N)
+    if q <= q_lin:
+        return _fv_inverse_exact(q, vmax, K, N)
+    d = (N - 1.0) + ECC_SHAPE * K * (N - q_lin)
+    slope = vmax * (N - 1.0) * (1.0 + ECC_SHAPE * K) / (d * d)
+    return _fv_inverse_exact(q_lin, vmax, K, N) + slope * (q - q_lin)
+
+
+@nb.njit(cache=True)
+def ce_velocity_of_state(l_mtc: float, l_ce: float, act: float, l_slack: float, eps_ref: float,
+                         l_opt: float, w: float, c: float, vmax: float, K: float, N: float,
+                         reg: float, act_floor: float) -> float:
+    """CE velocity from force equilibrium f_ce = f_se (eq. 12) at the given MTC state."""
+    f_se = se_force(l_mtc - l_ce, l_slack, eps_ref)
+    denom = act * force_length(l_ce, l_opt, w, c)
+    if denom < act_floor:
+        denom = act_floor
+    return ce_velocity(f_se / denom, vmax, K, N, reg)
+
+
+@nb.njit(cache=True)
+def stimulation(f_delayed: float, stim0: float, gain: float) -> float:
+    """Positive force feedback, eq. (11): stim = stim0 + a f_mtc(t - delay), clipped to [0, 1]."""
+    s = stim0 + gain * f_delayed
+    if s < 0.0:
+        return 0.0
+    if s > 1.0:
+        return 1.0
+    return s
+
+
+def isometric_ce_length(p, act: float | None = None) -> float:
+    """CE length (m) of the muscle held at its touchdown length with v_ce = 0 at activation act.
+
+    This is the state the muscle relaxes to in flight with the leg held at its touchdown
+    configuration and stim = stim0 (default act), and hence the muscle state at touchdown.
+    """
+    from scipy.optimize import brentq
+
+    act = p.stim0 if act is None else act
+    l_mtc = p.touchdown_mtc_length
+    c = math.log(p.fl_residual)
+
+    def residual(l_ce: float) -> float:
+        return (se_force(l_mtc - l_ce, p.se_slack_length, p.se_ref_strain)
+                - act * force_length(l_ce, p.ce_opt_length, p.fl_width, c))
+
+    hi = l_mtc - p.se_slack_length  # SE slack: residual = -act f_l <= 0
+    if act <= 0.0:
+        return hi
+    lo = hi - p.se_slack_length * p.se_ref_strain * 1.0001  # SE at F_max: residual >= 1 - act
+    return brentq(residual, lo, hi, xtol=1e-15, rtol=1e-15)

@@ -1,0 +1,312 @@
+"""Frozen parameter sets of the three running models, validated once at construction.
+
+All fields are SI with angles in radians. A field whose metadata says ``deg=True`` is
+addressed from the command line as ``<name>_deg`` in degrees (``knee_rest_angle_deg``).
+Variations are made with :func:`dataclasses.replace` (or :meth:`ModelParams.with_values`),
+which re-runs the validation.
+
+Dimensionless groups of the paper (eqs. 1-2): with the touchdown leg length ``r0`` as length
+scale and the touchdown speed ``v0`` as speed scale (time scale ``r0/v0``)::
+
+    kappa = r0 * F_hat / (m * v0**2)      gamma = g * r0 / v0**2
+
+where ``F_hat`` is the model's reference force (:meth:`ModelParams.reference_force`).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+
+
+def _f(default: float, unit: str, doc: str, source: str, *, deg: bool = False) -> Any:
+    return field(default=default, metadata={"unit": unit, "doc": doc, "source": source, "deg": deg})
+
+
+def _check_finite(obj: Any) -> None:
+    for f in dataclasses.fields(obj):
+        value = getattr(obj, f.name)
+        if not isinstance(value, (int, float)) or isinstance(value, bool):
+            raise ValueError(f"{f.name} must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ValueError(f"{f.name} must be finite, got {value!r}")
+
+
+def _positive(obj: Any, *names: str) -> None:
+    for name in names:
+        value = getattr(obj, name)
+        if not value > 0:
+            raise ValueError(f"{name} must be > 0, got {value!r}")
+
+
+def _angle_in(obj: Any, name: str, lo: float, hi: float, lo_open: bool = True) -> None:
+    value = getattr(obj, name)
+    ok = (value > lo if lo_open else value >= lo) and value < hi
+    if not ok:
+        raise ValueError(
+            f"{name} must lie in {'(' if lo_open else '['}{math.degrees(lo):g} deg, "
+            f"{math.degrees(hi):g} deg), got {math.degrees(value):g} deg"
+        )
+
+
+@dataclass(frozen=True)
+class ModelParams:
+    """Fields every model shares. Subclasses add their leg."""
+
+    model: ClassVar[str] = ""
+
+    mass: float = _f(80.0, "kg", "body mass, lumped in the centre of mass",
+                     "Seyfarth, Geyer & Herr 2003 (J Exp Biol 206:2547)")
+    gravity: float = _f(9.81, "m/s^2", "gravitational acceleration", "standard")
+
+    def __post_init__(self) -> None:
+        _check_finite(self)
+        _positive(self, "mass", "gravity")
+        self._validate()
+
+    def _validate(self) -> None:  # pragma: no cover - overridden
+        pass
+
+    # -- geometry shared by every model ---------------------------------------------------
+    @property
+    def touchdown_length(self) -> float:
+        """Leg length at touchdown r0 (m): the length scale of the dimensionless equations."""
+        raise NotImplementedError
+
+    def reference_force(self) -> float:
+        """The force scale F_hat (N) of the dimensionless leg force f_leg = F / F_hat."""
+        raise NotImplementedError
+
+    def kappa(self, v0: float) -> float:
+        r0 = self.touchdown_length
+        return r0 * self.reference_force() / (self.mass * v0 * v0)
+
+    def gamma(self, v0: float) -> float:
+        return self.gravity * self.touchdown_length / (v0 * v0)
+
+    # -- generic helpers ------------------------------------------------------------------
+    def with_values(self, **values: float) -> ModelParams:
+        return dataclasses.replace(self, **values)
+
+    def as_dict(self) -> dict[str, float]:
+        return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    def cli_dict(self) -> dict[str, float]:
+        """Parameter values under their command-line names (degrees where the CLI takes them)."""
+        out = {}
+        for f in dataclasses.fields(self):
+            value = getattr(self, f.name)
+            if f.metadata.get("deg"):
+                out[f.name + "_deg"] = math.degrees(value)
+            else:
+                out[f.name] = value
+        return out
+
+    @classmethod
+    def describe(cls) -> list[dict[str, Any]]:
+        """Rows of (CLI name, unit, default, doc, source) for ``bipedmj params``."""
+        rows = []
+        for f in dataclasses.fields(cls):
+            deg = f.metadata.get("deg", False)
+            rows.append({
+                "name": f.name + ("_deg" if deg else ""),
+                "unit": "deg" if deg else f.metadata["unit"],
+                "default": math.degrees(f.default) if deg else f.default,
+                "doc": f.metadata["doc"],
+                "source": f.metadata["source"],
+            })
+        return rows
+
+    @classmethod
+    def from_cli(cls, values: dict[str, str]) -> ModelParams:
+        """Build from ``--set NAME=VALUE`` strings; raises ValueError naming the bad item."""
+        names = {f.name: f for f in dataclasses.fields(cls)}
+        kwargs: dict[str, float] = {}
+        for key, text in values.items():
+            target = key[:-4] if key.endswith("_deg") else key
+            f = names.get(target)
+            if f is None or bool(f.metadata.get("deg")) != key.endswith("_deg"):
+                known = ", ".join(r["name"] for r in cls.describe())
+                raise ValueError(f"unknown parameter {key!r} for model {cls.model}; known: {known}")
+            try:
+                value = float(text)
+            except (TypeError, ValueError):
+                raise ValueError(f"parameter {key}: cannot parse {text!r} as a number") from None
+            kwargs[target] = math.radians(value) if key.endswith("_deg") else value
+        return cls(**kwargs)
+
+
+@dataclass(frozen=True)
+class SlipParams(ModelParams):
+    """Spring-mass model (SLIP): f_leg = (1 - rho)^nu, eqs. (3)-(4)."""
+
+    model: ClassVar[str] = "slip"
+
+    leg_length: float = _f(1.0, "m", "rest (= touchdown) leg length r0",
+                           "Seyfarth, Geyer, Blickhan & Lipfert 2002 (J Biomech 35:649)")
+    stiffness: float = _f(20000.0, "N/m", "leg stiffness k", "Seyfarth et al. 2002")
+    exponent: float = _f(1.0, "1", "exponent nu of f = (1 - rho)^nu, eq. (4); 1 is eq. (3)",
+                         "paper eq. (3); nu != 1 is the paper's uninvestigated extension")
+
+    def _validate(self) -> None:
+        _positive(self, "leg_length", "stiffness", "exponent")
+
+    @property
+    def touchdown_length(self) -> float:
+        return self.leg_length
+
+    def reference_force(self) -> float:
+        return self.stiffness * self.leg_length
+
+
+@dataclass(frozen=True)
+class SegmentedParams(ModelParams):
+    """Passive two-segment leg with a linear knee torsion spring, eqs. (5)-(6)."""
+
+    model: ClassVar[str] = "segmented"
+
+    segment_length: float = _f(0.5, "m", "length s of thigh and of shank",
+                               "Geyer et al. 2003; Rummel & Seyfarth 2008")
+    knee_rest_angle: float = _f(math.radians(170.0), "rad",
+                                "torque-free knee angle psi0, also the touchdown knee angle",
+                                "vibly/nslip re-implementation of Rummel & Seyfarth 2008", deg=True)
+    knee_stiffness: float = _f(705.0, "N m/rad", "knee torsion-spring stiffness c",
+                               "vibly/nslip re-implementation of Rummel & Seyfarth 2008")
+
+    def _validate(self) -> None:
+        _positive(self, "segment_length", "knee_stiffness")
+        _angle_in(self, "knee_rest_angle", 0.0, math.pi)
+
+    @property
+    def touchdown_length(self) -> float:
+        return 2.0 * self.segment_length * math.sin(0.5 * self.knee_rest_angle)
+
+    def reference_force(self) -> float:
+        # torque per radian over the segment length: the force scale of eq. (6)
+        return self.knee_stiffness / self.segment_length
+
+
+@dataclass(frozen=True)
+class MuscleParams(ModelParams):
+    """Two-segment leg driven by one muscle-tendon complex with delayed positive force feedback.
+
+    Values from Geyer, Seyfarth & Blickhan 2003 (Proc R Soc B 270:2173) as read in public
+    re-implementations (see README). STIM0/G is the (0.01, 2.64/F_max) set.
+    """
+
+    model: ClassVar[str] = "muscle"
+
+    segment_length: float = _f(0.5, "m", "length s of thigh and of shank", "Geyer et al. 2003")
+    leg_length: float = _f(0.99, "m", "leg length at touchdown r0 (knee angle from geometry)",
+                           "Geyer et al. 2003")
+    lever_arm: float = _f(0.04, "m", "effective knee lever arm d of the MTC, eq. (7)",
+                          "Geyer et al. 2003")
+    mtc_ref_length: float = _f(0.5, "m", "MTC length l_ref at the reference knee angle",
+                               "Geyer et al. 2003")
+    knee_ref_angle: float = _f(math.radians(110.0), "rad",
+                               "reference knee angle psi_ref: l_mtc = l_ref - d (psi - psi_ref)",
+                               "Geyer et al. 2003", deg=True)
+    max_force: float = _f(22000.0, "N", "maximum isometric force F_max", "Geyer et al. 2003")
+    ce_opt_length: float = _f(0.10, "m", "optimal CE length l_opt", "Geyer et al. 2003")
+    se_slack_length: float = _f(0.40, "m", "SE slack length l_slack", "Geyer et al. 2003")
+    ce_max_velocity: float = _f(1.2, "m/s", "maximum CE shortening velocity v_max (12 l_opt/s)",
+                                "Geyer et al. 2003")
+    fv_curvature: float = _f(5.0, "1", "force-velocity curvature K", "Geyer et al. 2003")
+    fv_eccentric: float = _f(1.5, "1", "eccentric force-enhancement N", "Geyer et al. 2003")
+    se_ref_strain: float = _f(0.04, "1", "SE strain at F_max: f_ee = (eps/eps_ref)^2",
+                              "Geyer et al. 2003")
+    fl_width: float = _f(0.4, "1", "width w of the force-length relation", "Geyer et al. 2003")
+    fl_residual: float = _f(0.05, "1", "f_l at l_ce = l_opt (1 +- w): c = ln(this)",
+                            "Geyer et al. 2003")
+    activation_time: float = _f(0.01, "s", "activation time constant T, eq. (10)",
+                                "Geyer et al. 2003")
+    stim0: float = _f(0.01, "1", "pre-stimulation STIM0, eq. (11)",
+                      "Geyer et al. 2003 re-implementation; other sets reachable with --set")
+    feedback_gain: float = _f(2.64, "1", "dimensionless reflex gain a = G F_max, eq. (11)",
+                              "Geyer et al. 2003 re-implementation (G = 2.64/F_max)")
+    delay: float = _f(0.015, "s", "reflex delay tau_delay, eq. (11)", "Geyer et al. 2003")
+    fv_regularization: float = _f(0.95, "1",
+                                  "fraction of the eccentric asymptote above which the inverse "
+                                  "force-velocity relation is continued linearly",
+                                  "this package (documented regularisation)")
+    activation_floor: float = _f(1e-3, "1",
+                                 "lower bound of act*f_l in the CE velocity inversion",
+                                 "this package (documented regularisation)")
+
+    def _validate(self) -> None:
+        _positive(self, "segment_length", "leg_length", "lever_arm", "mtc_ref_length",
+                  "max_force", "ce_opt_length", "se_slack_length", "ce_max_velocity",
+                  "fv_curvature", "se_ref_strain", "fl_width", "activation_time", "delay",
+                  "activation_floor")
+        if self.leg_length >= 2.0 * self.segment_length:
+            raise ValueError(
+                f"leg_length must be < 2*segment_length = {2 * self.segment_length:g} m "
+                f"(the segments can't reach it), got {self.leg_length:g} m"
+            )
+        _angle_in(self, "knee_ref_angle", 0.0, math.pi)
+        if not self.fv_eccentric > 1.0:
+            raise ValueError(f"fv_eccentric must be > 1, got {self.fv_eccentric!r}")
+        if not 0.0 < self.fl_residual < 1.0:
+            raise ValueError(f"fl_residual must lie in (0, 1), got {self.fl_residual!r}")
+        if not 0.0 <= self.stim0 <= 1.0:
+            raise ValueError(f"stim0 must lie in [0, 1], got {self.stim0!r}")
+        if not self.feedback_gain >= 0.0:
+            raise ValueError(f"feedback_gain must be >= 0, got {self.feedback_gain!r}")
+        if not 0.0 < self.fv_regularization < 1.0:
+            raise ValueError(f"fv_regularization must lie in (0, 1), got {self.fv_regularization!r}")
+        if not self.activation_floor < 1.0:
+            raise ValueError(f"activation_floor must be < 1, got {self.activation_floor!r}")
+        if self.touchdown_mtc_length <= self.se_slack_length:
+            raise ValueError(
+                f"MTC length at touchdown {self.touchdown_mtc_length:g} m must exceed "
+                f"se_slack_length {self.se_slack_length:g} m"
+            )
+
+    @property
+    def touchdown_length(self) -> float:
+        return self.leg_length
+
+    @property
+    def touchdown_knee_angle(self) -> float:
+        """Knee angle psi at touchdown (rad), from rho = 2 s sin(psi/2)."""
+        return 2.0 * math.asin(self.leg_length / (2.0 * self.segment_length))
+
+    @property
+    def touchdown_mtc_length(self) -> float:
+        return self.mtc_ref_length - self.lever_arm * (self.touchdown_knee_angle - self.knee_ref_angle)
+
+    def reference_force(self) -> float:
+        # F_max acting through the lever arm d on a segment of length s
+        return self.max_force * self.lever_arm / self.segment_length
+
+
+MODELS: dict[str, type[ModelParams]] = {
+    "slip": SlipParams,
+    "segmented": SegmentedParams,
+    "muscle": MuscleParams,
+}
+
+
+def params_for(model: str, **values: float) -> ModelParams:
+    try:
+        cls = MODELS[model]
+    except KeyError:
+        raise ValueError(f"unknown model {model!r}; choose one of {', '.join(MODELS)}") from None
+    return cls(**values)
+
+
+def check_gait(v0: float, phi0: float, delta0: float = 0.0) -> None:
+    """Validate a touchdown condition: speed (m/s), leg angle and velocity direction (rad)."""
+    for name, value in (("v0", v0), ("phi0", phi0), ("delta0", delta0)):
+        if not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):
+            raise ValueError(f"{name} must be a finite number, got {value!r}")
+    if not v0 > 0:
+        raise ValueError(f"v0 must be > 0 m/s, got {v0!r}")
+    if not 0.0 <= phi0 < math.pi / 2:
+        raise ValueError(f"phi0 must lie in [0 deg, 90 deg), got {math.degrees(phi0):g} deg")
+    if not -math.pi / 2 < delta0 <= math.pi / 2:
+        raise ValueError(f"delta0 must lie in (-90 deg, 90 deg], got {math.degrees(delta0):g} deg")
