@@ -1,0 +1,107 @@
+import math
+
+import numpy as np
+import pytest
+
+from bipedmj.muscle import (ce_velocity, force_length, force_velocity, fv_asymptote,
+                            isometric_ce_length, se_force, stimulation)
+from bipedmj.params import MuscleParams
+from bipedmj.reference import history_value
+
+P = MuscleParams()
+VMAX, K, N = P.ce_max_velocity, P.fv_curvature, P.fv_eccentric
+C = math.log(P.fl_residual)
+
+
+def test_fig4_limits():
+    assert force_velocity(-VMAX, VMAX, K, N) == 0.0          # fast shortening: no force
+    assert force_velocity(-2 * VMAX, VMAX, K, N) == 0.0
+    assert force_velocity(0.0, VMAX, K, N) == 1.0            # isometric
+    big = force_velocity(1e9, VMAX, K, N)
+    assert big == pytest.approx(fv_asymptote(K, N), rel=1e-8)
+    assert fv_asymptote(K, N) == pytest.approx(1.5, abs=0.02)  # the paper's "~1.5"
+    # continuous at v = 0 from both sides, monotone everywhere
+    e = 1e-9
+    assert force_velocity(-e, VMAX, K, N) == pytest.approx(1.0, abs=1e-7)
+    assert force_velocity(e, VMAX, K, N) == pytest.approx(1.0, abs=1e-7)
+    v = np.linspace(-VMAX, 20 * VMAX, 2001)
+    f = np.array([force_velocity(x, VMAX, K, N) for x in v])
+    assert np.all(np.diff(f) > 0)
+
+
+def test_force_length_peaks_at_optimum():
+    lo = P.ce_opt_length
+    x = np.linspace(0.3 * lo, 1.7 * lo, 1401)
+    f = np.array([force_length(v, lo, P.fl_width, C) for v in x])
+    assert x[np.argmax(f)] == pytest.approx(lo, abs=1e-12) and f.max() == 1.0
+    for side in (1 - P.fl_width, 1 + P.fl_width):
+        assert force_length(side * lo, lo, P.fl_width, C) == pytest.approx(P.fl_residual, rel=1e-12)
+
+
+def test_se_is_quadratic_in_normalised_strain():
+    ls, er = P.se_slack_length, P.se_ref_strain
+    assert se_force(ls * (1 + er), ls, er) == pytest.approx(1.0, rel=1e-12)       # F_max at eps_ref
+    assert se_force(ls * (1 + er / 2), ls, er) == pytest.approx(0.25, rel=1e-12)
+    assert se_force(ls * 0.99, ls, er) == 0.0                                    # slack
+
+
+def test_inverse_force_velocity_is_exact_where_it_exists():
+    q_lin = P.fv_regularization * fv_asymptote(K, N)
+    for v in np.concatenate([np.linspace(-0.999 * VMAX, 0, 50), np.linspace(0, 0.14 * VMAX, 50)]):
+        q = force_velocity(v, VMAX, K, N)
+        assert q <= q_lin
+        assert ce_velocity(q, VMAX, K, N, P.fv_regularization) == pytest.approx(v, abs=1e-12)
+
+
+def test_regularised_inverse_is_c1_monotone_and_finite():
+    reg = P.fv_regularization
+    q_lin = reg * fv_asymptote(K, N)
+    q = np.linspace(0.0, 50.0, 50001)
+    v = np.array([ce_velocity(x, VMAX, K, N, reg) for x in q])
+    assert np.all(np.isfinite(v)) and np.all(np.diff(v) > 0)
+    h = 1e-6
+    left = (ce_velocity(q_lin, VMAX, K, N, reg) - ce_velocity(q_lin - h, VMAX, K, N, reg)) / h
+    right = (ce_velocity(q_lin + h, VMAX, K, N, reg) - ce_velocity(q_lin, VMAX, K, N, reg)) / h
+    assert right == pytest.approx(left, rel=1e-4)  # one-sided differences: O(h) apart
+    assert ce_velocity(0.0, VMAX, K, N, reg) == -VMAX
+
+
+def test_isometric_touchdown_state_balances_forces():
+    l_ce = isometric_ce_length(P)
+    f_se = se_force(P.touchdown_mtc_length - l_ce, P.se_slack_length, P.se_ref_strain)
+    f_ce = P.stim0 * force_length(l_ce, P.ce_opt_length, P.fl_width, C)
+    assert f_se == pytest.approx(f_ce, rel=1e-9) and f_se > 0
+
+
+def test_stimulation_is_clipped():
+    assert stimulation(0.0, 0.01, 2.64) == 0.01
+    assert stimulation(1.0, 0.01, 2.64) == 1.0
+    assert stimulation(-1.0, 0.01, 2.64) == 0.0
+
+
+def test_delay_line_interpolant_converges_at_fourth_order():
+    # cubic Hermite from values and rates: error ~ h^4
+    f = lambda t: math.sin(7 * t) + 0.3 * t * t
+    df = lambda t: 7 * math.cos(7 * t) + 0.6 * t
+    errs = []
+    for n in (20, 40, 80):
+        ht = np.linspace(0, 1, n + 1)
+        hf = np.array([f(t) for t in ht])
+        hdf = np.array([df(t) for t in ht])
+        tq = np.linspace(0, 1, 997)
+        errs.append(max(abs(history_value(ht, hf, hdf, n + 1, t) - f(t)) for t in tq))
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(orders > 3.7), orders
+
+
+def test_a_force_step_reaches_stim_exactly_one_delay_later():
+    # history with a step at t_s (two samples straddling it by 1e-12 s); the stimulation read
+    # through the delay line at t switches from stim0 to stim0 + a f exactly at t_s + delay
+    delay, ts, f1 = P.delay, 0.05, 0.2
+    ht = np.array([0.0, ts - 1e-12, ts + 1e-12, 1.0])
+    hf = np.array([0.0, 0.0, f1, f1])
+    hdf = np.zeros(4)
+    stim = lambda t: stimulation(history_value(ht, hf, hdf, 4, t - delay) if t >= delay else 0.0,
+                                 P.stim0, P.feedback_gain)
+    assert stim(ts + delay - 1e-9) == pytest.approx(P.stim0, abs=1e-12)
+    assert stim(ts + delay + 1e-9) == pytest.approx(P.stim0 + P.feedback_gain * f1, abs=1e-12)

@@ -1,0 +1,139 @@
+"""Return map, forward iteration, fixed points and multipliers."""
+
+import math
+
+import numpy as np
+import pytest
+
+from bipedmj import MuscleParams, SlipParams
+from bipedmj.poincare import (Outcome, ReferenceMap, fixed_points, simulate, simulate_map)
+
+
+def test_fixed_point_residual_and_multiplier_match_forward_iteration(conservative_gait):
+    params, v0, phi0 = conservative_gait
+    fps = fixed_points(params, v0, phi0)
+    stable = [f for f in fps if f.stable]
+    assert len(stable) == 1
+    fp = stable[0]
+    rmap = ReferenceMap(params, phi0, v_scale=v0, rtol=1e-12)
+    _, v1, d1 = rmap(fp.v, fp.delta)
+    assert abs(d1 - fp.delta) < 1e-10 and fp.residual < 1e-10
+    # independent estimate of the multiplier: the contraction of a small perturbation
+    # under forward iteration, e_{k+1}/e_k -> lambda. e0 = 1e-4 rad keeps the quadratic term
+    # (~ P'' e^2 / 2) at ~1e-4 relative to the linear one; 6 iterations stay above noise
+    e = 1e-4
+    d = fp.delta + e
+    ratios = []
+    for _ in range(6):
+        _, _, dn = rmap(v0, d)
+        ratios.append((dn - fp.delta) / (d - fp.delta))
+        d = dn
+        if abs(d - fp.delta) < 1e-8:
+            break
+    lam = fp.multipliers[0].real
+    assert ratios[-1] == pytest.approx(lam, abs=2e-3)
+
+
+def test_unstable_fixed_point_repels():
+    params, v0, phi0 = SlipParams(), 5.0, math.radians(22.0)
+    fps = fixed_points(params, v0, phi0)
+    un = [f for f in fps if not f.stable]
+    assert un, "the SLIP has a second, unstable orbit at a steeper touchdown"
+    fp = un[0]
+    rmap = ReferenceMap(params, phi0, v_scale=v0, rtol=1e-12)
+    e = 1e-6
+    _, _, d1 = rmap(v0, fp.delta + e)
+    assert (d1 - fp.delta) / e == pytest.approx(fp.multipliers[0].real, rel=1e-3)
+
+
+def test_multiplier_is_insensitive_to_the_difference_step(conservative_gait):
+    # FD_STEP balances rounding (rtol/h) and truncation (h^2): a 4x change of h must not move it
+    from bipedmj import poincare
+
+    params, v0, phi0 = conservative_gait
+    lam = fixed_points(params, v0, phi0)[0].multipliers[0].real
+    old = poincare.FD_STEP
+    try:
+        poincare.FD_STEP = old * 4
+        lam4 = fixed_points(params, v0, phi0)[0].multipliers[0].real
+    finally:
+        poincare.FD_STEP = old
+    assert lam4 == pytest.approx(lam, abs=1e-6)
+
+
+def test_compiled_and_python_iteration_agree(conservative_gait):
+    params, v0, phi0 = conservative_gait
+    fast = simulate(params, v0, phi0, delta0=0.0, time=100.0)
+    slow = simulate_map(ReferenceMap(params, phi0, v_scale=v0), v0, 0.0, time=100.0)
+    assert fast.outcome is slow.outcome is Outcome.PERIODIC
+    assert fast.strides == slow.strides
+    np.testing.assert_allclose(fast.touchdowns, slow.touchdowns, rtol=0, atol=1e-12)
+
+
+def test_simulation_converges_to_the_stable_fixed_point(conservative_gait):
+    params, v0, phi0 = conservative_gait
+    fp = [f for f in fixed_points(params, v0, phi0) if f.stable][0]
+    res = simulate(params, v0, phi0)
+    assert res.outcome is Outcome.PERIODIC
+    v, d = res.steady
+    assert v == pytest.approx(v0, rel=1e-8)           # eq. (16): v_TD = v0
+    assert d == pytest.approx(fp.delta, abs=1e-7)
+
+
+def test_time_span_and_stride_count_are_honoured():
+    params, v0, phi0 = SlipParams(), 5.0, math.radians(22.0)
+    r = simulate(params, v0, phi0, strides=3)
+    assert r.strides == 3 and r.outcome is Outcome.RUNNING
+    r = simulate(params, v0, phi0, time=1.0)
+    assert r.outcome is Outcome.RUNNING and 1.0 <= r.time < 1.0 + 0.5
+
+
+def test_slip_is_not_self_stable_at_3_m_s():
+    # Seyfarth et al. 2002: self-stable SLIP running needs v >= 3.5 m/s at k = 20 kN/m
+    params = SlipParams()
+    for phi in np.arange(10.0, 35.01, 0.5):
+        assert not any(f.stable for f in fixed_points(params, 3.0, math.radians(phi), n_delta=91))
+
+
+def test_slip_stable_band_at_5_m_s_is_about_two_degrees_wide_near_22():
+    # Seyfarth et al. 2002 / Rummel & Seyfarth 2008: ~2 deg of tolerated landing angles at 5 m/s
+    params = SlipParams()
+    phis = np.arange(18.0, 26.01, 0.25)
+    stable = [p for p in phis
+              if any(f.stable for f in fixed_points(params, 5.0, math.radians(p), n_delta=91))]
+    width = stable[-1] - stable[0] + 0.25
+    assert stable[0] <= 22.0 <= stable[-1]
+    assert 1.5 <= width <= 3.0, width
+    assert len(stable) == round(width / 0.25)  # one contiguous band
+
+
+def test_muscle_hop_settles_and_compares_with_geyer_2003():
+    # vertical hopping (phi0 = 0, delta0 = 90 deg) from two drop speeds converges to one hop.
+    # Geyer, Seyfarth & Blickhan 2003: positive force feedback hops up to 16.3 cm; leg
+    # stiffness of hopping 9-27 kN/m. The hop height here is the apex above touchdown height.
+    params = MuscleParams()
+    finals = []
+    for v in (0.8, 2.5):
+        r = simulate(params, v, 0.0, delta0=math.pi / 2, time=30.0)
+        assert r.outcome is Outcome.PERIODIC
+        finals.append(r.steady[0])
+    assert finals[0] == pytest.approx(finals[1], rel=1e-6)
+    v = finals[0]
+    s = ReferenceMap(params, 0.0, v_scale=v).step(v, math.pi / 2)
+    height = v * v / (2 * params.gravity)
+    k_leg = s.peak_force / (params.leg_length - s.min_leg_length)
+    freq = 1 / (s.t_stance + s.t_flight)
+    print(f"muscle hop: height {100 * height:.2f} cm, frequency {freq:.3f} Hz, "
+          f"leg stiffness {k_leg / 1e3:.2f} kN/m, peak force {s.peak_force:.0f} N")
+    assert 0.10 < height <= 0.163 * 1.02
+    assert 9e3 <= k_leg <= 27e3
+    assert 1.0 < freq < 3.0
+
+
+def test_failures_are_outcomes_not_exceptions():
+    params = SlipParams()
+    r = simulate(params, 1.0, math.radians(35.0))
+    assert r.outcome is Outcome.BACKDROPPED and r.steady is None
+    r = simulate(params, 8.0, math.radians(5.0))
+    assert r.outcome is Outcome.STUMBLED
+    assert not any(f.stable for f in fixed_points(params, 8.0, math.radians(5.0)))
