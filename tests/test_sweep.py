@@ -1,0 +1,216 @@
+"""Sweeps: equal to point-by-point simulation, resumable, executor-independent, validated."""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from bipedmj import Outcome, fixed_points, params_for, simulate
+from bipedmj.cli import main
+from bipedmj.sweep import (GRAZING, OUTCOME_NAMES, Checkpoint, SweepSpec, load, parse_range,
+                           run_sweep)
+
+#: a grid crossing the SLIP's stable band (phi0 ~ 20-26 deg at 4-6 m/s) and phi0 = 0
+SLIP_SPEC = dict(v0=(4.0, 5.0, 6.0), phi0_deg=(0.0, 20.0, 22.0, 24.0, 26.0), time=20.0)
+
+
+def _spec(model="slip", **kw):
+    args = dict(SLIP_SPEC)
+    args.update(kw)
+    return SweepSpec(params=params_for(model), **args)
+
+
+def _results_equal(a: xr.Dataset, b: xr.Dataset) -> None:
+    """Bit for bit: every variable identical (NaN == NaN), every attribute but the wall time."""
+    assert set(a.data_vars) == set(b.data_vars)
+    for k in a.data_vars:
+        np.testing.assert_array_equal(a[k].values, b[k].values, err_msg=k)
+    strip = lambda d: {k: v for k, v in d.items() if k not in ("wall_time_s", "command_line")}
+    assert strip(a.attrs) == strip(b.attrs)
+
+
+def test_parse_range():
+    np.testing.assert_array_equal(parse_range("1:3:3", "v0"), [1.0, 2.0, 3.0])
+    np.testing.assert_array_equal(parse_range("5", "v0"), [5.0])
+    for bad in ("1:3:0", "3:1:3", "1:3", "a:b:c", "1:3:2.5", "1:2:1"):
+        with pytest.raises(ValueError):
+            parse_range(bad, "v0")
+
+
+def test_sweep_equals_point_by_point_simulate(tmp_path):
+    spec = _spec()
+    out = str(tmp_path / "s.nc")
+    run_sweep(spec, out, workers=1, progress=False)
+    ds = xr.open_dataset(out)
+    p = params_for("slip")
+    n_periodic = 0
+    for v0 in spec.v0:
+        for phi in spec.phi0_deg:
+            r = simulate(p, v0, math.radians(phi), time=spec.time)
+            pt = ds.sel(v0=v0, phi0_deg=phi)
+            code = int(pt.outcome)
+            if phi == 0.0 and r.outcome is Outcome.PERIODIC:
+                assert code == GRAZING  # zero-duration contact, not a gait
+                assert float(pt.v_td) == 0.0
+                continue
+            assert code == int(r.outcome)
+            assert int(pt.strides) == r.strides
+            if r.outcome is Outcome.PERIODIC:
+                n_periodic += 1
+                # same code, same arguments: identical numbers, no tolerance needed
+                assert float(pt.v_td) == r.steady[0]
+                assert float(pt.delta_td_deg) == math.degrees(r.steady[1])
+                # paper eq. (16): a conservative model keeps v_TD = v0; 1e-9 is the
+                # integration tolerance (rtol 1e-10) times the strides' energy drift margin
+                assert abs(float(pt.v_td) - v0) < 1e-9 * v0
+            else:
+                assert float(pt.v_td) == 0.0 and float(pt.delta_td_deg) == 0.0
+    assert n_periodic >= 2, "grid must cross the stable band for the test to mean anything"
+
+
+def test_netcdf_opens_with_plain_xarray_and_documents_variables(tmp_path):
+    spec = _spec(mass=(70.0, 90.0), v0=(5.0,), phi0_deg=(22.0, 30.0), time=5.0)
+    out = str(tmp_path / "m.nc")
+    run_sweep(spec, out, workers=1, progress=False, command="bipedmj sweep slip ...")
+    ds = xr.open_dataset(out)  # no bipedmj import needed to read it
+    assert ds["v_td"].dims == ("v0", "phi0_deg", "mass")
+    for k in ("delta_td_deg", "v_td", "outcome", "strides"):
+        assert k in ds and "units" in ds[k].attrs
+    assert ds["v_td"].attrs["units"] == "m/s" and ds["delta_td_deg"].attrs["units"] == "deg"
+    import json
+    names = json.loads(ds.attrs["outcome_names"])
+    assert names[str(int(Outcome.PERIODIC))] == "PERIODIC"
+    assert {int(k) for k in names} == set(OUTCOME_NAMES)
+    assert ds.attrs["model"] == "slip" and ds.attrs["engine"] == "reference"
+    assert ds.attrs["param_stiffness"] == 20000.0
+    assert ds.attrs["command_line"] == "bipedmj sweep slip ..."
+    assert ds.attrs["bipedmj_version"]
+    # the mass axis is really applied: the point at 70 kg differs from that at 90 kg
+    assert not np.array_equal(ds["strides"].sel(mass=70.0).values,
+                              ds["strides"].sel(mass=90.0).values) or \
+        not np.array_equal(ds["v_last"].sel(mass=70.0).values, ds["v_last"].sel(mass=90.0).values)
+
+
+def test_fixed_points_recorded(tmp_path):
+    spec = _spec(v0=(5.0,), phi0_deg=(22.0, 35.0), time=5.0, fixed_points=True)
+    out = str(tmp_path / "fp.nc")
+    run_sweep(spec, out, workers=1, progress=False)
+    ds = load(out)
+    fps = fixed_points(params_for("slip"), 5.0, math.radians(22.0))
+    pt = ds.sel(v0=5.0, phi0_deg=22.0)
+    assert int(pt.n_fp) == len(fps) >= 1
+    for q, fp in enumerate(fps):
+        assert float(pt.fp_delta_deg[q]) == fp.delta_deg
+        assert int(pt.fp_stable[q]) == int(fp.stable)
+        assert float(pt.fp_mult_abs[q]) == max(abs(complex(z)) for z in fp.multipliers)
+    # padding beyond the points found
+    assert np.isnan(pt.fp_v.values[len(fps):]).all()
+
+
+def test_interrupted_sweep_resumes_to_the_same_dataset(tmp_path):
+    spec = _spec()
+    ref = str(tmp_path / "ref.nc")
+    run_sweep(spec, ref, workers=1, progress=False, chunk_size=4)
+    out = str(tmp_path / "resumed.nc")
+    # "killed" after 2 of 4 chunks: a checkpoint, no output
+    assert run_sweep(spec, out, workers=1, progress=False, chunk_size=4,
+                     stop_after_chunks=2) is None
+    assert not os.path.exists(out)
+    ck = Checkpoint(out, spec)
+    assert len(ck.files()) == 2
+    assert ck.done_mask(ck.load()).sum() == 8
+    # rerun with a different chunking (and a pool): only the 7 missing points are computed
+    computed = []
+    import bipedmj.sweep as sw
+    orig = sw.run_chunk
+
+    def spy(s, idx):
+        computed.extend(int(i) for i in idx)
+        return orig(s, idx)
+
+    sw.run_chunk = spy
+    try:
+        run_sweep(spec, out, workers=1, progress=False, chunk_size=3)
+    finally:
+        sw.run_chunk = orig
+    assert sorted(computed) == list(range(8, 15))
+    assert not os.path.exists(ck.path)
+    _results_equal(xr.open_dataset(ref), xr.open_dataset(out))
+
+
+def test_finished_output_not_overwritten_without_force(tmp_path):
+    spec = _spec(v0=(5.0,), phi0_deg=(22.0,), time=1.0)
+    out = str(tmp_path / "o.nc")
+    run_sweep(spec, out, workers=1, progress=False)
+    mtime = os.stat(out).st_mtime_ns
+    with pytest.raises(ValueError, match="--force"):
+        run_sweep(spec, out, workers=1, progress=False)
+    assert os.stat(out).st_mtime_ns == mtime
+    run_sweep(spec, out, workers=1, progress=False, force=True)
+    assert xr.open_dataset(out)["outcome"].size == 1
+
+
+def test_process_pool_equals_serial(tmp_path):
+    spec = _spec(model="segmented", v0=(3.0, 5.0), phi0_deg=(10.0, 16.0, 22.0, 28.0), time=20.0)
+    a, b = str(tmp_path / "a.nc"), str(tmp_path / "b.nc")
+    run_sweep(spec, a, workers=1, progress=False)
+    run_sweep(spec, b, workers=2, progress=False, chunk_size=2)
+    _results_equal(xr.open_dataset(a), xr.open_dataset(b))
+
+
+def test_numerical_failure_is_an_outcome(tmp_path, monkeypatch):
+    import bipedmj.sweep as sw
+
+    def boom(*a, **k):
+        raise FloatingPointError("overflow")
+
+    monkeypatch.setattr(sw, "simulate", boom)
+    spec = _spec(v0=(5.0,), phi0_deg=(22.0,), time=1.0)
+    out = str(tmp_path / "n.nc")
+    run_sweep(spec, out, workers=1, progress=False)
+    ds = xr.open_dataset(out)
+    assert int(ds.outcome.values.ravel()[0]) == int(Outcome.NUMERICAL)
+    assert float(ds.v_td.values.ravel()[0]) == 0.0
+
+
+@pytest.mark.parametrize("args", [
+    ["--v0", "1:5:0", "--phi0", "10:20:3"],          # N < 1
+    ["--v0", "5:1:3", "--phi0", "10:20:3"],          # START > STOP
+    ["--v0", "1:5:3", "--phi0", "10:95:3"],          # phi0 >= 90 deg
+    ["--v0", "1:5:3", "--phi0", "-5:20:3"],          # phi0 < 0
+    ["--v0", "0:5:3", "--phi0", "10:20:3"],          # v0 <= 0
+    ["--v0", "1:5:3", "--phi0", "10:20:3", "--mass", "0:80:2"],
+    ["--v0", "1:5:3", "--phi0", "10:20:3", "--time", "0"],
+    ["--v0", "1:5:3", "--phi0", "10:20:3", "--workers", "0"],
+    ["--v0", "1:5:3", "--phi0", "10:20:3", "--set", "nope=1"],
+])
+def test_bad_ranges_exit_2_and_write_nothing(tmp_path, capsys, args):
+    out = tmp_path / "x.nc"
+    code = main(["sweep", "slip", *args, "--out", str(out), "--no-progress"])
+    assert code == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("bipedmj: error:") and "\n" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_cli_sweep_writes_file(tmp_path, capsys):
+    out = tmp_path / "c.nc"
+    code = main(["sweep", "slip", "--v0", "5:5:1", "--phi0", "20:24:3", "--time", "5",
+                 "--workers", "1", "--out", str(out), "--no-progress"])
+    assert code == 0
+    ds = xr.open_dataset(out)
+    assert ds.attrs["command_line"].startswith("bipedmj")
+    assert int((ds.outcome == int(Outcome.PERIODIC)).sum()) >= 1
+
+
+def test_local_cluster_equals_process_pool(tmp_path):
+    pytest.importorskip("dask.distributed")
+    spec = _spec(v0=(5.0, 6.0), phi0_deg=(22.0, 26.0), time=10.0)
+    a, b = str(tmp_path / "a.nc"), str(tmp_path / "b.nc")
+    run_sweep(spec, a, workers=2, progress=False, chunk_size=1)
+    run_sweep(spec, b, scheduler="local", workers=2, progress=False, chunk_size=2)
+    _results_equal(xr.open_dataset(a), xr.open_dataset(b))
