@@ -1,0 +1,379 @@
+"""Offscreen gait videos: a sampled :class:`~bipedmj.trajectory.GaitTrajectory` drawn by MuJoCo.
+
+The scene (``models/visual_<model>.xml``) is visual only: mocap bodies for the body, the
+leg's parts, the ground and a camera rig are placed at every frame and ``mj_forward``
+updates the scene; no physics is stepped here, so any engine's trajectory renders the same.
+
+* the camera rig follows the body horizontally (cameras ``side``, ``close``, ``wide``;
+  ``fixed`` is world-fixed);
+* the leg is grey in flight and goes from yellow to red with the leg force in stance;
+* a strip chart of the leg force in body weights is drawn into the lower right corner.
+
+Rendering is offscreen through ``mujoco.Renderer``. ``MUJOCO_GL`` defaults to ``egl`` (set
+here, before mujoco is imported, unless the caller chose a backend).
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import contextlib  # noqa: E402
+import math  # noqa: E402
+import shutil  # noqa: E402
+import tempfile  # noqa: E402
+import time as _time  # noqa: E402
+from collections.abc import Iterator  # noqa: E402
+from dataclasses import dataclass  # noqa: E402
+from importlib import resources  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .trajectory import GaitTrajectory  # noqa: E402
+
+#: output formats and the mediapy codec writing them
+FORMATS = {".mp4": "h264", ".gif": "gif"}
+#: force that saturates the stance colour and the strip chart's default range (body weights)
+FORCE_SCALE_BW = 3.0
+#: time window of the force strip chart (s of simulation time)
+PLOT_WINDOW = 1.5
+#: colours (rgba) of the leg in flight and at zero / full force in stance
+FLIGHT_RGBA = np.array([0.55, 0.6, 0.7, 1.0])
+STANCE_LOW_RGBA = np.array([1.0, 0.8, 0.2, 1.0])
+STANCE_HIGH_RGBA = np.array([0.85, 0.1, 0.1, 1.0])
+#: SLIP drawing (fractions of the touchdown length): tube from the body, rod from the foot,
+#: and the coil between their anchors
+_TUBE, _ROD, _COIL_TOP, _COIL_BOTTOM, _COIL_WIDTH = 0.42, 0.42, 0.3, 0.3, 0.05
+#: fraction of the thigh (from the hip) and of the shank (from the knee) where the MTC
+#: attaches in the drawing; it runs in front of the knee at the model's lever arm
+_MTC_THIGH, _MTC_SHANK = 0.45, 0.18
+
+
+class RenderBackendError(RuntimeError):
+    """The OpenGL backend for offscreen rendering could not be initialised."""
+
+
+def scene_path(model: str) -> Path:
+    """The packaged visual scene of a model."""
+    ref = resources.files("bipedmj") / "models" / f"visual_{model}.xml"
+    with resources.as_file(ref) as p:
+        return Path(p)
+
+
+def load_scene(model: str) -> mujoco.MjModel:
+    path = scene_path(model)
+    if not path.exists():
+        raise ValueError(f"no visual scene for model {model!r} ({path.name} missing)")
+    return mujoco.MjModel.from_xml_path(str(path))
+
+
+def camera_names(m: mujoco.MjModel) -> list[str]:
+    return [mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_CAMERA, i) for i in range(m.ncam)]
+
+
+def check_frame_size(m: mujoco.MjModel, width: int, height: int) -> None:
+    bw, bh = m.vis.global_.offwidth, m.vis.global_.offheight
+    for name, value, limit in (("width", width, bw), ("height", height, bh)):
+        if not isinstance(value, (int, np.integer)) or value < 1:
+            raise ValueError(f"{name} must be a positive number of pixels, got {value!r}")
+        if value > limit:
+            raise ValueError(f"{name} {value} exceeds the offscreen buffer ({limit} px)")
+    if width % 2 or height % 2:
+        raise ValueError(f"width and height must be even for video encoding, got {width}x{height}")
+
+
+def check_camera(m: mujoco.MjModel, camera: str) -> None:
+    names = camera_names(m)
+    if camera not in names:
+        raise ValueError(f"unknown camera {camera!r}; choose one of {', '.join(names)}")
+
+
+def _backend_hint(backend: str, err: BaseException) -> str:
+    if backend == "osmesa":
+        lib = ("libOSMesa.so (Debian/Ubuntu: apt install libosmesa6)", "MUJOCO_GL=egl")
+    else:
+        lib = ("libEGL.so.1 with a Mesa or vendor driver (Debian/Ubuntu: apt install libegl1 "
+               "libgl1-mesa-dri)", "MUJOCO_GL=osmesa (needs libOSMesa.so, apt install libosmesa6)")
+    detail = " ".join(str(err).split()) or type(err).__name__
+    return (f"cannot initialise offscreen rendering with MUJOCO_GL={backend}: {detail}; "
+            f"it needs the system library {lib[0]}, or try {lib[1]}")
+
+
+def open_renderer(m: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
+    """A ``mujoco.Renderer``; a missing GL backend raises :class:`RenderBackendError`."""
+    backend = os.environ.get("MUJOCO_GL", "").strip().lower() or "glfw"
+    try:
+        return mujoco.Renderer(m, height=height, width=width)
+    except (ImportError, RuntimeError, OSError, AttributeError) as e:
+        raise RenderBackendError(_backend_hint(backend, e)) from e
+    except Exception as e:  # PyOpenGL raises its own error types for a failed EGL call
+        if type(e).__module__.startswith("OpenGL"):
+            raise RenderBackendError(_backend_hint(backend, e)) from e
+        raise
+
+
+# ---------------------------------------------------------------------------------------
+# placing the scene
+
+
+@dataclass
+class _Ids:
+    body: dict[str, int]
+    geom: dict[str, int]
+
+
+def _ids(m: mujoco.MjModel) -> _Ids:
+    bodies, geoms = {}, {}
+    for i in range(m.nbody):
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, i)
+        if name and m.body_mocapid[i] >= 0:
+            bodies[name] = int(m.body_mocapid[i])
+    for i in range(m.ngeom):
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i)
+        if name:
+            geoms[name] = i
+    return _Ids(bodies, geoms)
+
+
+def _quat_y(theta: float) -> np.ndarray:
+    """Rotation about +y taking the z axis to (sin theta, 0, cos theta)."""
+    return np.array([math.cos(0.5 * theta), 0.0, math.sin(0.5 * theta), 0.0])
+
+
+class _Scene:
+    """Writes one sample of a trajectory into the visual model and data."""
+
+    def __init__(self, m: mujoco.MjModel, traj: GaitTrajectory, r0: float, lever: float):
+        self.m, self.d = m, mujoco.MjData(m)
+        self.ids = _ids(m)
+        self.r0 = r0
+        self.lever = lever
+        self.model = traj.model
+        self.coils = sorted(k for k in self.ids.geom if k.startswith("coil"))
+        self.leg_geoms = [g for g in ("tube", "rod", "thigh", "shank", "knee_spring", "mtc")
+                          if g in self.ids.geom] + self.coils
+        # the reference weight of the colour scale: FORCE_SCALE_BW body weights
+        self.f_ref = None
+
+    def _put(self, body: str, pos, quat=None) -> None:
+        k = self.ids.body[body]
+        self.d.mocap_pos[k] = pos
+        if quat is not None:
+            self.d.mocap_quat[k] = quat
+
+    def _segment(self, name: str, p: np.ndarray, q: np.ndarray) -> None:
+        """Place capsule ``name`` (body and geom of that name) between points p and q."""
+        dvec = q - p
+        length = float(np.hypot(dvec[0], dvec[2]))
+        self._put(name, 0.5 * (p + q), _quat_y(math.atan2(dvec[0], dvec[2])))
+        self.m.geom_size[self.ids.geom[name], 1] = max(0.5 * length, 1e-4)
+
+    def set(self, traj: GaitTrajectory, i: int, colour: np.ndarray) -> None:
+        x, z = float(traj.x[i]), float(traj.z[i])
+        phi, r = float(traj.leg_angle[i]), float(traj.leg_length[i])
+        body = np.array([x, 0.0, z])
+        u = np.array([math.sin(phi), 0.0, math.cos(phi)])  # foot -> body
+        foot = body - r * u
+        self._put("body", body)
+        self._put("foot", foot)
+        self._put("rig", [x, 0.0, 0.0])
+        self._put("ground", [math.floor(x), 0.0, 0.0])
+        if "tube" in self.ids.geom:
+            self._slip(body, foot, u, r)
+        else:
+            self._segmented(traj, i, body, foot, u, r)
+        for g in self.leg_geoms:
+            self.m.geom_rgba[self.ids.geom[g]] = colour
+        mujoco.mj_forward(self.m, self.d)
+
+    def _slip(self, body, foot, u, r) -> None:
+        r0 = self.r0
+        self._segment("tube", body, body - _TUBE * r0 * u)
+        self._segment("rod", foot, foot + _ROD * r0 * u)
+        top, bottom = body - _COIL_TOP * r0 * u, foot + _COIL_BOTTOM * r0 * u
+        n = len(self.coils)
+        perp = np.array([u[2], 0.0, -u[0]])
+        pts = [top + (bottom - top) * k / n + (0 if k in (0, n) else
+               (1 if k % 2 else -1) * _COIL_WIDTH * perp) for k in range(n + 1)]
+        for k, name in enumerate(self.coils):
+            self._segment(name, pts[k], pts[k + 1])
+
+    def _segmented(self, traj, i, body, foot, u, r) -> None:
+        s = float(traj.segment_length[i])
+        half = 0.5 * r
+        h = math.sqrt(max(s * s - half * half, 0.0))
+        forward = np.array([u[2], 0.0, -u[0]])  # perpendicular to the leg, pointing ahead
+        knee = foot + half * u + h * forward
+        self._segment("thigh", body, knee)
+        self._segment("shank", knee, foot)
+        self._put("knee", knee, _quat_y(math.atan2(u[0], u[2])))
+        if "mtc" in self.ids.geom:
+            a = body + _MTC_THIGH * (knee - body)
+            b = knee + _MTC_SHANK * (foot - knee)
+            off_a = _normal_forward(knee - body) * self.lever * 1.5
+            off_b = _normal_forward(foot - knee) * self.lever * 1.5
+            self._segment("mtc", a + off_a, b + off_b)
+
+
+def _normal_forward(d: np.ndarray) -> np.ndarray:
+    n = np.array([d[2], 0.0, -d[0]])
+    n /= max(np.linalg.norm(n), 1e-12)
+    return n if n[0] >= 0 else -n
+
+
+def leg_colour(stance: bool, force_bw: float) -> np.ndarray:
+    if not stance:
+        return FLIGHT_RGBA
+    w = min(max(force_bw / FORCE_SCALE_BW, 0.0), 1.0)
+    return (1 - w) * STANCE_LOW_RGBA + w * STANCE_HIGH_RGBA
+
+
+# ---------------------------------------------------------------------------------------
+# force strip chart, drawn with numpy
+
+
+def _draw_force_plot(img: np.ndarray, traj: GaitTrajectory, i: int, weight: float,
+                     f_max_bw: float) -> None:
+    """Leg force (body weights) over the last PLOT_WINDOW s, in the lower right corner."""
+    H, W = img.shape[:2]
+    pw, ph = max(int(0.3 * W), 16), max(int(0.22 * H), 12)
+    x0, y0 = W - pw - max(W // 64, 1), H - ph - max(H // 36, 1)
+    box = img[y0:y0 + ph, x0:x0 + pw]
+    box[:] = (0.35 * box + 0.65 * 30).astype(np.uint8)  # darkened backdrop
+    t_now = traj.t[i]
+    cols = t_now - PLOT_WINDOW + PLOT_WINDOW * (np.arange(pw) + 0.5) / pw
+    valid = cols >= traj.t[0]
+    f = np.interp(cols, traj.t[:i + 1], traj.leg_force[:i + 1] / weight)
+    st = np.interp(cols, traj.t[:i + 1], traj.stance[:i + 1].astype(float)) > 0.5
+    yscale = (ph - 3) / f_max_bw
+
+    def row(v):
+        return np.clip((ph - 2 - v * yscale).round().astype(int), 0, ph - 1)
+
+    # grid lines at whole body weights
+    for bw in range(1, int(f_max_bw) + 1):
+        box[int(row(np.array([float(bw)]))[0]), ::3] = (110, 110, 110)
+    box[ph - 2, :] = (160, 160, 160)
+    y = row(f)
+    for c in np.nonzero(valid)[0]:
+        ya = y[c]
+        yb = y[c - 1] if c > 0 and valid[c - 1] else ya
+        lo, hi = min(ya, yb), max(ya, yb)
+        colour = (255, 90, 60) if st[c] else (170, 190, 230)
+        box[max(lo - 1, 0):hi + 1, c] = colour
+    box[:, pw - 1] = (230, 230, 230)  # "now" marker at the right edge
+
+
+# ---------------------------------------------------------------------------------------
+# frames and files
+
+
+def frames(traj: GaitTrajectory, *, width: int, height: int, camera: str = "side",
+           params_weight: float, r0: float, lever: float = 0.04, overlay: bool = True,
+           renderer: mujoco.Renderer | None = None) -> Iterator[np.ndarray]:
+    """One RGB frame (height, width, 3, uint8) per trajectory sample."""
+    m = renderer.model if renderer is not None else load_scene(traj.model)
+    check_camera(m, camera)
+    own = renderer is None
+    rend = open_renderer(m, width, height) if own else renderer
+    scene = _Scene(m, traj, r0, lever)
+    f_bw = traj.leg_force / params_weight
+    f_max_bw = max(FORCE_SCALE_BW, float(np.max(f_bw)) * 1.1 if len(f_bw) else 0.0)
+    try:
+        for i in range(len(traj)):
+            scene.set(traj, i, leg_colour(bool(traj.stance[i]), float(f_bw[i])))
+            rend.update_scene(scene.d, camera=camera)
+            img = rend.render()
+            if overlay:
+                img = np.array(img, copy=True)
+                _draw_force_plot(img, traj, i, params_weight, f_max_bw)
+            yield img
+    finally:
+        if own:
+            rend.close()
+
+
+def use_bundled_ffmpeg() -> str:
+    """The ffmpeg mediapy will call: the one on PATH, else imageio-ffmpeg's binary."""
+    import mediapy
+
+    exe = shutil.which("ffmpeg")
+    if exe is None:
+        import imageio_ffmpeg
+
+        exe = imageio_ffmpeg.get_ffmpeg_exe()
+        mediapy.set_ffmpeg(exe)
+    return exe
+
+
+def check_output(path: str | os.PathLike) -> Path:
+    """Validate an output file name before anything is computed: suffix, directory, rights."""
+    p = Path(path)
+    if p.suffix.lower() not in FORMATS:
+        raise ValueError(f"output must end in {' or '.join(FORMATS)}, got {str(p)!r}")
+    if p.is_dir():
+        raise ValueError(f"output {str(p)!r} is a directory")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise ValueError(f"output directory {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise ValueError(f"output {str(p)!r} is not writable")
+    return p
+
+
+@dataclass(frozen=True)
+class RenderStats:
+    frames: int
+    width: int
+    height: int
+    fps: float                 #: playback rate of the file
+    render_seconds: float      #: wall time of drawing the frames (s)
+    bytes: int
+
+    @property
+    def render_fps(self) -> float:
+        return self.frames / self.render_seconds if self.render_seconds > 0 else math.inf
+
+
+def write_video(traj: GaitTrajectory, path: str | os.PathLike, *, fps: float, width: int,
+                height: int, camera: str = "side", weight: float, r0: float,
+                lever: float = 0.04, overlay: bool = True,
+                renderer: mujoco.Renderer | None = None) -> RenderStats:
+    """Render and encode; the file appears only when complete (written aside, then renamed)."""
+    import mediapy
+
+    out = check_output(path)
+    if not (math.isfinite(fps) and fps > 0):
+        raise ValueError(f"fps must be > 0, got {fps!r}")
+    use_bundled_ffmpeg()
+    codec = FORMATS[out.suffix.lower()]
+    fd, tmp = tempfile.mkstemp(prefix=f".{out.stem}.", suffix=out.suffix.lower(),
+                               dir=out.parent if str(out.parent) else ".")
+    os.close(fd)
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would survive the rename
+    t_render = 0.0
+    try:
+        kwargs = {} if codec == "gif" else {"crf": 23.0}
+        with mediapy.VideoWriter(tmp, shape=(height, width), fps=fps, codec=codec,
+                                 **kwargs) as w:
+            it = frames(traj, width=width, height=height, camera=camera,
+                        params_weight=weight, r0=r0, lever=lever, overlay=overlay,
+                        renderer=renderer)
+            while True:
+                t0 = _time.perf_counter()
+                img = next(it, None)
+                t_render += _time.perf_counter() - t0
+                if img is None:
+                    break
+                w.add_image(img)
+        os.replace(tmp, out)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    return RenderStats(len(traj), width, height, fps, t_render, out.stat().st_size)

@@ -1,0 +1,218 @@
+"""A gait sampled at fixed times: the engine-agnostic record that videos are made from.
+
+:class:`GaitTrajectory` holds arrays on one time grid (SI units, angles in rad). Any engine
+that can say where the body, the foot and the knee are at given times can fill it;
+:func:`sample_reference` fills it from the reference engine by integrating strides with
+:class:`~bipedmj.poincare.ReferenceMap`:
+
+* stance: the accepted integrator steps of each stance (polar state and its derivatives)
+  are interpolated at the sample times by cubic Hermite polynomials (C1, exact at the
+  steps), and the leg force is evaluated from the interpolated leg length with the same
+  force law as the integrator (SLIP, segmented); the muscle force depends on the CE state,
+  so it is evaluated at the steps and interpolated monotonically (PCHIP);
+* flight: ballistic, in closed form, with the leg held at touchdown length and angle;
+* the foot advances stride by stride: each touchdown puts it r0 sin(phi0) ahead of the body.
+
+Geometry (the x-z plane, z up, motion towards +x): body = foot + r (sin phi, cos phi) with
+``phi`` the leg angle from the vertical, positive when the body is ahead of the foot
+(touchdown at ``phi = -phi0``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
+
+from .legs import knee_angle as _knee_angle
+from .legs import segmented_force, spring_force
+from .muscle import mtc_length, se_force
+from .params import ModelParams, MuscleParams, SegmentedParams, SlipParams, check_gait
+from .poincare import Outcome, ReferenceMap
+
+#: stance rows kept per stride at most; a muscle stance takes ~600 steps (1 ms max step)
+_MAX_STANCE_ROWS = 20000
+
+
+@dataclass(frozen=True)
+class GaitTrajectory:
+    """A gait sampled on a uniform time grid. Every array has one entry per sample."""
+
+    model: str                     #: "slip", "segmented" or "muscle"
+    engine: str                    #: who computed it ("reference", "mujoco", ...)
+    t: np.ndarray = field(repr=False)           #: simulation time (s), uniform, from 0
+    x: np.ndarray = field(repr=False)           #: body horizontal position (m)
+    z: np.ndarray = field(repr=False)           #: body height above the ground (m)
+    leg_angle: np.ndarray = field(repr=False)   #: leg angle from the vertical (rad), + forwards
+    leg_length: np.ndarray = field(repr=False)  #: foot-to-body distance (m)
+    knee_angle: np.ndarray = field(repr=False)  #: knee angle (rad); nan for a telescopic leg
+    stance: np.ndarray = field(repr=False)      #: True while the foot is on the ground
+    leg_force: np.ndarray = field(repr=False)   #: compressive leg force (N), 0 in flight
+    outcome: str = "RUNNING"       #: how the simulated span ended (an Outcome name)
+
+    def __post_init__(self) -> None:
+        n = len(self.t)
+        if n < 1:
+            raise ValueError("a trajectory needs at least one sample")
+        for name in ("x", "z", "leg_angle", "leg_length", "knee_angle", "stance", "leg_force"):
+            a = getattr(self, name)
+            if np.shape(a) != (n,):
+                raise ValueError(f"{name} has shape {np.shape(a)}, expected ({n},)")
+        if n > 1 and not np.all(np.diff(self.t) > 0):
+            raise ValueError("t must be strictly increasing")
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    @property
+    def foot_x(self) -> np.ndarray:
+        """Foot position (m): on the ground in stance, the leg's free end in flight."""
+        return self.x - self.leg_length * np.sin(self.leg_angle)
+
+    @property
+    def foot_z(self) -> np.ndarray:
+        return self.z - self.leg_length * np.cos(self.leg_angle)
+
+    @property
+    def segment_length(self) -> np.ndarray:
+        """Thigh = shank length (m) implied by leg length and knee angle (nan if telescopic)."""
+        return self.leg_length / (2.0 * np.sin(0.5 * self.knee_angle))
+
+
+def _segment(params: ModelParams) -> float | None:
+    return params.segment_length if isinstance(params, (SegmentedParams, MuscleParams)) else None
+
+
+def _force(params: ModelParams, r: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """Leg force (N) at leg lengths r (m); lam = l_ce/l_opt (muscle only)."""
+    p = params
+    if isinstance(p, SlipParams):
+        return np.array([spring_force(ri, p.leg_length, p.stiffness, p.exponent) for ri in r])
+    if isinstance(p, SegmentedParams):
+        return np.array([segmented_force(ri, p.segment_length, p.knee_stiffness,
+                                         p.knee_rest_angle) for ri in r])
+    out = np.zeros(len(r))
+    s = p.segment_length
+    for i, (ri, li) in enumerate(zip(r, lam)):
+        psi = _knee_angle(ri, s)
+        half = ri / (2.0 * s)
+        lever = s * math.sqrt(1.0 - half * half) if half < 1.0 else 0.0
+        l_mtc = mtc_length(psi, p.mtc_ref_length, p.lever_arm, p.knee_ref_angle)
+        f = se_force(l_mtc - li * p.ce_opt_length, p.se_slack_length, p.se_ref_strain)
+        out[i] = p.lever_arm * p.max_force * f / lever if lever > 0.0 else 0.0
+    return out
+
+
+def _stance_samples(params: ModelParams, rows: np.ndarray, tau: np.ndarray, v_scale: float
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(r [m], phi [rad], F [N]) at times tau (s, from touchdown) inside one stance."""
+    r0 = params.touchdown_length
+    per_s = v_scale / r0  # dimensionless time units per second
+    t = rows[:, 0]
+    if len(t) < 2:
+        rho = np.full(len(tau), rows[0, 1])
+        phi = np.full(len(tau), rows[0, 2])
+    else:
+        rho = CubicHermiteSpline(t, rows[:, 1], rows[:, 3] * per_s)(tau)
+        phi = CubicHermiteSpline(t, rows[:, 2], rows[:, 4] * per_s)(tau)
+    r = rho * r0
+    if isinstance(params, MuscleParams):
+        f_rows = _force(params, rows[:, 1] * r0, rows[:, 6])
+        force = PchipInterpolator(t, f_rows)(tau) if len(t) > 1 else np.full(len(tau), f_rows[0])
+        force = np.maximum(force, 0.0)
+    else:
+        force = _force(params, r, np.zeros(len(r)))
+    return r, phi, force
+
+
+def sample_reference(params: ModelParams, v0: float, phi0: float, *, delta0: float = 0.0,
+                     dt: float, strides: int | None = None, time: float | None = None,
+                     rtol: float = 1e-10) -> GaitTrajectory:
+    """Sample the reference gait every ``dt`` seconds from a touchdown at (v0, delta0).
+
+    The span is ``strides`` whole strides or ``time`` seconds (exactly one of them). At
+    t = 0 the foot touches the ground at x = 0. If a stride fails (stumbling, moving
+    backwards) the trajectory ends where the reference engine stopped and ``outcome``
+    names the failure.
+    """
+    check_gait(v0, phi0, delta0)
+    if (strides is None) == (time is None):
+        raise ValueError("give exactly one of strides or time")
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be > 0 s, got {dt!r}")
+    if strides is not None and strides < 1:
+        raise ValueError(f"strides must be >= 1, got {strides!r}")
+    if time is not None and not (math.isfinite(time) and time > 0):
+        raise ValueError(f"time must be > 0 s, got {time!r}")
+
+    rmap = ReferenceMap(params, phi0, v_scale=v0, rtol=rtol)
+    r0 = params.touchdown_length
+    g = params.gravity
+    s_len = _segment(params)
+    chunks: list[tuple[np.ndarray, ...]] = []  # (t, x, z, phi, r, stance, F)
+    t_td, foot = 0.0, 0.0
+    v, delta = v0, delta0
+    outcome = Outcome.RUNNING
+    k = 0
+    t_end = time
+    while True:
+        if strides is not None and k >= strides:
+            t_end = t_td
+            break
+        if time is not None and t_td >= time:
+            break
+        stride, rows = rmap.stance_trajectory(v, delta, n_max=_MAX_STANCE_ROWS)
+        t_st = stride.t_stance
+        ok = stride.outcome is Outcome.OK
+        if t_st > 0 and len(rows) > 0:
+            # last sample time strictly inside this stance, on the global grid
+            j0 = math.ceil(t_td / dt - 1e-9)
+            j1 = math.ceil((t_td + t_st) / dt - 1e-9)
+            tau = np.arange(j0, j1) * dt - t_td
+            tau = np.clip(tau, 0.0, rows[-1, 0])
+            r, phi, force = _stance_samples(params, rows, tau, v)
+            chunks.append((tau + t_td, foot + r * np.sin(phi), r * np.cos(phi), phi, r,
+                           np.ones(len(tau), bool), force))
+        if not ok:
+            outcome = stride.outcome
+            t_end = t_td + max(t_st, 0.0)
+            break
+        lo = stride.liftoff
+        vs = v
+        xl = foot + lo.rho * r0 * math.sin(lo.phi)
+        zl = lo.rho * r0 * math.cos(lo.phi)
+        vx = vs * (lo.drho * math.sin(lo.phi) + lo.rho * lo.dphi * math.cos(lo.phi))
+        vz = vs * (lo.drho * math.cos(lo.phi) - lo.rho * lo.dphi * math.sin(lo.phi))
+        t_lo = t_td + t_st
+        t_fl = stride.t_flight
+        j0 = math.ceil(t_lo / dt - 1e-9)
+        j1 = math.ceil((t_lo + t_fl) / dt - 1e-9)
+        tau = np.arange(j0, j1) * dt - t_lo
+        tau = np.clip(tau, 0.0, t_fl)
+        n = len(tau)
+        chunks.append((tau + t_lo, xl + vx * tau, zl + vz * tau - 0.5 * g * tau * tau,
+                       np.full(n, -phi0), np.full(n, r0), np.zeros(n, bool), np.zeros(n)))
+        # next touchdown: the body is at xl + vx t_fl, the foot lands r0 sin(phi0) ahead
+        foot = xl + vx * t_fl + r0 * math.sin(phi0)
+        t_td = t_lo + t_fl
+        v, delta = stride.v, stride.delta
+        k += 1
+
+    cols = [np.concatenate([c[i] for c in chunks]) for i in range(7)] if chunks else \
+        [np.zeros(0)] * 7
+    t, x, z, phi, r, stance, force = cols
+    keep = t <= t_end + 1e-12
+    if time is not None:
+        keep &= t <= time + 1e-12
+    t, x, z, phi, r, stance, force = (c[keep] for c in (t, x, z, phi, r, stance, force))
+    if len(t) == 0:
+        raise ValueError(f"the gait ended at once ({outcome.name}); nothing to sample")
+    if s_len is None:
+        knee = np.full(len(t), np.nan)
+    else:
+        knee = np.arccos(np.clip(1.0 - r * r / (2.0 * s_len * s_len), -1.0, 1.0))
+    return GaitTrajectory(model=params.model, engine="reference", t=t, x=x, z=z, leg_angle=phi,
+                          leg_length=r, knee_angle=knee, stance=stance.astype(bool),
+                          leg_force=force, outcome=outcome.name)
