@@ -10,14 +10,16 @@ updates the scene; no physics is stepped here, so any engine's trajectory render
 * a strip chart of the leg force in body weights is drawn into the lower right corner.
 
 Rendering is offscreen through ``mujoco.Renderer``. ``MUJOCO_GL`` defaults to ``egl`` (set
-here, before mujoco is imported, unless the caller chose a backend).
+here, before mujoco is imported, unless the caller chose a backend). If mujoco was imported
+elsewhere first, its backend was fixed then: import this module (or set MUJOCO_GL) first.
 """
 
 from __future__ import annotations
 
 import os
 
-os.environ.setdefault("MUJOCO_GL", "egl")
+if not os.environ.get("MUJOCO_GL", "").strip():  # unset or empty: headless EGL
+    os.environ["MUJOCO_GL"] = "egl"
 
 import contextlib  # noqa: E402
 import math  # noqa: E402
@@ -29,7 +31,6 @@ from dataclasses import dataclass  # noqa: E402
 from importlib import resources  # noqa: E402
 from pathlib import Path  # noqa: E402
 
-import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .trajectory import GaitTrajectory  # noqa: E402
@@ -56,6 +57,23 @@ class RenderBackendError(RuntimeError):
     """The OpenGL backend for offscreen rendering could not be initialised."""
 
 
+#: the mujoco module, imported on first use: importing it fixes the GL backend and fails
+#: when the backend's system library is missing, which must be a clear error, not a traceback
+mujoco = None
+
+
+def _mj():
+    global mujoco
+    if mujoco is None:
+        backend = os.environ.get("MUJOCO_GL", "").strip().lower()
+        try:
+            import mujoco as _m
+        except (ImportError, AttributeError, OSError, RuntimeError) as e:
+            raise RenderBackendError(_backend_hint(backend, e)) from e
+        mujoco = _m
+    return mujoco
+
+
 def scene_path(model: str) -> Path:
     """The packaged visual scene of a model."""
     ref = resources.files("bipedmj") / "models" / f"visual_{model}.xml"
@@ -64,6 +82,7 @@ def scene_path(model: str) -> Path:
 
 
 def load_scene(model: str) -> mujoco.MjModel:
+    _mj()
     path = scene_path(model)
     if not path.exists():
         raise ValueError(f"no visual scene for model {model!r} ({path.name} missing)")
@@ -105,9 +124,10 @@ def _backend_hint(backend: str, err: BaseException) -> str:
 def open_renderer(m: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
     """A ``mujoco.Renderer``; a missing GL backend raises :class:`RenderBackendError`."""
     backend = os.environ.get("MUJOCO_GL", "").strip().lower() or "glfw"
+    _mj()
     try:
         return mujoco.Renderer(m, height=height, width=width)
-    except (ImportError, RuntimeError, OSError, AttributeError) as e:
+    except (ImportError, RuntimeError, OSError, AttributeError, mujoco.FatalError) as e:
         raise RenderBackendError(_backend_hint(backend, e)) from e
     except Exception as e:  # PyOpenGL raises its own error types for a failed EGL call
         if type(e).__module__.startswith("OpenGL"):

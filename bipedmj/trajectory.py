@@ -216,3 +216,116 @@ def sample_reference(params: ModelParams, v0: float, phi0: float, *, delta0: flo
     return GaitTrajectory(model=params.model, engine="reference", t=t, x=x, z=z, leg_angle=phi,
                           leg_length=r, knee_angle=knee, stance=stance.astype(bool),
                           leg_force=force, outcome=outcome.name)
+
+
+# ---------------------------------------------------------------------------------------
+# starting a video from a grid point of a saved sweep
+
+
+@dataclass(frozen=True)
+class GridGait:
+    """The touchdown state to start a video from, picked from a saved sweep."""
+
+    params: ModelParams
+    v0: float          #: grid speed (m/s)
+    phi0: float        #: grid leg angle (rad)
+    v_td: float        #: touchdown speed to start from (m/s)
+    delta_td: float    #: touchdown direction to start from (rad)
+    periodic: bool     #: True if (v_td, delta_td) is the sweep's steady state
+    note: str          #: one line saying which grid point and which start was taken
+
+
+def _sweep_params(attrs: dict, model: str, sets: dict[str, str]) -> ModelParams:
+    import json
+
+    from .params import MODELS
+
+    values: dict[str, str] = {}
+    if "params_json" in attrs:
+        values = {k: str(v) for k, v in json.loads(attrs["params_json"]).items()}
+    else:
+        known = {r["name"] for r in MODELS[model].describe()}
+        for key, val in attrs.items():
+            name = key[6:] if key.startswith("param_") else key
+            if name in known:
+                values[name] = str(val)
+    values.update(sets)
+    return MODELS[model].from_cli(values)
+
+
+def gait_from_results(path: str, model: str, at: tuple[float, float], *,
+                      delta0_deg: float | None = None, sets: dict[str, str] | None = None
+                      ) -> GridGait:
+    """The grid point of a sweep nearest to ``at`` = (v0 [m/s], phi0 [deg]).
+
+    Starts from the steady touchdown state (``v_td``, ``delta_td_deg``) where the sweep found a
+    periodic gait (``outcome`` PERIODIC), else from the grid speed with ``delta0_deg`` (default:
+    the sweep's own initial direction, attribute ``delta0_deg``, else 0). A point outside the
+    grid by more than one grid step is an error.
+    """
+    import os
+
+    import xarray as xr
+
+    if not os.path.isfile(path):
+        raise ValueError(f"results file {path!r} does not exist")
+    try:
+        with xr.open_dataset(path) as f:
+            ds = f.load()
+    except Exception as e:  # noqa: BLE001 - any reader failure is a bad input file
+        raise ValueError(f"cannot read results {path!r}: {' '.join(str(e).split())}") from None
+    missing = [k for k in ("v0", "phi0_deg") if k not in ds.coords] + \
+        [k for k in ("v_td", "delta_td_deg", "outcome") if k not in ds]
+    if missing:
+        raise ValueError(f"results {path!r} lack {', '.join(missing)}: not a saved sweep")
+    file_model = str(ds.attrs.get("model", model))
+    if file_model != model:
+        raise ValueError(f"results {path!r} are for model {file_model!r}, not {model!r}")
+    params = _sweep_params(dict(ds.attrs), model, dict(sets or {}))
+    sel = {}
+    for name, want in (("v0", at[0]), ("phi0_deg", at[1])):
+        grid = np.asarray(ds[name].values, dtype=float)
+        step = float(np.min(np.diff(np.sort(grid)))) if len(grid) > 1 else 0.0
+        if not grid.min() - step - 1e-9 <= want <= grid.max() + step + 1e-9:
+            raise ValueError(f"--at {name} = {want:g} lies outside the grid "
+                             f"[{grid.min():g}, {grid.max():g}] of {path!r}")
+        sel[name] = int(np.argmin(np.abs(grid - want)))
+    if "mass" in ds.dims:  # a mass sweep: the grid mass nearest to the parameters' mass
+        masses = np.asarray(ds["mass"].values, dtype=float)
+        sel["mass"] = int(np.argmin(np.abs(masses - params.mass)))
+        params = params.with_values(mass=float(masses[sel["mass"]]))
+    point = ds.isel(sel)
+    v0 = float(point["v0"])
+    phi0_deg = float(point["phi0_deg"])
+    code = point["outcome"].values.item()
+    periodic = (code == "PERIODIC") if isinstance(code, str) else int(code) == int(Outcome.PERIODIC)
+    v_td, d_td = float(point["v_td"]), float(point["delta_td_deg"])
+    where = f"grid point v0 = {v0:g} m/s, phi0 = {phi0_deg:g} deg of {os.path.basename(path)}"
+    if periodic and math.isfinite(v_td) and v_td > 0 and math.isfinite(d_td):
+        note = (f"{where}: starting from its steady touchdown state v = {v_td:.6g} m/s, "
+                f"delta = {d_td:.6g} deg")
+        return GridGait(params, v0, math.radians(phi0_deg), v_td, math.radians(d_td), True, note)
+    if delta0_deg is None:
+        delta0_deg = float(ds.attrs.get("delta0_deg", 0.0))
+    name = _outcome_name(code, ds.attrs)
+    note = (f"{where}: not periodic ({name}); starting from v0 = {v0:g} m/s, "
+            f"delta0 = {delta0_deg:g} deg")
+    check_gait(v0, math.radians(phi0_deg), math.radians(delta0_deg))
+    return GridGait(params, v0, math.radians(phi0_deg), v0, math.radians(delta0_deg), False, note)
+
+
+def _outcome_name(code, attrs: dict) -> str:
+    import json
+
+    if isinstance(code, str):
+        return code
+    names = {}
+    if "outcome_names" in attrs:
+        try:
+            names = {int(k): v for k, v in json.loads(attrs["outcome_names"]).items()}
+        except (ValueError, TypeError):
+            names = {}
+    try:
+        return names.get(int(code)) or Outcome(int(code)).name
+    except ValueError:
+        return f"outcome {code}"
