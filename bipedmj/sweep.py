@@ -467,7 +467,10 @@ def run_sweep(spec: SweepSpec, out: str, *, workers: int | None = None,
     ds = assemble(spec, chunks_done, command=command,
                   wall_time=_time.perf_counter() - t_start)
     tmp = f"{out}.tmp{os.getpid()}"
-    ds.to_netcdf(tmp, engine=netcdf_engine())
+    engine = netcdf_engine()
+    encoding = ({k: {"zlib": True, "complevel": 4} for k in ds.data_vars}
+                if engine in ("h5netcdf", "netcdf4") else None)
+    ds.to_netcdf(tmp, engine=engine, encoding=encoding)
     os.replace(tmp, out)
     ckpt.remove()
     return out
