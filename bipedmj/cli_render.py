@@ -107,7 +107,10 @@ def cmd_render(args: argparse.Namespace) -> int:
         print(f"bipedmj: error: {e}", file=sys.stderr)
         return 2
     try:
-        dt = 1.0 / (args.fps * args.slowmo)  # simulated seconds between frames
+        fps = render.playback_fps(out, args.fps)
+        if fps != args.fps:
+            print(f"GIF frame delays are whole centiseconds: {fps:g} fps instead of {args.fps:g}")
+        dt = 1.0 / (fps * args.slowmo)  # simulated seconds between frames
         strides = args.strides if args.time is None and args.strides is not None else None
         if args.time is None and strides is None:
             strides = DEFAULT_STRIDES
@@ -115,7 +118,7 @@ def cmd_render(args: argparse.Namespace) -> int:
                                 time=args.time)
         if note:
             print(note)
-        stats = render.write_video(traj, out, fps=args.fps, width=args.width,
+        stats = render.write_video(traj, out, fps=fps, width=args.width,
                                    height=args.height, camera=args.camera,
                                    weight=params.mass * params.gravity,
                                    r0=params.touchdown_length,

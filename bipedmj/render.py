@@ -329,6 +329,13 @@ def use_bundled_ffmpeg() -> str:
     return exe
 
 
+def playback_fps(path: str | os.PathLike, fps: float) -> float:
+    """The frame rate the file will really play at: GIF delays are whole centiseconds."""
+    if Path(path).suffix.lower() == ".gif":
+        return 100.0 / max(1, round(100.0 / fps))
+    return fps
+
+
 def check_output(path: str | os.PathLike) -> Path:
     """Validate an output file name before anything is computed: suffix, directory, rights."""
     p = Path(path)

@@ -56,11 +56,12 @@
       <geom name="post_6" type="box" pos="6 0.8 0.08" size="0.025 0.025 0.08" material="marker"/>
     </body>
 
-    <!-- the camera rig follows the body horizontally; the cameras look along +y -->
+    <!-- the camera rig follows the body horizontally; the cameras look along +y, pitched
+         8 deg down (y axis 0 sin8 cos8) so the frame holds the leg and the ground, not sky -->
     <body name="rig" mocap="true">
-      <camera name="side" pos="0 -3.4 0.75" xyaxes="1 0 0 0 0 1" fovy="45"/>
-      <camera name="wide" pos="0 -7.5 1.1" xyaxes="1 0 0 0 0 1" fovy="45"/>
-      <camera name="close" pos="0 -2.0 0.6" xyaxes="1 0 0 0 0 1" fovy="45"/>
+      <camera name="side" pos="0 -2.9 0.95" xyaxes="1 0 0 0 0.139 0.990" fovy="45"/>
+      <camera name="wide" pos="0 -6.5 1.5" xyaxes="1 0 0 0 0.139 0.990" fovy="45"/>
+      <camera name="close" pos="0 -1.8 0.8" xyaxes="1 0 0 0 0.139 0.990" fovy="45"/>
     </body>
 
     <!-- the point mass -->

@@ -1,0 +1,278 @@
+"""Gait videos: the sampled trajectory's physics, real offscreen EGL frames, decoded files, and
+argument errors caught before anything is rendered.
+
+Frames are tiny (96x64) so the module stays fast on a software renderer.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco
+
+import numpy as np  # noqa: E402
+import pytest  # noqa: E402
+
+from bipedmj import render  # noqa: E402
+from bipedmj.cli import main  # noqa: E402
+from bipedmj.legs import segmented_force  # noqa: E402
+from bipedmj.params import SegmentedParams, SlipParams  # noqa: E402
+from bipedmj.poincare import ReferenceMap  # noqa: E402
+from bipedmj.trajectory import gait_from_results, sample_reference  # noqa: E402
+
+W, H = 96, 64
+PHI0 = math.radians(22.0)
+#: stable SLIP orbit at v0 = 5 m/s, phi0 = 22 deg (fixed point of the return map)
+SLIP_DELTA = math.radians(6.687)
+
+
+def _decode(path):
+    """(width, height, frames) of a video file, decoded by imageio-ffmpeg's ffmpeg."""
+    import imageio_ffmpeg
+
+    gen = imageio_ffmpeg.read_frames(str(path))
+    meta = next(gen)
+    w, h = meta["size"]
+    frames = [np.frombuffer(b, np.uint8).reshape(h, w, 3) for b in gen]
+    return w, h, frames
+
+
+def _blue_centroid(img):
+    """Column centroid of the body sphere's pixels (strongly blue)."""
+    rgb = img.astype(int)
+    mask = (rgb[..., 2] > rgb[..., 0] + 50) & (rgb[..., 2] > rgb[..., 1] + 30)
+    cols = np.nonzero(mask)[1]
+    return cols.mean() if len(cols) else math.nan, int(mask.sum())
+
+
+# ---------------------------------------------------------------------------------------
+# the sampled trajectory
+
+
+@pytest.fixture(scope="module")
+def slip_traj():
+    return sample_reference(SlipParams(), 5.0, PHI0, delta0=SLIP_DELTA, dt=1 / 400, strides=3)
+
+
+def test_flight_is_ballistic_and_touchdown_at_its_height(slip_traj):
+    tr, p = slip_traj, SlipParams()
+    # touchdown at t = 0: the body at height r0 cos(phi0), the foot at x = 0
+    assert tr.stance[0] and tr.z[0] == pytest.approx(p.leg_length * math.cos(PHI0), abs=1e-12)
+    assert tr.foot_x[0] == pytest.approx(0.0, abs=1e-12)
+    # flight in closed form: the second difference of z is -g dt^2 to rounding
+    fl = ~tr.stance
+    inner = fl[:-2] & fl[1:-1] & fl[2:]
+    d2 = (tr.z[2:] - 2 * tr.z[1:-1] + tr.z[:-2])[inner]
+    dt = tr.t[1] - tr.t[0]
+    assert len(d2) > 20
+    np.testing.assert_allclose(d2, -p.gravity * dt * dt, rtol=1e-6)
+    # and x is linear in flight
+    d2x = (tr.x[2:] - 2 * tr.x[1:-1] + tr.x[:-2])[inner]
+    np.testing.assert_allclose(d2x, 0.0, atol=1e-12)
+
+
+def test_foot_stays_put_in_stance_and_advances_a_constant_stride(slip_traj):
+    tr = slip_traj
+    st = tr.stance
+    starts = np.nonzero(st & ~np.r_[False, st[:-1]])[0]
+    feet = []
+    for a in starts:
+        b = a
+        while b + 1 < len(tr) and st[b + 1]:
+            b += 1
+        fx = tr.foot_x[a:b + 1]
+        # the Hermite interpolant of (rho, phi) keeps the foot fixed to its error: the
+        # integrator's rtol 1e-10 times the cubic-interpolation error over DOP853 steps
+        assert np.ptp(fx) < 2e-3
+        np.testing.assert_allclose(tr.foot_z[a:b + 1], 0.0, atol=2e-3)
+        feet.append(fx.mean())
+    assert len(feet) == 3
+    # on the periodic orbit every stride is the same length (delta0 is the fixed point to
+    # 4 digits, so successive strides agree to ~1e-4 of a 1.34 m stride)
+    steps = np.diff(feet)
+    assert steps.min() > 1.0
+    assert np.ptp(steps) < 1e-3
+
+
+def test_sampled_force_matches_the_stride_peak_and_the_stance_nodes():
+    p = SegmentedParams()
+    delta = math.radians(16.82)
+    stride, rows = ReferenceMap(p, PHI0, v_scale=5.0).stance_trajectory(5.0, delta)
+    tr = sample_reference(p, 5.0, PHI0, delta0=delta, dt=1e-4, strides=1)
+    # the stride's peak is the largest force at the integrator's accepted steps, a lower
+    # bound of the true peak between them; the interpolant, sampled every 0.1 ms, finds a
+    # peak at least as high and within the ~0.5% a cubic misses over a 5 ms step
+    nodes = np.array([segmented_force(r * p.touchdown_length, p.segment_length,
+                                      p.knee_stiffness, p.knee_rest_angle) for r in rows[:, 1]])
+    assert nodes.max() == pytest.approx(stride.peak_force, rel=1e-9)
+    assert stride.peak_force * (1 - 1e-6) <= tr.leg_force.max() <= stride.peak_force * 1.01
+    # stance duration: the last stance sample lies within one dt of the lift-off
+    t_last = tr.t[tr.stance][-1]
+    assert stride.t_stance - 1e-4 <= t_last <= stride.t_stance + 1e-12
+    # the interpolant passes through the integrator's nodes (leg length at node times)
+    node = rows[len(rows) // 2]
+    i = int(np.argmin(np.abs(tr.t - node[0])))
+    assert abs(tr.t[i] - node[0]) <= 0.5e-4
+    assert tr.leg_length[i] == pytest.approx(node[1] * p.touchdown_length, abs=1e-4)
+
+
+# ---------------------------------------------------------------------------------------
+# frames through the real EGL path
+
+
+def test_frames_are_drawn_and_the_body_moves_across_a_fixed_camera():
+    p = SlipParams()
+    tr = sample_reference(p, 5.0, PHI0, delta0=SLIP_DELTA, dt=1 / 30, strides=2)
+    # the world-fixed camera sees ~11 m of track: 256 px keep the 0.22 m body ~5 px wide
+    w, h = 256, 144
+    frames = list(render.frames(tr, width=w, height=h, camera="fixed", params_weight=p.mass
+                                * p.gravity, r0=p.leg_length, overlay=False))
+    assert len(frames) == len(tr) and frames[0].shape == (h, w, 3)
+    for f in frames:
+        assert f.std() > 10  # not blank: sky, ground and body differ
+    x0, n0 = _blue_centroid(frames[0])
+    x1, n1 = _blue_centroid(frames[-1])
+    assert n0 > 3 and n1 > 3
+    # the body runs ~2.4 m towards +x, i.e. to the right in the fixed side view
+    assert x1 - x0 > 0.1 * w
+
+
+def test_tracking_camera_keeps_the_body_centred_while_the_ground_moves():
+    p = SlipParams()
+    tr = sample_reference(p, 5.0, PHI0, delta0=SLIP_DELTA, dt=1 / 30, strides=2)
+    frames = list(render.frames(tr, width=W, height=H, camera="side", params_weight=p.mass
+                                * p.gravity, r0=p.leg_length, overlay=False))
+    xs = [_blue_centroid(f)[0] for f in frames]
+    assert max(abs(x - W / 2) for x in xs) < 0.1 * W
+    # the ground (lower third) changes from frame to frame: forward motion is visible
+    diffs = [np.abs(a[2 * H // 3:].astype(int) - b[2 * H // 3:].astype(int)).mean()
+             for a, b in zip(frames[:-1], frames[1:])]
+    assert min(diffs) > 0.5
+
+
+def test_stance_and_flight_colour_the_leg_differently():
+    assert not np.allclose(render.leg_colour(True, 2.0), render.leg_colour(False, 0.0))
+    assert not np.allclose(render.leg_colour(True, 0.2), render.leg_colour(True, 2.8))
+
+
+# ---------------------------------------------------------------------------------------
+# the command
+
+
+@pytest.mark.parametrize("suffix", [".mp4", ".gif"])
+def test_cli_writes_a_video_with_the_expected_frames(tmp_path, capsys, suffix):
+    out = tmp_path / f"slip{suffix}"
+    fps = 50.0  # a whole number of centiseconds per frame, so the GIF plays at this rate
+    rc = main(["render", "slip", "--v0", "5", "--phi0", "22", "--delta0", "6.687",
+               "--strides", "1", "--fps", "50", "--slowmo", "2", "--width", str(W),
+               "--height", str(H), "--out", str(out)])
+    assert rc == 0
+    expect = sample_reference(SlipParams(), 5.0, PHI0, delta0=SLIP_DELTA,
+                              dt=1 / (fps * 2), strides=1)
+    w, h, frames = _decode(out)
+    assert (w, h) == (W, H)
+    assert len(frames) == len(expect)
+    assert str(out) in capsys.readouterr().out
+    assert [p.name for p in tmp_path.iterdir()] == [out.name]  # no temporary left behind
+
+
+def _tiny_sweep(path, *, model="slip"):
+    import xarray as xr
+
+    v0, phi = np.array([4.0, 5.0]), np.array([20.0, 22.0])
+    outcome = np.array([[3, 3], [3, 1]], dtype=np.int8)  # STUMBLED except (5, 22) PERIODIC
+    v_td = np.where(outcome == 1, 5.0, 0.0)
+    d_td = np.where(outcome == 1, 6.687, 0.0)
+    ds = xr.Dataset({"v_td": (("v0", "phi0_deg"), v_td),
+                     "delta_td_deg": (("v0", "phi0_deg"), d_td),
+                     "outcome": (("v0", "phi0_deg"), outcome)},
+                    coords={"v0": v0, "phi0_deg": phi},
+                    attrs={"model": model, "delta0_deg": 0.0,
+                           "params_json": json.dumps(SlipParams(stiffness=21000.0).cli_dict()),
+                           "outcome_names": json.dumps({"1": "PERIODIC", "3": "STUMBLED"})})
+    ds.to_netcdf(path)
+    return path
+
+
+def test_from_results_starts_from_the_steady_state_or_says_it_falls_back(tmp_path):
+    f = _tiny_sweep(tmp_path / "sweep.nc")
+    g = gait_from_results(str(f), "slip", (5.2, 21.6))
+    assert g.periodic and g.v0 == 5.0 and g.phi0 == pytest.approx(PHI0)
+    assert g.delta_td == pytest.approx(SLIP_DELTA) and "steady" in g.note
+    assert g.params.stiffness == 21000.0  # the sweep's parameters, not the defaults
+    g = gait_from_results(str(f), "slip", (4.1, 20.2), delta0_deg=3.0)
+    assert not g.periodic and g.v_td == 4.0 and g.delta_td == pytest.approx(math.radians(3.0))
+    assert "STUMBLED" in g.note and "delta0 = 3" in g.note
+
+
+def test_cli_from_results_renders_the_grid_point(tmp_path, capsys):
+    f = _tiny_sweep(tmp_path / "sweep.nc")
+    out = tmp_path / "grid.gif"
+    rc = main(["render", "slip", "--from", str(f), "--at", "5,22", "--strides", "1",
+               "--fps", "25", "--width", str(W), "--height", str(H), "--out", str(out)])
+    assert rc == 0
+    text = capsys.readouterr().out
+    assert "grid point v0 = 5 m/s, phi0 = 22 deg" in text and "steady" in text
+    assert out.stat().st_size > 0
+
+
+@pytest.mark.parametrize("extra, needle", [
+    (["--camera", "top"], "unknown camera 'top'"),
+    (["--width", "0"], "width must be a positive"),
+    (["--height", "0"], "height must be a positive"),
+    (["--width", "4000"], "exceeds the offscreen buffer"),
+    (["--fps", "0"], "--fps must be > 0"),
+    (["--slowmo", "-1"], "--slowmo must be > 0"),
+    (["--strides", "0"], "--strides must be >= 1"),
+    (["OUT=missing/dir/x.mp4"], "does not exist"),
+    (["OUT=x.avi"], "must end in .mp4 or .gif"),
+    (["--from", "SWEEP", "--at", "5"], "--at expects V,PHI0"),
+    (["--from", "SWEEP", "--at", "a,b"], "--at expects V,PHI0"),
+    (["--from", "SWEEP", "--at", "9,22"], "outside the grid"),
+    (["--from", "SWEEP"], "--from needs --at"),
+    (["--from", "nowhere.nc", "--at", "5,22"], "does not exist"),
+    (["--from", "SWEEP", "--at", "5,22", "--v0", "5"], "leave them out"),
+    (["--set", "bogus=1"], "unknown parameter 'bogus'"),
+])
+def test_bad_arguments_fail_in_one_line_before_rendering(tmp_path, capsys, monkeypatch,
+                                                         extra, needle):
+    sweep = _tiny_sweep(tmp_path / "sweep.nc")
+    out = tmp_path / "x.mp4"
+    args = ["render", "slip", "--strides", "1", "--width", str(W), "--height", str(H)]
+    if "--from" not in extra:
+        args += ["--v0", "5", "--phi0", "22"]
+    for e in extra:
+        if e.startswith("OUT="):
+            out = tmp_path / e[4:]
+        else:
+            args.append(str(sweep) if e == "SWEEP" else e)
+    args += ["--out", str(out)]
+
+    def boom(*a, **k):
+        raise AssertionError("rendering started despite bad arguments")
+
+    monkeypatch.setattr(render, "open_renderer", boom)
+    monkeypatch.setattr(render, "write_video", boom)
+    before = sorted(p.name for p in tmp_path.iterdir())
+    assert main(args) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and err.startswith("bipedmj: error:") and needle in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_missing_egl_is_a_clear_error(tmp_path):
+    """With no EGL vendor library to load, the command names it and the alternative."""
+    env = dict(os.environ, MUJOCO_GL="egl", __EGL_VENDOR_LIBRARY_FILENAMES="/nonexistent.json")
+    out = tmp_path / "x.gif"
+    r = subprocess.run([sys.executable, "-m", "bipedmj", "render", "slip", "--v0", "5",
+                        "--phi0", "22", "--width", str(W), "--height", str(H),
+                        "--out", str(out)], env=env, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "libEGL" in lines[0] and "MUJOCO_GL=osmesa" in lines[0]
+    assert not out.exists()
