@@ -14,15 +14,24 @@ import math
 import numba as nb
 
 
-@nb.njit(cache=True, fastmath=False)
-def spring_force(r: float, r0: float, k: float, nu: float) -> float:
-    """SLIP leg force F = k r0 (1 - r/r0)^nu (eqs. 3-4); zero in extension."""
+@nb.njit(cache=True)
+def spring_force_continued(r: float, r0: float, k: float, nu: float) -> float:
+    """k r0 sign(c) |c|^nu with c = 1 - r/r0: the spring law continued smoothly into tension.
+
+    Used inside the stance integrator only, so that trial steps across lift-off see a smooth
+    right-hand side (the event is located exactly and no state beyond it is accepted).
+    """
     c = 1.0 - r / r0
-    if c <= 0.0:
-        return 0.0
     if nu == 1.0:
         return k * r0 * c
-    return k * r0 * c**nu
+    return k * r0 * math.copysign(abs(c) ** nu, c)
+
+
+@nb.njit(cache=True)
+def spring_force(r: float, r0: float, k: float, nu: float) -> float:
+    """SLIP leg force F = k r0 (1 - r/r0)^nu (eqs. 3-4); zero in extension (unilateral)."""
+    f = spring_force_continued(r, r0, k, nu)
+    return f if f > 0.0 else 0.0
 
 
 @nb.njit(cache=True)
@@ -55,13 +64,18 @@ def knee_lever(r: float, s: float) -> float:
 
 
 @nb.njit(cache=True)
+def segmented_force_continued(r: float, s: float, c: float, psi0: float) -> float:
+    """Eq. (6) continued smoothly past the rest angle (see spring_force_continued)."""
+    return c * (psi0 - knee_angle(r, s)) / knee_lever(r, s)
+
+
+@nb.njit(cache=True)
 def segmented_force(r: float, s: float, c: float, psi0: float) -> float:
     """Passive two-segment leg, eq. (6): F = c (psi0 - psi) / (s cos(psi/2)); zero in extension."""
-    psi = knee_angle(r, s)
-    torque = c * (psi0 - psi)
-    if torque <= 0.0:
+    if r >= 2.0 * s:
         return 0.0
-    return torque / knee_lever(r, s)
+    f = segmented_force_continued(r, s, c, psi0)
+    return f if f > 0.0 else 0.0
 
 
 @nb.njit(cache=True)

@@ -87,6 +87,7 @@ class ReferenceMap:
         self.code, self.p = _ref.pack_params(params)
         self._out = np.zeros(_ref.N_OUT)
         self._traj = np.zeros((0, 7))
+        self._work = _ref.new_work()
 
     def with_tolerance(self, rtol: float) -> ReferenceMap:
         return ReferenceMap(self.params, self.phi0, v_scale=self.v_scale, rtol=rtol)
@@ -94,7 +95,8 @@ class ReferenceMap:
     def _run(self, v: float, delta: float, traj: np.ndarray) -> int:
         u = v / self.v_scale
         return _ref.stride(self.code, self.p, self.v_scale, u * math.cos(delta),
-                           -u * math.sin(delta), self.phi0, self.rtol, self.atol, self._out, traj)
+                           -u * math.sin(delta), self.phi0, self.rtol, self.atol, self._out, traj,
+                           self._work)
 
     def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
         """Fast path: (outcome code, v', delta')."""

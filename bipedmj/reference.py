@@ -32,7 +32,14 @@ import numba as nb
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _dc
 
-from .legs import knee_angle, knee_lever, segmented_force, spring_force
+from .legs import (
+    knee_angle,
+    knee_lever,
+    segmented_force,
+    segmented_force_continued,
+    spring_force,
+    spring_force_continued,
+)
 from .muscle import ce_velocity_of_state, mtc_length, se_force, stimulation
 from .params import ModelParams, MuscleParams, SegmentedParams, SlipParams
 
@@ -62,6 +69,10 @@ OK, PERIODIC, RUNNING, STUMBLED, BACKDROPPED, NUMERICAL = 0, 1, 2, 3, 4, 5
  O_DPHI_TD, O_RHO_MIN, O_F_PEAK, O_STEPS, O_APEX, O_ACT_LO, O_LAM_LO) = range(16)
 N_OUT = 16
 
+# Scratch rows of the (W_ROWS x 6) work array: stages, dense output, states
+W_K, W_F7, W_Y, W_YNEW, W_TMP, W_F0, W_Y0 = 0, 16, 23, 24, 25, 26, 27
+W_ROWS = 28
+
 #: stance longer than this (s) is a collapse: the leg holds the mass and never lifts off
 MAX_STANCE_TIME = 5.0
 #: accepted + rejected steps allowed in one stance
@@ -76,6 +87,9 @@ _C = np.ascontiguousarray(_dc.C[:_dc.N_STAGES])
 _E3 = np.ascontiguousarray(_dc.E3)
 _E5 = np.ascontiguousarray(_dc.E5)
 _NS = _dc.N_STAGES  # 12
+_AX = np.ascontiguousarray(_dc.A)  # with the 3 extra stages of the dense output
+_CX = np.ascontiguousarray(_dc.C)
+_D = np.ascontiguousarray(_dc.D)
 
 
 def pack_params(params: ModelParams) -> tuple[int, np.ndarray]:
@@ -159,10 +173,11 @@ def _rhs(model, p, vs, t, y, dy, ht, hf, hdf, nh):
     drho = y[Y_DRHO]
     dphi = y[Y_DPHI]
     r = rho * r0
+    # the passive laws continued past lift-off: a smooth RHS for the steps that straddle it
     if model == SLIP:
-        F = spring_force(r, r0, p[P_K], p[P_NU])
+        F = spring_force_continued(r, r0, p[P_K], p[P_NU])
     elif model == SEGMENTED:
-        F = segmented_force(r, p[P_S], p[P_C], p[P_PSI0])
+        F = segmented_force_continued(r, p[P_S], p[P_C], p[P_PSI0])
     else:
         s = p[P_S]
         act = y[Y_ACT]
@@ -227,6 +242,46 @@ def _liftoff_g(model, p, y):
     return eps if eps < ext else ext
 
 
+@nb.njit(cache=True, fastmath={"reassoc", "contract"})
+def _dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hf, hdf, nh):
+    """Dense-output coefficients of the last step (scipy DOP853's interpolant, 7th order)."""
+    for s in range(_NS + 1, 16):
+        for i in range(n):
+            acc = 0.0
+            for j in range(s):
+                acc += _AX[s, j] * K[j, i]
+            tmp[i] = y[i] + h * acc
+        _rhs(model, p, vs, t + _CX[s] * h, tmp, K[s], ht, hf, hdf, nh)
+    for i in range(n):
+        dy = ynew[i] - y[i]
+        F7[0, i] = dy
+        F7[1, i] = h * K[0, i] - dy
+        F7[2, i] = 2.0 * dy - h * (K[_NS, i] + K[0, i])
+        for r in range(4):
+            acc = 0.0
+            for j in range(16):
+                acc += _D[r, j] * K[j, i]
+            F7[3 + r, i] = h * acc
+
+
+@nb.njit(cache=True)
+def _interp(y, F7, x, n, out):
+    """State at the fraction x of the last step from its dense output."""
+    m = F7.shape[0]
+    for i in range(n):
+        acc = 0.0
+        for k in range(m):
+            acc += F7[m - 1 - k, i]
+            acc *= x if k % 2 == 0 else 1.0 - x
+        out[i] = acc + y[i]
+
+
+@nb.njit(cache=True)
+def new_work():
+    """Scratch space of the stance integrator, reused across strides."""
+    return np.zeros((W_ROWS, 6))
+
+
 @nb.njit(cache=True)
 def _grow(a):
     b = np.empty(2 * a.shape[0])
@@ -234,7 +289,7 @@ def _grow(a):
     return b
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, fastmath={"reassoc", "contract"})  # no nnan: NaN must stay detectable
 def _step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nh, rtol, atol):
     """One DOP853 step; fills ynew and K[12] = f(t+h, ynew); returns the error norm."""
     for i in range(n):
@@ -269,25 +324,31 @@ def _step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nh, rtol, ato
 
 
 @nb.njit(cache=True)
-def stance(model, p, vs, y0, rtol, atol, out, traj):
+def stance(model, p, vs, y0, rtol, atol, out, traj, work):
     """Integrate one stance from touchdown state y0 to lift-off or failure.
 
     Returns (outcome, t_liftoff) with OK for a regular lift-off; the lift-off state is left in
-    out[O_RHO_LO:...]. ``traj`` (k x 7: t, y[0:6]) receives the accepted steps if k > 0.
+    out[O_RHO_LO:...]. ``traj`` (k x 7: t, y[0:6]) receives the accepted steps if k > 0;
+    ``work`` is a (W_ROWS x 6) scratch array (see new_work).
     """
     n = 6 if model == MUSCLE else 4
-    y = np.zeros(6)
-    ynew = np.zeros(6)
-    tmp = np.zeros(6)
-    f0 = np.zeros(6)
-    K = np.zeros((_NS + 1, 6))
+    K = work[W_K:W_K + 16]
+    F7 = work[W_F7:W_F7 + _dc.INTERPOLATOR_POWER]
+    y = work[W_Y]
+    ynew = work[W_YNEW]
+    tmp = work[W_TMP]
+    f0 = work[W_F0]
     for i in range(n):
         y[i] = y0[i]
     tscale = p[P_R0] / vs
-    cap = 1024 if model == MUSCLE else 1
-    ht = np.empty(cap)
-    hf = np.empty(cap)
-    hdf = np.empty(cap)
+    if model == MUSCLE:
+        ht = np.empty(1024)
+        hf = np.empty(1024)
+        hdf = np.empty(1024)
+    else:  # no delay line: never read
+        ht = work[W_Y0]
+        hf = ht
+        hdf = ht
     nh = 0
     t_max = MAX_STANCE_TIME / tscale
     h_max = 1e300
@@ -312,7 +373,7 @@ def stance(model, p, vs, y0, rtol, atol, out, traj):
         itraj = 1
     g = _liftoff_g(model, p, y)
     t = 0.0
-    h = min(0.02 * rtol ** 0.125, h_max)
+    h = min(0.2 * rtol ** 0.125, h_max)  # ~0.011 at rtol 1e-10: a few % of a stance
     steps = 0
     rejected = False
     while True:
@@ -338,34 +399,34 @@ def stance(model, p, vs, y0, rtol, atol, out, traj):
             continue
         gnew = _liftoff_g(model, p, ynew)
         if gnew <= 0.0:
-            # lift-off inside this step: Illinois iteration on the step length
-            a, ga = 0.0, g
-            b, gb = h, gnew
+            # lift-off inside this accepted step: root of g on the step's 7th-order dense
+            # output (3 extra stages), so the event costs no re-stepping
+            _dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hf, hdf, nh)
+            xa, ga = 0.0, g
+            xb, gb = 1.0, gnew
             side = 0
-            hc = h
-            for _ in range(60):
-                hc = b - gb * (b - a) / (gb - ga) if gb != ga else 0.5 * (a + b)
-                if not (a < hc < b):
-                    hc = 0.5 * (a + b)
-                _step(model, p, vs, t, y, f0, hc, n, K, ynew, tmp, ht, hf, hdf, nh, rtol, atol)
-                gc = _liftoff_g(model, p, ynew)
+            for _ in range(100):
+                xc = xb - gb * (xb - xa) / (gb - ga) if gb != ga else 0.5 * (xa + xb)
+                if not (xa < xc < xb):
+                    xc = 0.5 * (xa + xb)
+                _interp(y, F7, xc, n, tmp)
+                gc = _liftoff_g(model, p, tmp)
                 if gc > 0.0:
-                    a, ga = hc, gc
-                    if side == -1:
-                        gb *= 0.5
-                    side = -1
-                else:
-                    b, gb = hc, gc
+                    xa, ga = xc, gc
                     if side == 1:
-                        ga *= 0.5
+                        gb *= 0.5  # Illinois: keep the bracket shrinking from both ends
                     side = 1
-                if b - a <= 4e-16 * (t + b) or gc == 0.0:
+                else:
+                    xb, gb = xc, gc
+                    if side == -1:
+                        ga *= 0.5
+                    side = -1
+                if gc == 0.0 or xb - xa <= 1e-15:
                     break
-            hc = b
-            _step(model, p, vs, t, y, f0, hc, n, K, ynew, tmp, ht, hf, hdf, nh, rtol, atol)
-            t += hc
+            _interp(y, F7, xb, n, tmp)  # end on the unloaded side of the event
+            t += xb * h
             for i in range(n):
-                y[i] = ynew[i]
+                y[i] = tmp[i]
             out[O_STEPS] = steps
             if ntraj > 0 and itraj < ntraj:
                 traj[itraj, 0] = t
@@ -440,7 +501,7 @@ def touchdown_state(vx, vy, phi0, lam_td, y):
 
 
 @nb.njit(cache=True)
-def stride(model, p, vs, vx, vy, phi0, rtol, atol, out, traj):
+def stride(model, p, vs, vx, vy, phi0, rtol, atol, out, traj, work):
     """One touchdown-to-touchdown stride from touchdown velocity (vx, vy) (units of v_s).
 
     Returns an outcome code (OK or a failure); the next touchdown velocity is in
@@ -448,7 +509,7 @@ def stride(model, p, vs, vx, vy, phi0, rtol, atol, out, traj):
     """
     for i in range(N_OUT):
         out[i] = 0.0
-    y0 = np.zeros(6)
+    y0 = work[W_Y0]
     touchdown_state(vx, vy, phi0, p[P_LCE_TD], y0)
     if model == MUSCLE:
         y0[Y_ACT] = p[P_STIM0]
@@ -456,7 +517,7 @@ def stride(model, p, vs, vx, vy, phi0, rtol, atol, out, traj):
     out[O_DPHI_TD] = y0[Y_DPHI]
     if vx < 0.0:
         return BACKDROPPED
-    code, t_st = stance(model, p, vs, y0, rtol, atol, out, traj)
+    code, t_st = stance(model, p, vs, y0, rtol, atol, out, traj, work)
     out[O_T_STANCE] = t_st
     if code != OK:
         return code
@@ -504,6 +565,7 @@ def simulate(model, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, 
     """
     out = np.zeros(N_OUT)
     traj = np.zeros((0, 7))
+    work = new_work()
     td[0, 0] = 0.0
     td[0, 1] = vx0
     td[0, 2] = vy0
@@ -511,7 +573,7 @@ def simulate(model, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, 
     vx, vy = vx0, vy0
     prev_step = -1.0
     for k in range(max_strides):
-        code = stride(model, p, vs, vx, vy, phi0, rtol, atol, out, traj)
+        code = stride(model, p, vs, vx, vy, phi0, rtol, atol, out, traj, work)
         if code != OK:
             return code, k, 0
         t += out[O_T_STANCE] + out[O_T_FLIGHT]

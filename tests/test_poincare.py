@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from bipedmj import MuscleParams, SlipParams
-from bipedmj.poincare import (Outcome, ReferenceMap, fixed_points, simulate, simulate_map)
+from bipedmj.poincare import Outcome, ReferenceMap, fixed_points, simulate, simulate_map
 
 
 def test_fixed_point_residual_and_multiplier_match_forward_iteration(conservative_gait):
