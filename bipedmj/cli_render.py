@@ -94,7 +94,7 @@ def _gait(args: argparse.Namespace) -> tuple[ModelParams, float, float, float, s
 def cmd_render(args: argparse.Namespace) -> int:
     _check_numbers(args)
     from . import render  # sets MUJOCO_GL before mujoco is imported
-    from .trajectory import sample_reference
+    from .trajectory import sample_gait
 
     out = render.check_output(args.out)
     try:
@@ -114,8 +114,8 @@ def cmd_render(args: argparse.Namespace) -> int:
         strides = args.strides if args.time is None and args.strides is not None else None
         if args.time is None and strides is None:
             strides = DEFAULT_STRIDES
-        traj = sample_reference(params, v0, phi0, delta0=delta0, dt=dt, strides=strides,
-                                time=args.time)
+        traj = sample_gait(params, v0, phi0, engine="reference", delta0=delta0, dt=dt,
+                           strides=strides, time=args.time)
         if note:
             print(note)
         stats = render.write_video(traj, out, fps=fps, width=args.width,

@@ -278,12 +278,13 @@ def _draw_force_plot(img: np.ndarray, traj: GaitTrajectory, i: int, weight: floa
         box[int(row(np.array([float(bw)]))[0]), ::3] = (110, 110, 110)
     box[ph - 2, :] = (160, 160, 160)
     y = row(f)
-    for c in np.nonzero(valid)[0]:
-        ya = y[c]
-        yb = y[c - 1] if c > 0 and valid[c - 1] else ya
-        lo, hi = min(ya, yb), max(ya, yb)
-        colour = (255, 90, 60) if st[c] else (170, 190, 230)
-        box[max(lo - 1, 0):hi + 1, c] = colour
+    prev = np.r_[y[:1], y[:-1]]
+    prev = np.where(np.r_[False, valid[:-1]], prev, y)  # join each column to the one before
+    lo, hi = np.minimum(y, prev) - 1, np.maximum(y, prev)
+    rows = np.arange(ph)[:, None]
+    mask = (rows >= lo) & (rows <= hi) & valid
+    colour = np.where(st[None, :, None], np.array([255, 90, 60]), np.array([170, 190, 230]))
+    box[mask] = np.broadcast_to(colour, (ph, pw, 3))[mask]
     box[:, pw - 1] = (230, 230, 230)  # "now" marker at the right edge
 
 

@@ -218,6 +218,22 @@ def sample_reference(params: ModelParams, v0: float, phi0: float, *, delta0: flo
                           leg_force=force, outcome=outcome.name)
 
 
+#: trajectory samplers by engine, all with the signature of :func:`sample_reference`; an
+#: engine that can produce a GaitTrajectory is rendered by adding its entry here
+SAMPLERS = {"reference": sample_reference}
+
+
+def sample_gait(params: ModelParams, v0: float, phi0: float, *, engine: str = "reference",
+                **options) -> GaitTrajectory:
+    """Sample a gait with the named engine's sampler (see :data:`SAMPLERS`)."""
+    try:
+        sampler = SAMPLERS[engine]
+    except KeyError:
+        raise ValueError(f"no trajectory sampler for engine {engine!r}; "
+                         f"available: {', '.join(SAMPLERS)}") from None
+    return sampler(params, v0, phi0, **options)
+
+
 # ---------------------------------------------------------------------------------------
 # starting a video from a grid point of a saved sweep
 
