@@ -324,12 +324,16 @@ def fixed_points(params: ModelParams, v0: float, phi0: float, *, engine: str = "
         fine = ReferenceMap(params, phi0, v_scale=v0, rtol=FD_RTOL)
     else:
         coarse = fine = make_map(params, phi0, engine=engine, **engine_options)
-    if is_conservative(params):
-        return _fixed_points_1d(coarse, fine, v0, n_delta)
     lo, hi = v_range if v_range is not None else (0.3 * v0, 2.5 * v0)
     if not 0 < lo < hi:
         raise ValueError(f"v_range must satisfy 0 < lo < hi, got {v_range!r}")
-    return _fixed_points_2d(coarse, fine, np.linspace(lo, hi, n_v), n_delta)
+    hops: list[FixedPoint] = []
+    if phi0 == 0.0:  # vertical hopping: delta = 90 deg is invariant
+        hops = _hop_fixed_points(coarse, fine, [v0] if is_conservative(params)
+                                 else list(np.linspace(lo, hi, n_v)))
+    if is_conservative(params):
+        return _dedupe(_fixed_points_1d(coarse, fine, v0, n_delta) + hops)
+    return _dedupe(_fixed_points_2d(coarse, fine, np.linspace(lo, hi, n_v), n_delta) + hops)
 
 
 def _eval(rmap: ReturnMap, v: float, d: float) -> tuple[bool, float, float]:
@@ -475,6 +479,57 @@ def _fixed_points_2d(coarse: ReturnMap, fine: ReturnMap, vgrid: np.ndarray, n_de
     del branches
     found = [fp for fp in (_newton_2d(fine, v, d) for v, d in seeds) if fp is not None]
     return _dedupe(found)
+
+
+def _hop_fixed_points(coarse: ReturnMap, fine: ReturnMap, vgrid: list[float]
+                      ) -> list[FixedPoint]:
+    """Fixed points on the invariant line delta = 90 deg of a vertical leg (phi0 = 0).
+
+    The map is mirror-symmetric about delta = 90 deg (a backward hop is the mirror image of a
+    forward one), so d delta'/d delta is the one-sided difference from below, and by the
+    same symmetry the speed and direction perturbations decouple: the multipliers are
+    dv'/dv and d delta'/d delta.
+    """
+    half = 0.5 * math.pi
+    h = FD_STEP
+
+    def g(rmap, v):
+        ok, v1, _ = _eval(rmap, v, half)
+        return v1 - v if ok else math.nan
+
+    if len(vgrid) == 1:  # conservative: every hop is periodic (v' = v)
+        roots = list(vgrid)
+    else:
+        roots = []
+        for r in _roots_1d(lambda v: g(coarse, v), np.asarray(vgrid), xtol=1e-10):
+            try:
+                r = brentq(lambda v: _finite(g(fine, v)), r * (1 - 1e-6), r * (1 + 1e-6),
+                           xtol=1e-13, rtol=1e-15)
+            except (ValueError, RuntimeError):
+                pass
+            roots.append(r)
+    out = []
+    for v in roots:
+        ok, v1, d1 = _eval(fine, v, half)
+        okm, _, dm = _eval(fine, v, half - h)
+        if not (ok and okm):
+            continue
+        lam_d = (half - dm) / h
+        if len(vgrid) == 1:
+            mult: tuple[complex, ...] = (complex(lam_d),)
+        else:
+            okp, vp, _ = _eval(fine, v * (1 + h), half)
+            okq, vq, _ = _eval(fine, v * (1 - h), half)
+            if not (okp and okq):
+                continue
+            lam_v = (vp - vq) / (2 * h * v)
+            mult = tuple(sorted((complex(lam_v), complex(lam_d)), key=lambda z: -abs(z)))
+        residual = max(abs(v1 - v) / v, abs(d1 - half))
+        if residual > 1e-7:
+            continue
+        out.append(FixedPoint(v=v, delta=half, multipliers=mult,
+                              stable=all(abs(z) < 1 for z in mult), residual=residual))
+    return out
 
 
 def _dedupe(points: list[FixedPoint]) -> list[FixedPoint]:

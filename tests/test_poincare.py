@@ -137,3 +137,26 @@ def test_failures_are_outcomes_not_exceptions():
     r = simulate(params, 8.0, math.radians(5.0))
     assert r.outcome is Outcome.STUMBLED
     assert not any(f.stable for f in fixed_points(params, 8.0, math.radians(5.0)))
+
+
+def test_muscle_hop_fixed_point_and_its_speed_multiplier():
+    # on the invariant line delta = 90 deg the hop is a fixed point; its speed multiplier
+    # equals the contraction of the speed error under forward iteration (errors shrink by
+    # ~0.2 per hop, so 3 hops from 1e-3 stay far above the 1e-9 integration noise)
+    params = MuscleParams()
+    fps = fixed_points(params, 1.8, 0.0, n_v=12, n_delta=7)
+    hop = [f for f in fps if f.delta == pytest.approx(math.pi / 2)]
+    assert len(hop) == 1
+    fp = hop[0]
+    lam_v = min((z.real for z in fp.multipliers), key=abs)
+    rmap = ReferenceMap(params, 0.0, v_scale=fp.v, rtol=1e-12)
+    v = fp.v * (1 + 1e-3)
+    ratios = []
+    for _ in range(3):
+        _, v1, d1 = rmap(v, math.pi / 2)
+        assert d1 == pytest.approx(math.pi / 2, abs=1e-12)
+        ratios.append((v1 - fp.v) / (v - fp.v))
+        v = v1
+    assert ratios[-1] == pytest.approx(lam_v, abs=5e-3)
+    # a vertical leg can't hold a forward perturbation: the direction multiplier exceeds 1
+    assert max(abs(z) for z in fp.multipliers) > 1 and not fp.stable
