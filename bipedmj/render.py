@@ -70,8 +70,33 @@ def _mj():
             import mujoco as _m
         except (ImportError, AttributeError, OSError, RuntimeError) as e:
             raise RenderBackendError(_backend_hint(backend, e)) from e
+        _adopt_backend(backend)
         mujoco = _m
     return mujoco
+
+
+def _adopt_backend(backend: str) -> None:
+    """Use the headless backend even if mujoco was imported before MUJOCO_GL was set.
+
+    mujoco picks its GL context class once, at import, from MUJOCO_GL; imported earlier by
+    another module with the variable unset it chose GLFW, which needs a display. The
+    Renderer looks the class up at construction, so selecting it here is what setting the
+    variable in time would have done. An explicit choice of the user is never overridden.
+    """
+    import importlib
+
+    try:
+        from mujoco.rendering.classic import gl_context
+    except ImportError:  # another layout of the bindings: leave it alone
+        return
+    chosen = getattr(gl_context, "_MUJOCO_GL", backend)
+    if chosen == backend or chosen != "" or backend not in ("egl", "osmesa"):
+        return
+    try:
+        gl_context.GLContext = importlib.import_module(f"mujoco.{backend}").GLContext
+    except (ImportError, AttributeError, OSError, RuntimeError) as e:
+        raise RenderBackendError(_backend_hint(backend, e)) from e
+    gl_context._MUJOCO_GL = backend
 
 
 def scene_path(model: str) -> Path:

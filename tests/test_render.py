@@ -276,3 +276,21 @@ def test_missing_egl_is_a_clear_error(tmp_path):
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and "libEGL" in lines[0] and "MUJOCO_GL=osmesa" in lines[0]
     assert not out.exists()
+
+
+def test_renders_headless_even_if_mujoco_was_imported_first():
+    """Another module (the engine) may import mujoco before MUJOCO_GL is set."""
+    code = ("import mujoco, math\n"
+            "from bipedmj import render\n"
+            "from bipedmj.params import SlipParams\n"
+            "from bipedmj.trajectory import sample_reference\n"
+            "p = SlipParams()\n"
+            "tr = sample_reference(p, 5.0, math.radians(22), dt=0.05, strides=1)\n"
+            "f = next(render.frames(tr, width=64, height=48, params_weight=784.8, r0=1.0))\n"
+            "print(f.shape, int(f.std() > 10))\n")
+    env = {k: v for k, v in os.environ.items() if k not in ("MUJOCO_GL", "PYOPENGL_PLATFORM")}
+    env.pop("DISPLAY", None)
+    r = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip() == "(48, 64, 3) 1"
