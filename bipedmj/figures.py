@@ -148,7 +148,7 @@ def fig4(out: str, data: Sequence[str] = ()) -> None:
 
     p = MuscleParams()
     vmax, K, N = p.ce_max_velocity, p.fv_curvature, p.fv_eccentric
-    x = np.linspace(-1.0, 6.0, 1401)  # v / v_max, lengthening positive
+    x = np.linspace(-1.0, 3.0, 1601)  # v / v_max, lengthening positive
     f = np.array([force_velocity(xi * vmax, vmax, K, N) for xi in x])
     asym = fv_asymptote(K, N)
     fig, ax = plt.subplots(figsize=(4.6, 3.0), constrained_layout=True)

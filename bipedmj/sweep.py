@@ -309,7 +309,8 @@ class Checkpoint:
     def save(self, chunk: dict[str, np.ndarray]) -> str:
         idx = chunk["index"]
         name = os.path.join(self.path, f"chunk-{int(idx[0]):09d}-{int(idx[-1]):09d}.npz")
-        tmp = name + f".tmp{os.getpid()}.npz"
+        # the temporary name does not match chunk-*.npz: a write cut short is never loaded
+        tmp = os.path.join(self.path, f"tmp-{os.getpid()}-{os.path.basename(name)}")
         np.savez(tmp, **chunk)
         os.replace(tmp, name)
         return name

@@ -11,6 +11,7 @@ import xarray as xr
 
 from bipedmj import Outcome, fixed_points, params_for, simulate
 from bipedmj.cli import main
+from bipedmj.poincare import CONVERGENCE_TOL
 from bipedmj.sweep import (GRAZING, OUTCOME_NAMES, Checkpoint, SweepSpec, load, parse_range,
                            run_sweep)
 
@@ -64,9 +65,11 @@ def test_sweep_equals_point_by_point_simulate(tmp_path):
                 # same code, same arguments: identical numbers, no tolerance needed
                 assert float(pt.v_td) == r.steady[0]
                 assert float(pt.delta_td_deg) == math.degrees(r.steady[1])
-                # paper eq. (16): a conservative model keeps v_TD = v0; 1e-9 is the
-                # integration tolerance (rtol 1e-10) times the strides' energy drift margin
-                assert abs(float(pt.v_td) - v0) < 1e-9 * v0
+                # paper eq. (16): a conservative model keeps v_TD = v0. Forward iteration
+                # stops when successive touchdowns agree to CONVERGENCE_TOL (1e-8, relative);
+                # the energy error of the stance integration (rtol 1e-10 per stride) stays
+                # below that, so 10x the convergence tolerance bounds the deviation.
+                assert abs(float(pt.v_td) - v0) < 10 * CONVERGENCE_TOL * v0
             else:
                 assert float(pt.v_td) == 0.0 and float(pt.delta_td_deg) == 0.0
     assert n_periodic >= 2, "grid must cross the stable band for the test to mean anything"
@@ -207,10 +210,28 @@ def test_cli_sweep_writes_file(tmp_path, capsys):
     assert int((ds.outcome == int(Outcome.PERIODIC)).sum()) >= 1
 
 
-def test_local_cluster_equals_process_pool(tmp_path):
-    pytest.importorskip("dask.distributed")
+def test_partial_chunk_write_is_ignored(tmp_path):
+    """A chunk file cut short by a kill (left under its temporary name) is not loaded."""
+    spec = _spec()
+    out = str(tmp_path / "p.nc")
+    run_sweep(spec, out, workers=1, progress=False, chunk_size=5, stop_after_chunks=1)
+    ck = Checkpoint(out, spec)
+    with open(os.path.join(ck.path, "tmp-999-chunk-000000005-000000009.npz"), "wb") as fh:
+        fh.write(b"PK\x03\x04 truncated")
+    assert ck.done_mask(ck.load()).sum() == 5
+    run_sweep(spec, out, workers=1, progress=False)
+    assert xr.open_dataset(out)["outcome"].min() >= 0
+
+
+def test_local_cluster_and_scheduler_address_equal_process_pool(tmp_path):
+    distributed = pytest.importorskip("dask.distributed")
     spec = _spec(v0=(5.0, 6.0), phi0_deg=(22.0, 26.0), time=10.0)
-    a, b = str(tmp_path / "a.nc"), str(tmp_path / "b.nc")
+    a, b, c = (str(tmp_path / f"{x}.nc") for x in "abc")
     run_sweep(spec, a, workers=2, progress=False, chunk_size=1)
     run_sweep(spec, b, scheduler="local", workers=2, progress=False, chunk_size=2)
     _results_equal(xr.open_dataset(a), xr.open_dataset(b))
+    # an existing cluster, reached by its tcp:// address
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                  dashboard_address=None) as cluster:
+        run_sweep(spec, c, scheduler=cluster.scheduler_address, progress=False, chunk_size=3)
+    _results_equal(xr.open_dataset(a), xr.open_dataset(c))
