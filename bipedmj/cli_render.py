@@ -36,6 +36,8 @@ def register(sub) -> None:
     p.add_argument("--height", type=int, default=360, help="pixels (default 360)")
     p.add_argument("--slowmo", type=float, default=1.0,
                    help="slow-motion factor: F seconds of video per simulated second")
+    p.add_argument("--engine", choices=["reference", "mujoco"], default="reference",
+                   help="who simulates the gait: the reference ODE (default) or MuJoCo")
     p.add_argument("--camera", default="side",
                    help="side (default, tracks the body), close, wide, or fixed")
     p.add_argument("--no-plot", dest="plot", action="store_false",
@@ -114,7 +116,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         strides = args.strides if args.time is None and args.strides is not None else None
         if args.time is None and strides is None:
             strides = DEFAULT_STRIDES
-        traj = sample_gait(params, v0, phi0, engine="reference", delta0=delta0, dt=dt,
+        traj = sample_gait(params, v0, phi0, engine=args.engine, delta0=delta0, dt=dt,
                            strides=strides, time=args.time)
         if note:
             print(note)

@@ -218,9 +218,64 @@ def sample_reference(params: ModelParams, v0: float, phi0: float, *, delta0: flo
                           leg_force=force, outcome=outcome.name)
 
 
+def from_samples(model: str, engine: str, time: np.ndarray, x: np.ndarray, z: np.ndarray,
+                 leg_angle: np.ndarray, leg_length: np.ndarray, knee_angle: np.ndarray,
+                 stance: np.ndarray, leg_force: np.ndarray, *, dt: float,
+                 t_end: float | None = None, outcome: str = "RUNNING") -> GaitTrajectory:
+    """Resample densely sampled engine output (e.g. every physics step) onto t = k dt.
+
+    Continuous quantities are interpolated linearly (the input spacing is a physics step,
+    far below a frame); the stance flag is taken from the last sample at or before t.
+    """
+    time = np.asarray(time, dtype=float)
+    t_end = float(time[-1]) if t_end is None else min(float(t_end), float(time[-1]))
+    t = np.arange(int(math.floor(t_end / dt + 1e-9)) + 1) * dt
+    j = np.clip(np.searchsorted(time, t, side="right") - 1, 0, len(time) - 1)
+
+    def lin(a):
+        return np.interp(t, time, np.asarray(a, dtype=float))
+
+    return GaitTrajectory(model=model, engine=engine, t=t, x=lin(x), z=lin(z),
+                          leg_angle=lin(leg_angle), leg_length=lin(leg_length),
+                          knee_angle=lin(knee_angle), stance=np.asarray(stance, bool)[j],
+                          leg_force=np.maximum(lin(leg_force), 0.0), outcome=outcome)
+
+
+def sample_mujoco(params: ModelParams, v0: float, phi0: float, *, delta0: float = 0.0,
+                  dt: float, strides: int | None = None, time: float | None = None,
+                  **engine_options) -> GaitTrajectory:
+    """The MuJoCo engine's gait (``bipedmj.engine``) on the same record and time grid."""
+    from .engine import MujocoMap  # mujoco is heavy: imported on use
+
+    check_gait(v0, phi0, delta0)
+    if (strides is None) == (time is None):
+        raise ValueError("give exactly one of strides or time")
+    rmap = MujocoMap(params, phi0, v_scale=v0, **engine_options)
+    every = max(1, int(min(dt, 1e-3) / rmap.timestep))  # about 1 ms between samples
+    if time is not None:  # enough strides for the span, from the first one's duration
+        first = rmap.step(v0, delta0)
+        period = first.t_stance + first.t_flight
+        strides = int(math.ceil(time / period)) + 1 if period > 0 else 1
+    tr = rmap.trajectory(v0, delta0, strides=strides, sample_every=every)
+    failed = [s.outcome for s in tr.strides if s.outcome is not Outcome.OK]
+    # the engine's leg angle is positive with the foot ahead: the opposite of phi here
+    knee = np.full(len(tr.time), np.nan) if isinstance(params, SlipParams) else tr.knee_angle
+    # its first sample follows the first step; prepend the touchdown state itself (t = 0)
+    r0 = params.touchdown_length
+    s_len = _segment(params)
+    knee_td = math.nan if s_len is None else math.acos(1.0 - r0 * r0 / (2.0 * s_len * s_len))
+    x_td = tr.x[0] - (tr.x[1] - tr.x[0]) / (tr.time[1] - tr.time[0]) * tr.time[0] \
+        if len(tr.time) > 1 else tr.x[0]
+    return from_samples(params.model, "mujoco", np.r_[0.0, tr.time], np.r_[x_td, tr.x],
+                        np.r_[r0 * math.cos(phi0), tr.z], np.r_[-phi0, -tr.leg_angle],
+                        np.r_[r0, tr.leg_length], np.r_[knee_td, knee],
+                        np.r_[True, tr.phase > 0.5], np.r_[0.0, tr.leg_force], dt=dt,
+                        t_end=time, outcome=failed[0].name if failed else "RUNNING")
+
+
 #: trajectory samplers by engine, all with the signature of :func:`sample_reference`; an
 #: engine that can produce a GaitTrajectory is rendered by adding its entry here
-SAMPLERS = {"reference": sample_reference}
+SAMPLERS = {"reference": sample_reference, "mujoco": sample_mujoco}
 
 
 def sample_gait(params: ModelParams, v0: float, phi0: float, *, engine: str = "reference",

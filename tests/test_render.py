@@ -294,3 +294,20 @@ def test_renders_headless_even_if_mujoco_was_imported_first():
                        timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "(48, 64, 3) 1"
+
+
+def test_mujoco_engine_fills_the_same_record_as_the_reference():
+    """Switching the renderer's engine changes nothing visible on a passive leg's orbit."""
+    pytest.importorskip("bipedmj.engine")
+    from bipedmj.trajectory import sample_gait
+
+    p = SlipParams()
+    a = sample_gait(p, 5.0, PHI0, delta0=SLIP_DELTA, dt=0.01, strides=2)
+    b = sample_gait(p, 5.0, PHI0, delta0=SLIP_DELTA, dt=0.01, strides=2, engine="mujoco")
+    assert b.engine == "mujoco" and len(a) == len(b)
+    np.testing.assert_array_equal(a.stance, b.stance)
+    # the engine's default step resolves the orbit to ~1e-5 m; 1e-4 m is far below a pixel
+    np.testing.assert_allclose(b.z, a.z, atol=1e-4)
+    np.testing.assert_allclose(b.x - b.x[0], a.x - a.x[0], atol=1e-4)
+    np.testing.assert_allclose(b.leg_angle, a.leg_angle, atol=1e-4)
+    np.testing.assert_allclose(b.leg_force, a.leg_force, atol=2e-3 * a.leg_force.max())
