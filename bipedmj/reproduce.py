@@ -241,6 +241,7 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
             workers, scheduler) -> str:
     L: list[str] = []
     w = L.append
+    summary: list[str] = []
     mode = "quick" if plan.quick else "full"
     n_workers = workers or os.cpu_count()
     w("# Reproduction report: Bauer et al., \"Do Non-linearities Enhance Stability of Bipedal "
@@ -257,14 +258,17 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
       f"{plan.phi_range[0]:g}-{plan.phi_range[1]:g} deg, {plan.n_main} x {plan.n_main} points. "
       "Areas are counted in stable grid cells x cell area (m/s x deg), so they carry a "
       "discretisation error of about one cell row along the boundary.\n")
+    summary_at = len(L)
     w(f"![Fig. 5]({figs['fig5']})\n")
     w("| model | outcomes on the Fig. 5 grid | stable area (m/s x deg) | slowest stable v0 (m/s) |")
     w("|---|---|---|---|")
     for m, ds in main.items():
         w(f"| {m} | {_outcome_counts(ds)} | {stable_area(ds):.3g} | {_fmt(min_stable_speed(ds))} |")
     w("")
-    w("GRAZING marks phi0 = 0 with a horizontal touchdown velocity: the contact lasts zero time "
-      "and the 'orbit' is no gait; it is counted as not stable. RUNNING: survived the whole "
+    if any((d["outcome"].values == 10).any() for d in main.values()):
+        w("GRAZING marks phi0 = 0 with a horizontal touchdown velocity: the contact lasts zero "
+          "time and the 'orbit' is no gait; it is counted as not stable.")
+    w("RUNNING: survived the whole "
       "time span without converging (slowly contracting or marginal orbits near the border of "
       "the stable region, or period-k cycles).\n")
 
@@ -274,6 +278,9 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
     ok1 = all(n > 0 and dev < 1e-6 for _, n, dev in rows)
     for m, n, dev in rows:
         w(f"- {m}: {n} stable grid points, max |v_TD - v0| / v0 = {_fmt(dev, '.2e')}")
+    summary.append(f"| 1. conservative models: v_TD = v0 where stable | max relative deviation "
+                   f"{_fmt(max(r[2] for r in rows), '.1e')} ({rows[0][1]} + {rows[1][1]} stable "
+                   f"points) | {_verdict(ok1)} |")
     w(f"\n{_verdict(ok1)}: energy conservation (eq. 16) holds to the integration tolerance "
       "(rtol 1e-10) at every stable point; the stable solutions form the incline "
       "v_TD = v0 of Fig. 5(b), (d). Criterion: max deviation < 1e-6.\n")
@@ -287,6 +294,13 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
       f"{math.degrees(seg_p.knee_rest_angle):g} deg, s = {seg_p.segment_length:g} m) against the "
       f"SLIP (k = {MODELS['slip']().stiffness:g} N/m) on the Fig. 5 grid: area ratio "
       f"**{_fmt(ratio)}** ({a_seg:.3g} / {a_slip:.3g}).\n")
+    windows = []
+    for vcut in (6.0, 8.0, 10.0):
+        a1 = stable_area(main["slip"].sel(v0=slice(None, vcut + 1e-9)))
+        a2 = stable_area(main["segmented"].sel(v0=slice(None, vcut + 1e-9)))
+        windows.append(f"v0 <= {vcut:g} m/s: {_fmt(a2 / a1 if a1 > 0 else math.nan)}")
+    w("The same ratio over narrower speed windows (the SLIP's region runs on past the grid's "
+      "top speed, the segmented leg's ends inside it): " + "; ".join(windows) + ".\n")
     a0 = stable_area(sens_slip)
     w(f"Sensitivity (coarse {plan.n_coarse} x {plan.n_coarse} grid, same ranges; SLIP area "
       f"{a0:.3g}):\n")
@@ -344,6 +358,11 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
          "The segmented leg's band is not wider at 5 m/s; ")
       + "the area ratio over a (v0, phi0) window depends on where each region ends inside the "
       "window and on the knee parameters, which the paper does not report.\n")
+
+    summary.append(f"| 2. segmented leg enlarges the stable area >= 2x | ratio {_fmt(ratio)} for "
+                   f"the default knee; {_fmt(best[0])} at best in the sensitivity study; band at "
+                   f"5 m/s {b[('segmented', 5.0)]['width']:.3g} vs {b[('slip', 5.0)]['width']:.3g}"
+                   f" deg | {_verdict(ok2)} (default knee) |")
 
     # -- multipliers
     w("## Beyond the paper: how stable (Floquet multipliers)\n")
@@ -406,6 +425,9 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
     any_stable = st.any() or any(math.isfinite(x) for x in limits)
     ok3 = bool(st.any() and vmax_st <= LIT["paper_vmax_muscle"] + 1.0 and acc[slow].any())
     w("")
+    summary.append(f"| 3. muscle: slow starts accelerated, no stable solutions above ~7.5 m/s | "
+                   f"{int(st.sum())} stable points, limit {_fmt(vmax_st)} m/s, "
+                   f"{int(acc[slow].sum())} slow starts accelerated | {_verdict(ok3)} |")
     if not any_stable:
         w(f"{_verdict(False)}: with the current muscle parameters the model finds **no** stable "
           "running solution anywhere on the grid, for any of the three activation sets; the "
@@ -429,6 +451,7 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
     w("| model | stable area per mass | relative range | points whose classification changes vs 80 kg |")
     w("|---|---|---|---|")
     ok4 = True
+    ranges = []
     for m, d in mass_ds.items():
         dv, dp = _dv_dphi(d)
         s = _periodic(d)
@@ -438,7 +461,11 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
         changed = float((s != s[..., ref:ref + 1]).any(axis=-1).mean())
         if math.isfinite(rr):
             ok4 &= rr <= MASS_IMPACT_TOL
+            ranges.append(f"{m} {rr * 100:.0f} %")
         w(f"| {m} | {', '.join(f'{x:.3g}' for x in areas)} | {_fmt(rr)} | {changed * 100:.1f} % |")
+    summary.append(f"| 4. body mass has no particular impact | stable area varies over "
+                   f"{plan.masses[0]:g}-{plan.masses[-1]:g} kg by {', '.join(ranges) or 'n/a'} | "
+                   f"{_verdict(ok4)} |")
     w(f"\n![mass]({figs['mass']})\n")
     w(f"{_verdict(ok4)} (criterion: the stable area varies by at most "
       f"{MASS_IMPACT_TOL * 100:g} % of its mean over the masses; models without stable points "
@@ -458,4 +485,7 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
     for name, n, t, reused in log:
         w(f"| data/{name}.nc | {n} | {t:.2f} | {'yes' if reused else ''} |")
     w("")
+    head = ["## Summary\n", "| claim (paper, Sect. 3) | measured | verdict |", "|---|---|---|",
+            *summary, ""]
+    L[summary_at:summary_at] = head
     return "\n".join(L)

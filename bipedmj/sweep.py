@@ -11,7 +11,8 @@ are cut into chunks of consecutive indices and evaluated serially, on a local pr
 or on a Dask cluster. Each finished chunk is saved at once as ``chunk-<first>-<last>.npz``
 (written to a temporary name, then renamed) in a checkpoint directory next to the output,
 ``<out>.partial-<key>/``, where ``key`` hashes every argument that determines the results
-(model, parameters, grids, delta0, time, engine, fixed points, package version). A rerun
+(model, parameters, grids, delta0, time, engine, fixed points, package version and a
+fingerprint of the physics modules' source). A rerun
 with the same arguments loads the saved chunks and computes only the missing points, so no
 point is lost or computed twice whatever the chunking or worker count of either run. The
 finished dataset is written to a temporary name and atomically renamed to the output, then
@@ -89,6 +90,23 @@ def parse_range(text: str, name: str) -> np.ndarray:
     return np.linspace(start, stop, n)
 
 
+#: modules whose code determines a grid point's result: a change to any of them changes the
+#: sweep key, so a checkpoint (or a reused dataset) never mixes two versions of the physics
+_PHYSICS_MODULES = ("params.py", "legs.py", "muscle.py", "reference.py", "poincare.py",
+                    "engine.py", "sweep.py")
+
+
+def code_fingerprint() -> str:
+    h = hashlib.sha256()
+    here = os.path.dirname(os.path.abspath(__file__))
+    for name in _PHYSICS_MODULES:
+        path = os.path.join(here, name)
+        if os.path.exists(path):
+            with open(path, "rb") as fh:
+                h.update(name.encode() + b"\0" + fh.read())
+    return h.hexdigest()[:16]
+
+
 @dataclass(frozen=True)
 class SweepSpec:
     """Everything that determines a sweep's results (not how or where it runs)."""
@@ -153,7 +171,7 @@ class SweepSpec:
             "model": self.model, "params": self.params.as_dict(), "v0": list(self.v0),
             "phi0_deg": list(self.phi0_deg), "mass": None if self.mass is None else list(self.mass),
             "delta0": self.delta0, "time": self.time, "engine": self.engine,
-            "fixed_points": self.fixed_points, "version": __version__,
+            "fixed_points": self.fixed_points, "version": __version__, "code": code_fingerprint(),
         }
 
     def key(self) -> str:
@@ -539,7 +557,8 @@ def assemble(spec: SweepSpec, chunks: list[dict[str, np.ndarray]], *, command: s
         "created_by": "bipedmj.sweep",
     })
     if wall_time is not None:
-        # not part of the results: the only attribute allowed to differ between runs
+        # not part of the results: with command_line, the only attributes that differ between
+        # runs of the same sweep
         ds.attrs["wall_time_s"] = float(wall_time)
     return ds
 
