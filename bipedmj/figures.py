@@ -13,9 +13,8 @@ import math
 import os
 from collections.abc import Sequence
 
-import numpy as np
-
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402

@@ -148,6 +148,19 @@ def _verdict(ok: bool) -> str:
 def reproduce(out: str = "renders", *, quick: bool = False, workers: int | None = None,
               scheduler: str | None = None, force: bool = False) -> str:
     """Run everything; returns the path of REPRODUCTION.md."""
+    if scheduler != "local":
+        return _reproduce(out, quick=quick, workers=workers, scheduler=scheduler, force=force)
+    # one LocalCluster for all sweeps instead of one per sweep (each start costs seconds)
+    from dask.distributed import LocalCluster
+
+    with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
+                      processes=True, dashboard_address=None, silence_logs=40) as cluster:
+        return _reproduce(out, quick=quick, workers=workers, scheduler=cluster.scheduler_address,
+                          force=force, label="local")
+
+
+def _reproduce(out: str, *, quick: bool, workers: int | None, scheduler: str | None,
+               force: bool, label: str | None = None) -> str:
     t_start = _time.perf_counter()
     plan = make_plan(quick)
     run = _Runner(out, workers=workers, scheduler=scheduler, force=force)
@@ -220,7 +233,7 @@ def reproduce(out: str = "renders", *, quick: bool = False, workers: int | None 
 
     wall = _time.perf_counter() - t_start
     text = _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, run.log, wall,
-                   workers=workers, scheduler=scheduler)
+                   workers=workers, scheduler=label or scheduler)
     path = os.path.join(out, "REPRODUCTION.md")
     tmp = path + ".tmp"
     with open(tmp, "w") as fh:
@@ -304,7 +317,8 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
     a0 = stable_area(sens_slip)
     w(f"Sensitivity (coarse {plan.n_coarse} x {plan.n_coarse} grid, same ranges; SLIP area "
       f"{a0:.3g}):\n")
-    w("| knee stiffness c (N m/rad) | rest angle psi0 (deg) | stable area | ratio to SLIP | slowest stable v0 (m/s) | fastest stable v0 (m/s) |")
+    w("| knee stiffness c (N m/rad) | rest angle psi0 (deg) | stable area | ratio to SLIP "
+      "| slowest stable v0 (m/s) | fastest stable v0 (m/s) |")
     w("|---|---|---|---|---|---|")
     best = (math.nan, None)
     for c, psi, ds in sens:
@@ -396,12 +410,14 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
     surv = np.isin(ds["outcome"].values, (1, 2))
     acc = surv & (ds.v_last.values > ds.v0.values[:, None])
     n_slow = int(slow.sum() * ds.sizes["phi0_deg"])
+    slip_ds = main["slip"]
+    slip_slow = int(np.isin(slip_ds["outcome"].values, (1, 2))[slip_ds.v0.values < 3.0].sum())
     w(f"Fig. 5 grid, {plan.time_muscle:g} s runs: {_outcome_counts(ds)}.")
     w(f"- stable period-1 orbits: {int(st.sum())}; fastest steady touchdown speed: "
       f"{_fmt(vmax_st)} m/s (paper: none above ~{LIT['paper_vmax_muscle']:g} m/s)")
     w(f"- slow starts (v0 < 3 m/s, {n_slow} points): {int(surv[slow].sum())} survive the time "
       f"span, {int(acc[slow].sum())} of them end faster than they started; for comparison the "
-      f"SLIP survives at {int(np.isin(main['slip']['outcome'].values, (1, 2))[main['slip'].v0.values < 3.0].sum())}"
+      f"SLIP survives at {slip_slow}"
       " of its slow-start points")
     w(f"- longest simulated time before failure: {float(ds.sim_time.max()):.3g} s; most strides: "
       f"{int(ds.strides.max())}")
@@ -411,7 +427,8 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
           f"{int(fpm.n_fp.values.sum())} fixed points, "
           f"{int((fpm.fp_stable.values == 1).sum())} stable")
     w("\nActivation parameter sets (STIM0, a = G F_max) of the re-implementations, coarse grid:\n")
-    w("| STIM0 | a | stable points | fastest stable v_TD (m/s) | survive the time span | slow starts accelerated | outcomes |")
+    w("| STIM0 | a | stable points | fastest stable v_TD (m/s) | survive the time span "
+      "| slow starts accelerated | outcomes |")
     w("|---|---|---|---|---|---|---|")
     limits = []
     for s0, a, d in stim:

@@ -78,3 +78,18 @@ def test_stable_area_counts_cells(data):
     ds = load(data["slip"])
     n = int((ds.outcome == 1).sum())
     assert stable_area(ds) == pytest.approx(n * 2.0 * 6.0)  # cells of 2 m/s x 6 deg
+
+
+@pytest.mark.slow
+def test_quick_reproduction_writes_report(tmp_path):
+    """The whole quick reproduction: every claim judged, every figure written (~20-60 s)."""
+    from bipedmj.reproduce import reproduce
+
+    path = reproduce(str(tmp_path), quick=True, workers=2)
+    text = open(path).read()
+    for claim in ("## 1.", "## 2.", "## 3.", "## 4.", "## Summary"):
+        assert claim in text
+    assert text.count("**REPRODUCED**") + text.count("**DIFFERS**") >= 8
+    for f in ("fig3", "fig4", "fig5", "multipliers", "sensitivity", "mass"):
+        _not_blank(tmp_path / f"{f}.png")
+    assert len(list((tmp_path / "data").glob("*.nc"))) >= 10
