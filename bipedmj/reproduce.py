@@ -154,7 +154,7 @@ def reproduce(out: str = "renders", *, quick: bool = False, workers: int | None 
     from dask.distributed import LocalCluster
 
     with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                      processes=True, dashboard_address=None, silence_logs=40) as cluster:
+                      processes=True, dashboard_address=None, silence_logs=50) as cluster:
         return _reproduce(out, quick=quick, workers=workers, scheduler=cluster.scheduler_address,
                           force=force, label="local")
 

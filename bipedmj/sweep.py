@@ -392,7 +392,7 @@ def _iter_dask(spec, chunks, scheduler, workers):
     cluster = None
     if scheduler == "local":
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
-                               processes=True, dashboard_address=None, silence_logs=40)
+                               processes=True, dashboard_address=None, silence_logs=50)
         client = Client(cluster)
     else:
         client = Client(scheduler)
@@ -586,5 +586,5 @@ def load(path: str):
         return ds.load()
 
 
-def stable_mask(ds) -> "np.ndarray":
+def stable_mask(ds) -> np.ndarray:
     return ds["outcome"] == int(Outcome.PERIODIC)
