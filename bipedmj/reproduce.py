@@ -396,9 +396,11 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
         ds = fp[m]
         agree = (_periodic(ds) == np.isfinite(stable_multiplier(ds)))
         w(f"\n{m}: forward simulation and fixed-point analysis agree on stable/not stable at "
-          f"{agree.mean() * 100:.1f} % of the {agree.size} points (differences: RUNNING points "
-          "whose multiplier is close to 1 and converge slower than the time span, and fixed "
-          "points outside the basin of delta0 = 0).")
+          f"{agree.mean() * 100:.1f} % of the {agree.size} points. Where they disagree, "
+          f"{int((~agree & (ds['outcome'].values == 2)).sum())} points are RUNNING (a multiplier "
+          "close to 1 converges slower than the time span allows) and the rest are expected "
+          "where a stable fixed point exists but delta0 = 0 lies outside its basin, or the "
+          "orbit reached is period-k.")
     w("")
 
     # -- claim 3
@@ -426,6 +428,12 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
         w(f"- fixed-point search on a {fpm.sizes['v0']} x {fpm.sizes['phi0_deg']} grid: "
           f"{int(fpm.n_fp.values.sum())} fixed points, "
           f"{int((fpm.fp_stable.values == 1).sum())} stable")
+        sel = np.argwhere(np.isfinite(fpm.fp_v.values))
+        for i, j, q in sel[:8]:
+            w(f"  - v0 = {float(fpm.v0[i]):.3g} m/s, phi0 = {float(fpm.phi0_deg[j]):.3g} deg: "
+              f"v = {float(fpm.fp_v[i, j, q]):.4g} m/s, delta = "
+              f"{float(fpm.fp_delta_deg[i, j, q]):.4g} deg, max abs(lambda) = "
+              f"{float(fpm.fp_mult_abs[i, j, q]):.4g}")
     w("\nActivation parameter sets (STIM0, a = G F_max) of the re-implementations, coarse grid:\n")
     w("| STIM0 | a | stable points | fastest stable v_TD (m/s) | survive the time span "
       "| slow starts accelerated | outcomes |")
@@ -449,8 +457,10 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
         w(f"{_verdict(False)}: with the current muscle parameters the model finds **no** stable "
           "running solution anywhere on the grid, for any of the three activation sets; the "
           "speed limit of ~7.5 m/s can therefore not be measured (it is undefined here), and "
-          "slow starts are not accelerated into periodic running. The model as parametrised "
-          "fails within the first strides (see the outcome counts): the paper's muscle "
+          "slow starts are not accelerated into periodic running. "
+          + (f"Every run fails within {int(ds.strides.max())} strides (see the outcome counts). "
+             if int(ds.strides.max()) <= 50 else "")
+          + "The paper's muscle "
           "parameters are not published, and with the re-implementation values used here the "
           "activation does not compensate the asymmetric force-velocity relation the way the "
           "paper says stable orbits need; why exactly is not established here. This is a "
@@ -487,8 +497,11 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
     w(f"{_verdict(ok4)} (criterion: the stable area varies by at most "
       f"{MASS_IMPACT_TOL * 100:g} % of its mean over the masses; models without stable points "
       "are not counted). Mass enters the conservative models only through kappa = k r0^2 / "
-      "(m v0^2): a heavier runner with the same leg is a softer leg, which moves the stable "
-      "region in the (v0, phi0) plane rather than creating or destroying it.\n")
+      "(m v0^2) (for the segmented leg with F_hat = c/s): a heavier runner on the same leg has "
+      "a relatively softer leg. The relative range measures how much the size of the stable "
+      "region changes, the share of changed points how much it moves. The paper does not say "
+      "which parameters it held fixed while varying the mass; with the leg scaled with the "
+      "mass (k/m, c/m constant) kappa and the results would not change at all.\n")
 
     # -- figures and data
     w("## Figures\n")
