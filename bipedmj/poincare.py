@@ -258,7 +258,8 @@ def simulate_map(rmap: ReturnMap, v0: float, delta0: float, *, time: float = 100
                 break
         prev = step
         found = 0
-        for m in range(2, max_period + 1):
+        cycles = step > _ref.CYCLE_MIN_SEPARATION * tol  # see reference.simulate
+        for m in range(2, (max_period if cycles else 1) + 1):
             n = len(rows) - 1
             if n >= 2 * m and _distance(v, d, rows[n - m][1], rows[n - m][2]) <= tol and \
                     _distance(rows[n - 1][1], rows[n - 1][2], rows[n - 1 - m][1],

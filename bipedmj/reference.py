@@ -73,6 +73,8 @@ N_OUT = 16
 W_K, W_F7, W_Y, W_YNEW, W_TMP, W_F0, W_Y0 = 0, 16, 23, 24, 25, 26, 27
 W_ROWS = 28
 
+#: a period-k cycle's points must lie this many convergence tolerances apart
+CYCLE_MIN_SEPARATION = 1000.0
 #: stance longer than this (s) is a collapse: the leg holds the mass and never lifts off
 MAX_STANCE_TIME = 5.0
 #: accepted + rejected steps allowed in one stance
@@ -588,7 +590,14 @@ def simulate(model, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, 
             if step == 0.0 or (ratio < 1.0 and step / (1.0 - ratio) <= 10.0 * tol):
                 return PERIODIC, k + 1, 1
         prev_step = step
-        for m in range(2, max_period + 1):
+        # a period-m cycle has distinct points; while the iterates still converge to a
+        # period-1 orbit in an oscillation (multiplier in (-1, 0)), touchdowns m strides apart
+        # agree before successive ones do, so that case is left to the period-1 test
+        if step <= CYCLE_MIN_SEPARATION * tol:
+            max_m = 1
+        else:
+            max_m = max_period
+        for m in range(2, max_m + 1):
             if k + 1 >= 2 * m:
                 if (_dist(vx, vy, td[k + 1 - m, 1], td[k + 1 - m, 2]) <= tol
                         and _dist(td[k, 1], td[k, 2], td[k - m, 1], td[k - m, 2]) <= tol):

@@ -160,3 +160,23 @@ def test_muscle_hop_fixed_point_and_its_speed_multiplier():
     assert ratios[-1] == pytest.approx(lam_v, abs=5e-3)
     # a vertical leg can't hold a forward perturbation: the direction multiplier exceeds 1
     assert max(abs(z) for z in fp.multipliers) > 1 and not fp.stable
+
+
+def test_oscillating_convergence_is_periodic_not_a_period_2_cycle():
+    # the segmented leg at 5 m/s has multipliers near -0.9 at phi0 ~ 12 deg: there the
+    # iterates alternate about the fixed point and touchdowns two strides apart agree long
+    # before successive ones do. Find such a gait on the band and check the outcome.
+    from bipedmj import SegmentedParams
+
+    params, v0 = SegmentedParams(), 5.0
+    for phi in np.arange(11.0, 16.0, 0.5):
+        fps = [f for f in fixed_points(params, v0, math.radians(phi), n_delta=91) if f.stable]
+        if fps and fps[0].multipliers[0].real < -0.8:
+            break
+    else:
+        pytest.fail("no strongly oscillating stable orbit found on the band")
+    for sim in (simulate(params, v0, math.radians(phi), delta0=fps[0].delta + 0.01),
+                simulate_map(ReferenceMap(params, math.radians(phi), v_scale=v0), v0,
+                             fps[0].delta + 0.01)):
+        assert sim.outcome is Outcome.PERIODIC and sim.period == 1
+        assert sim.steady[1] == pytest.approx(fps[0].delta, abs=1e-6)
