@@ -396,11 +396,13 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
         ds = fp[m]
         agree = (_periodic(ds) == np.isfinite(stable_multiplier(ds)))
         w(f"\n{m}: forward simulation and fixed-point analysis agree on stable/not stable at "
-          f"{agree.mean() * 100:.1f} % of the {agree.size} points. Where they disagree, "
-          f"{int((~agree & (ds['outcome'].values == 2)).sum())} points are RUNNING (a multiplier "
-          "close to 1 converges slower than the time span allows) and the rest are expected "
-          "where a stable fixed point exists but delta0 = 0 lies outside its basin, or the "
-          "orbit reached is period-k.")
+          f"{agree.mean() * 100:.1f} % of the {agree.size} points. Of the others, "
+          f"{int((~agree & (ds['outcome'].values == 2)).sum())} are RUNNING (not converged "
+          "within the time span), "
+          f"{int((~agree & np.isin(ds['outcome'].values, (3, 4))).sum())} fail from delta0 = 0 "
+          "although a stable fixed point exists (delta0 = 0 lies outside its basin of "
+          f"attraction) and {int((~agree & _periodic(ds)).sum())} converge although no stable "
+          "fixed point was found (probably missed by the search's delta grid).")
     w("")
 
     # -- claim 3
