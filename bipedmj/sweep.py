@@ -1,8 +1,7 @@
 """Parameter studies over (v0, phi0[, mass]): the paper's Fig. 5 grids, in parallel, resumable.
 
 Every grid point is independent: the forward simulation from the touchdown state
-(v0, delta0) for ``time`` seconds, classified by :class:`~bipedmj.poincare.Outcome` (a
-detected period-k cycle is re-examined: see :func:`evaluate_point`), and
+(v0, delta0) for ``time`` seconds, classified by :class:`~bipedmj.poincare.Outcome`, and
 recorded as the paper does (``v_td``/``delta_td_deg`` are the steady touchdown state of a
 stable period-1 orbit, 0 where there is none). Optionally every fixed point of the return
 map with its Floquet multipliers is recorded as well.
@@ -215,16 +214,6 @@ def evaluate_point(params: ModelParams, v0: float, phi0_deg: float, *, delta0: f
     phi0 = math.radians(phi0_deg)
     try:
         res = simulate(params, v0, phi0, delta0=delta0, time=time, engine=engine)
-        if res.period >= 2:
-            # The period-k test of forward iteration also fires while the iterates still
-            # converge to a period-1 orbit in an oscillation (a multiplier in (-1, 0)): the
-            # touchdowns k strides apart agree to the tolerance before successive ones do.
-            # Iterate on without the period-k test; keep the period-k result only if no
-            # period-1 orbit is reached within the time span.
-            res1 = simulate(params, v0, phi0, delta0=delta0, time=time, engine=engine,
-                            max_period=1)
-            if res1.outcome is Outcome.PERIODIC:
-                res = res1
     except (ValueError, ArithmeticError, FloatingPointError, RuntimeError):
         out["outcome"] = int(Outcome.NUMERICAL)
         return out

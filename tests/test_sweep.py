@@ -51,9 +51,6 @@ def test_sweep_equals_point_by_point_simulate(tmp_path):
     for v0 in spec.v0:
         for phi in spec.phi0_deg:
             r = simulate(p, v0, math.radians(phi), time=spec.time)
-            if r.period >= 2:  # the sweep's rule: re-examine period-k without that test
-                r1 = simulate(p, v0, math.radians(phi), time=spec.time, max_period=1)
-                r = r1 if r1.outcome is Outcome.PERIODIC else r
             pt = ds.sel(v0=v0, phi0_deg=phi)
             code = int(pt.outcome)
             if phi == 0.0 and r.outcome is Outcome.PERIODIC:
@@ -79,14 +76,13 @@ def test_sweep_equals_point_by_point_simulate(tmp_path):
 
 def test_oscillating_convergence_is_periodic_not_period_2(tmp_path):
     """SLIP at 5.5 m/s, 21.95 deg: the multiplier of the stable fixed point is negative
-    (about -0.82), so the iterates alternate about it and the period-2 test of forward
-    iteration fires first. The sweep must still record the stable period-1 orbit."""
+    (about -0.82), so the iterates alternate about it and touchdowns two strides apart agree
+    before successive ones do; the sweep must record the stable period-1 orbit, not a
+    period-2 cycle (it once did, which hid most of the stable band's lower edge)."""
     p = params_for("slip")
     phi = math.radians(21.95)
     fps = [fp for fp in fixed_points(p, 5.5, phi) if fp.stable]
     assert len(fps) == 1 and -1 < complex(fps[0].multipliers[0]).real < 0
-    plain = simulate(p, 5.5, phi, time=100.0)
-    assert plain.period == 2  # the case this rule is for; fails if the core changes
     spec = _spec(v0=(5.5,), phi0_deg=(21.95,), time=100.0)
     out = str(tmp_path / "o.nc")
     run_sweep(spec, out, workers=1, progress=False)
