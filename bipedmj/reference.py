@@ -83,7 +83,9 @@ MAX_STEPS = 200_000
 #: the integration tolerance (its error ~ h^4/384 |F''''|); see tests/test_reference.py
 MUSCLE_MAX_STEP = 1e-3
 
+_A = np.ascontiguousarray(_dc.A[:_dc.N_STAGES, :_dc.N_STAGES])
 _B = np.ascontiguousarray(_dc.B)
+_C = np.ascontiguousarray(_dc.C[:_dc.N_STAGES])
 _E3 = np.ascontiguousarray(_dc.E3)
 _E5 = np.ascontiguousarray(_dc.E5)
 _NS = _dc.N_STAGES  # 12
@@ -243,21 +245,15 @@ def _liftoff_g(model, p, y):
 
 
 @nb.njit(cache=True, fastmath={"reassoc", "contract"})
-def _stages(model, p, vs, t, y, h, n, K, tmp, first, last, ht, hf, hdf, nh):
-    """Runge-Kutta stages first..last-1 of the DOP853 tableau into K (earlier rows filled)."""
-    for s in range(first, last):
+def _dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hf, hdf, nh):
+    """Dense-output coefficients of the last step (scipy DOP853's interpolant, 7th order)."""
+    for s in range(_NS + 1, 16):
         for i in range(n):
             acc = 0.0
             for j in range(s):
                 acc += _AX[s, j] * K[j, i]
             tmp[i] = y[i] + h * acc
         _rhs(model, p, vs, t + _CX[s] * h, tmp, K[s], ht, hf, hdf, nh)
-
-
-@nb.njit(cache=True, fastmath={"reassoc", "contract"})
-def _dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hf, hdf, nh):
-    """Dense-output coefficients of the last step (scipy DOP853's interpolant, 7th order)."""
-    _stages(model, p, vs, t, y, h, n, K, tmp, _NS + 1, 16, ht, hf, hdf, nh)
     for i in range(n):
         dy = ynew[i] - y[i]
         F7[0, i] = dy
@@ -300,7 +296,13 @@ def _step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nh, rtol, ato
     """One DOP853 step; fills ynew and K[12] = f(t+h, ynew); returns the error norm."""
     for i in range(n):
         K[0, i] = f0[i]
-    _stages(model, p, vs, t, y, h, n, K, tmp, 1, _NS, ht, hf, hdf, nh)
+    for s in range(1, _NS):
+        for i in range(n):
+            acc = 0.0
+            for j in range(s):
+                acc += _A[s, j] * K[j, i]
+            tmp[i] = y[i] + h * acc
+        _rhs(model, p, vs, t + _C[s] * h, tmp, K[s], ht, hf, hdf, nh)
     for i in range(n):
         acc = 0.0
         for j in range(_NS):
