@@ -296,6 +296,8 @@ def _step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nh, rtol, ato
     """One DOP853 step; fills ynew and K[12] = f(t+h, ynew); returns the error norm."""
     for i in range(n):
         K[0, i] = f0[i]
+    # (the same loop as in _dense over other stages; kept apart because constant bounds let
+    # numba unroll it: a shared helper measured 6 % slower per stride)
     for s in range(1, _NS):
         for i in range(n):
             acc = 0.0
