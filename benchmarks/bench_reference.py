@@ -27,13 +27,13 @@ from bipedmj.poincare import ReferenceMap
 
 
 @nb.njit
-def _loop(model, p, vs, vx, vy, phi0, rtol, n):
+def _loop(kernel, p, vs, vx, vy, phi0, rtol, n):
     out = np.zeros(R.N_OUT)
     traj = np.zeros((0, 7))
     work = R.new_work()
     acc = 0.0
     for _ in range(n):
-        R.stride(model, p, vs, vx, vy, phi0, rtol, rtol, out, traj, work)
+        kernel(p, vs, vx, vy, phi0, rtol, rtol, out, traj, work)
         acc += out[R.O_VX]
     return acc
 
@@ -67,7 +67,7 @@ def main() -> None:
         n = 200 if name == "muscle" else 5000
         t_py = _median_time(lambda: [rmap(v0, d) for _ in range(n)], n, args.repeat)
         vx, vy = math.cos(d), -math.sin(d)
-        t_nb = _median_time(lambda: _loop(rmap.code, rmap.p, v0, vx, vy, phi0, 1e-10, n), n,
+        t_nb = _median_time(lambda: _loop(R.STRIDE[rmap.code], rmap.p, v0, vx, vy, phi0, 1e-10, n), n,
                             args.repeat)
         rmap(v0, d)
         per[name] = t_py

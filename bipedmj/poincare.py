@@ -85,6 +85,7 @@ class ReferenceMap:
         self.rtol = float(rtol)
         self.atol = float(rtol if atol is None else atol)
         self.code, self.p = _ref.pack_params(params)
+        self._stride = _ref.STRIDE[self.code]
         self._out = np.zeros(_ref.N_OUT)
         self._traj = np.zeros((0, 7))
         self._work = _ref.new_work()
@@ -94,7 +95,7 @@ class ReferenceMap:
 
     def _run(self, v: float, delta: float, traj: np.ndarray) -> int:
         u = v / self.v_scale
-        return _ref.stride(self.code, self.p, self.v_scale, u * math.cos(delta),
+        return self._stride(self.p, self.v_scale, u * math.cos(delta),
                            -u * math.sin(delta), self.phi0, self.rtol, self.atol, self._out, traj,
                            self._work)
 
@@ -207,7 +208,7 @@ def simulate(params: ModelParams, v0: float, phi0: float, *, delta0: float = 0.0
         t_max = time * v0 / rmap.p[_ref.P_R0]
         cap = min(max_strides, _stride_cap(params, v0, time))
         td = np.zeros((cap + 1, 3))
-        code, k, period = _ref.simulate(rmap.code, rmap.p, v0, math.cos(delta0),
+        code, k, period = _ref.SIMULATE[rmap.code](rmap.p, v0, math.cos(delta0),
                                         -math.sin(delta0), phi0, t_max, cap, tol, max_period,
                                         rmap.rtol, rmap.atol, td)
         td = td[:k + 1]

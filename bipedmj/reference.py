@@ -140,7 +140,7 @@ def pack_params(params: ModelParams) -> tuple[int, np.ndarray]:
 # ---------------------------------------------------------------------------------------
 # Leg force (SI) at a stance state; the muscle also returns its state derivatives.
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _history_value(ht, hf, hdf, n, tq):
     """Cubic Hermite interpolation of the stored force history at time tq (ht[0] <= tq)."""
     if tq >= ht[n - 1]:
@@ -166,7 +166,7 @@ def history_value(ht, hf, hdf, n, tq):
     return _history_value(ht, hf, hdf, n, tq)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _rhs(model, p, vs, t, y, dy, ht, hf, hdf, nh):
     """Stance right-hand side in dimensionless time; returns the leg force in N."""
     r0 = p[P_R0]
@@ -209,7 +209,7 @@ def _rhs(model, p, vs, t, y, dy, ht, hf, hdf, nh):
     return F
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _muscle_force_rate(p, vs, y, dy):
     """Normalised MTC force and its rate per unit dimensionless time at state y."""
     r0 = p[P_R0]
@@ -229,7 +229,7 @@ def _muscle_force_rate(p, vs, y, dy):
     return (eps / er) ** 2, 2.0 * eps / (er * er) * deps
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _liftoff_g(model, p, y):
     """Lift-off event function: positive while the leg is loaded, zero when its force vanishes."""
     if model != MUSCLE:
@@ -244,7 +244,7 @@ def _liftoff_g(model, p, y):
     return eps if eps < ext else ext
 
 
-@nb.njit(cache=True, fastmath={"reassoc", "contract"})
+@nb.njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
 def _dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hf, hdf, nh):
     """Dense-output coefficients of the last step (scipy DOP853's interpolant, 7th order)."""
     for s in range(_NS + 1, 16):
@@ -266,7 +266,7 @@ def _dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hf, hdf, nh):
             F7[3 + r, i] = h * acc
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def _interp(y, F7, x, n, out):
     """State at the fraction x of the last step from its dense output."""
     m = F7.shape[0]
@@ -291,7 +291,7 @@ def _grow(a):
     return b
 
 
-@nb.njit(cache=True, fastmath={"reassoc", "contract"})  # no nnan: NaN must stay detectable
+@nb.njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})  # no nnan: NaN must stay detectable
 def _step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nh, rtol, atol):
     """One DOP853 step; fills ynew and K[12] = f(t+h, ynew); returns the error norm."""
     for i in range(n):
@@ -327,7 +327,7 @@ def _step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nh, rtol, ato
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * n)
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def stance(model, p, vs, y0, rtol, atol, out, traj, work):
     """Integrate one stance from touchdown state y0 to lift-off or failure.
 
@@ -491,7 +491,7 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
         h *= fac
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def touchdown_state(vx, vy, phi0, lam_td, y):
     """Polar stance state at touchdown for a velocity (vx, vy) (units of v_s, vy < 0 down)."""
     phi = -phi0
@@ -504,7 +504,7 @@ def touchdown_state(vx, vy, phi0, lam_td, y):
     y[Y_LAM] = lam_td
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, error_model="numpy")
 def stride(model, p, vs, vx, vy, phi0, rtol, atol, out, traj, work):
     """One touchdown-to-touchdown stride from touchdown velocity (vx, vy) (units of v_s).
 
@@ -607,3 +607,49 @@ def simulate(model, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, 
         if t >= t_max:
             return RUNNING, k + 1, 0
     return RUNNING, max_strides, 0
+
+
+# ---------------------------------------------------------------------------------------
+# Entry points with the model code fixed at compile time. With ``model`` a constant, LLVM
+# inlines the stance and removes the other legs' branches from the right-hand side; a
+# SLIP stride costs half as much as through the generic kernel with a run-time model code.
+
+@nb.njit(cache=True)
+def _stride_slip(p, vs, vx, vy, phi0, rtol, atol, out, traj, work):
+    return stride(SLIP, p, vs, vx, vy, phi0, rtol, atol, out, traj, work)
+
+
+@nb.njit(cache=True)
+def _stride_segmented(p, vs, vx, vy, phi0, rtol, atol, out, traj, work):
+    return stride(SEGMENTED, p, vs, vx, vy, phi0, rtol, atol, out, traj, work)
+
+
+@nb.njit(cache=True)
+def _stride_muscle(p, vs, vx, vy, phi0, rtol, atol, out, traj, work):
+    return stride(MUSCLE, p, vs, vx, vy, phi0, rtol, atol, out, traj, work)
+
+
+@nb.njit(cache=True)
+def _simulate_slip(p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, rtol, atol, td):
+    return simulate(SLIP, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, rtol,
+                    atol, td)
+
+
+@nb.njit(cache=True)
+def _simulate_segmented(p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, rtol, atol,
+                        td):
+    return simulate(SEGMENTED, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, rtol,
+                    atol, td)
+
+
+@nb.njit(cache=True)
+def _simulate_muscle(p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, rtol, atol,
+                     td):
+    return simulate(MUSCLE, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, rtol,
+                    atol, td)
+
+
+#: stride(p, vs, vx, vy, phi0, rtol, atol, out, traj, work) by model code
+STRIDE = (_stride_slip, _stride_segmented, _stride_muscle)
+#: simulate(p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, rtol, atol, td)
+SIMULATE = (_simulate_slip, _simulate_segmented, _simulate_muscle)
