@@ -10,11 +10,9 @@ import statistics
 import time
 
 import mujoco
-import numpy as np
 
 from bipedmj import engine
-from bipedmj._engine_callback import (STANCE, S_PHASE, control_callback, point_context,
-                                      python_callback)
+from bipedmj._engine_callback import S_PHASE, STANCE, control_callback, point_context, python_callback
 from bipedmj.params import MuscleParams, SegmentedParams, SlipParams
 
 DEG = math.pi / 180

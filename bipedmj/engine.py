@@ -56,10 +56,27 @@ import numba as nb
 import numpy as np
 
 from . import reference as _ref
-from ._engine_callback import (FLIGHT, N_STATE, S_ACT, S_FORCE, S_LCE, S_MODEL, S_NHIST,
-                               S_PEN, S_PHASE, S_PIN_X, S_PIN_Z, S_QADR, S_SLIP, S_T_TD, STANCE,
-                               compiled_callback, control_callback, generalized_force,
-                               point_context)
+from ._engine_callback import (
+    FLIGHT,
+    N_STATE,
+    S_ACT,
+    S_FORCE,
+    S_LCE,
+    S_MODEL,
+    S_NHIST,
+    S_PEN,
+    S_PHASE,
+    S_PIN_X,
+    S_PIN_Z,
+    S_QADR,
+    S_SLIP,
+    S_T_TD,
+    STANCE,
+    compiled_callback,
+    control_callback,
+    generalized_force,
+    point_context,
+)
 from .legs import knee_angle
 from .muscle import ce_velocity_of_state, mtc_length, se_force, stimulation
 from .params import ModelParams, MuscleParams, SegmentedParams, SlipParams, check_gait

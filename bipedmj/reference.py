@@ -291,7 +291,8 @@ def _grow(a):
     return b
 
 
-@nb.njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})  # no nnan: NaN must stay detectable
+# no nnan among the fastmath flags: a NaN error norm must stay detectable
+@nb.njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
 def _step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nh, rtol, atol):
     """One DOP853 step; fills ynew and K[12] = f(t+h, ynew); returns the error norm."""
     for i in range(n):

@@ -200,9 +200,9 @@ def test_energy_is_conserved(model):
         assert s.outcome is Outcome.OK
         e_td.append(0.5 * s.v ** 2 + g * r0 * math.cos(phi0))
     assert np.max(np.abs(np.diff(e_td))) / e_td[0] <= 1e-4
-    # energy along the samples: body kinetic + potential + leg spring
-    vx = np.gradient(tr.x, tr.time)
-    del vx  # velocities are not sampled; use the per-stride check above for the drift
+    # within stance: body kinetic + potential + leg spring along the samples. Velocities by
+    # central differences of the sampled positions (spacing 2e-4 s: error ~ h^2 |x'''| / 6
+    # ~ 1e-5 m/s, i.e. ~1e-6 of the kinetic energy), away from the phase switches
     if model == "slip":
         spring = np.array([spring_energy(r, r0, params.stiffness, params.exponent)
                            for r in tr.leg_length])
@@ -210,6 +210,15 @@ def test_energy_is_conserved(model):
         spring = np.array([segmented_energy(r, params.segment_length, params.knee_stiffness,
                                             params.knee_rest_angle) for r in tr.leg_length])
     assert np.all(spring[tr.phase == 0] == 0.0)
+    vx = np.gradient(tr.x, tr.time)
+    vz = np.gradient(tr.z, tr.time)
+    energy = m * (0.5 * (vx ** 2 + vz ** 2) + g * tr.z) + spring
+    stance = tr.phase == 1
+    interior = stance & np.roll(stance, 2) & np.roll(stance, -2)
+    assert interior.sum() > 100
+    e = energy[interior]
+    print(f"{model}: stance energy variation {np.ptp(e) / e.mean():.2e}")
+    assert np.ptp(e) / e.mean() <= 1e-4
 
 
 @pytest.mark.parametrize("model", sorted(GAITS))

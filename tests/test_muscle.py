@@ -3,8 +3,15 @@ import math
 import numpy as np
 import pytest
 
-from bipedmj.muscle import (ce_velocity, force_length, force_velocity, fv_asymptote,
-                            isometric_ce_length, se_force, stimulation)
+from bipedmj.muscle import (
+    ce_velocity,
+    force_length,
+    force_velocity,
+    fv_asymptote,
+    isometric_ce_length,
+    se_force,
+    stimulation,
+)
 from bipedmj.params import MuscleParams
 from bipedmj.reference import history_value
 
