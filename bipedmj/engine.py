@@ -169,14 +169,7 @@ def _set_leg(p, st, qpos, r, theta):
 def _liftoff_g(p, st, qpos):
     """The reference's lift-off event function at the current leg state."""
     r, _ = _leg_polar(p, st, qpos)
-    model = int(st[S_MODEL])
-    if model != _ref.MUSCLE:
-        return 1.0 - r / p[_ref.P_R0]
-    s = p[_ref.P_S]
-    l_mtc = mtc_length(qpos[3], p[_ref.P_LREF], p[_ref.P_D], p[_ref.P_PSIREF])
-    eps = (l_mtc - st[S_LCE] - p[_ref.P_LSLACK]) / p[_ref.P_LSLACK]
-    ext = 1.0 - r / (2.0 * s)
-    return eps if eps < ext else ext
+    return _ref.liftoff_event(int(st[S_MODEL]), p, r, st[S_LCE])
 
 
 @nb.njit(cache=True)

@@ -73,6 +73,9 @@ N_OUT = 16
 W_K, W_F7, W_Y, W_YNEW, W_TMP, W_F0, W_Y0 = 0, 16, 23, 24, 25, 26, 27
 W_ROWS = 28
 
+#: knee angle (rad) at which the muscle leg is straight and locks: contact ends there, just
+#: before the lever s cos(psi/2) of eq. (6) vanishes and the leg force diverges
+KNEE_LOCK_ANGLE = math.radians(179.0)
 #: a period-k cycle's points must lie this many convergence tolerances apart
 CYCLE_MIN_SEPARATION = 1000.0
 #: stance longer than this (s) is a collapse: the leg holds the mass and never lifts off
@@ -230,18 +233,28 @@ def _muscle_force_rate(p, vs, y, dy):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _liftoff_g(model, p, y):
-    """Lift-off event function: positive while the leg is loaded, zero when its force vanishes."""
+def liftoff_event(model, p, r, l_ce):
+    """Lift-off event function of leg length r (m) [and CE length l_ce (m)], shared by both
+    engines: positive while the leg is loaded, zero when its force vanishes.
+
+    Passive legs: the compression 1 - r/r0 (unloaded at rest length). Muscle leg: the SE
+    strain (the MTC force vanishes when it goes slack), or the knee reaching its locked,
+    straight angle KNEE_LOCK_ANGLE, whichever comes first.
+    """
     if model != MUSCLE:
-        return 1.0 - y[Y_RHO]  # compression; the passive legs are unloaded at rest length
-    r0 = p[P_R0]
-    s = p[P_S]
-    r = y[Y_RHO] * r0
-    psi = knee_angle(r, s)
+        return 1.0 - r / p[P_R0]
+    psi = knee_angle(r, p[P_S])
     l_mtc = mtc_length(psi, p[P_LREF], p[P_D], p[P_PSIREF])
-    eps = (l_mtc - y[Y_LAM] * p[P_LOPT] - p[P_LSLACK]) / p[P_LSLACK]  # SE strain
-    ext = 1.0 - r / (2.0 * s)  # the knee reaching full extension also ends contact
-    return eps if eps < ext else ext
+    eps = (l_mtc - l_ce - p[P_LSLACK]) / p[P_LSLACK]
+    lock = KNEE_LOCK_ANGLE - psi
+    return eps if eps < lock else lock
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _liftoff_g(model, p, y):
+    if model != MUSCLE:
+        return 1.0 - y[Y_RHO]  # = liftoff_event for the passive legs, without the rounding
+    return liftoff_event(model, p, y[Y_RHO] * p[P_R0], y[Y_LAM] * p[P_LOPT])
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
@@ -391,8 +404,13 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
         steps += 1
         if h > h_max:
             h = h_max
-        if t < t_break and t + h > t_break:
-            h = t_break - t
+        land = False
+        if t < t_break:
+            if t_break - t <= 1e-12 * t_break:
+                t = t_break  # rounding left the clock a hair short of the breakpoint
+            elif t + h >= t_break:
+                h = t_break - t
+                land = True
         if h < 1e-14 * max(1.0, t):
             out[O_STEPS] = steps
             return NUMERICAL, t
@@ -450,7 +468,7 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
                 return BACKDROPPED, t
             return OK, t
         # accept
-        t += h
+        t = t_break if land else t + h
         for i in range(n):
             y[i] = ynew[i]
             f0[i] = K[_NS, i]

@@ -177,3 +177,26 @@ def test_segmented_leg_is_a_linear_spring_for_small_compression():
     exact = _linear_hop_stance_time(seg.mass, k_eff, seg.gravity, v)
     assert s.t_stance == pytest.approx(exact, rel=2e-2)
     assert s.t_stance != pytest.approx(exact, rel=1e-4)  # and the nonlinearity is visible
+
+
+#: a pre-activated muscle with its CE at the optimum at touchdown (the knee's reference angle
+#: at the touchdown angle): strong from the first instant of stance
+STRONG_MUSCLE = dict(stim0=0.3, feedback_gain=1.0, knee_ref_angle=math.radians(163.78))
+
+
+@pytest.mark.parametrize("v0, phi_deg", [(1.0, 0.0), (1.0, 3.0), (3.0, 1.0), (5.5, 0.0)])
+def test_muscle_stance_never_fails_numerically(v0, phi_deg):
+    # two ways the stance integrator used to give up (NUMERICAL): the clock ending a hair
+    # short of the feedback switch-on breakpoint (a 1e-17 s step), and the knee straightening
+    # under load, where the lever s cos(psi/2) -> 0 makes the force diverge before the
+    # full-extension event could be seen. Contact now ends at the locked knee angle.
+    from bipedmj import reference as R
+
+    params = MuscleParams(**STRONG_MUSCLE)
+    rmap = ReferenceMap(params, math.radians(phi_deg), v_scale=v0)
+    s, rows = rmap.stance_trajectory(v0, 0.0, n_max=100000)
+    assert s.outcome is not Outcome.NUMERICAL
+    if s.liftoff is not None and s.outcome is Outcome.OK:
+        r = s.liftoff.rho * params.touchdown_length
+        g = R.liftoff_event(R.MUSCLE, rmap.p, r, rows[-1, 6] * params.ce_opt_length)
+        assert abs(g) < 1e-9  # lift-off exactly on the event
