@@ -23,6 +23,9 @@ from .sweep import SweepSpec, load, run_sweep
 MODELS_3 = ("slip", "segmented", "muscle")
 #: the activation sets of Geyer et al. 2003 found in re-implementations (stim0, a = G F_max)
 STIM_SETS = ((0.01, 2.64), (0.03, 2.94), (0.145, 1.84))
+#: beyond the published sets: a pre-activated muscle whose CE sits at its optimum length at
+#: touchdown (knee reference angle = touchdown knee angle, so f_l = 1 there instead of 0.08)
+PREACTIVATED = {"stim0": 0.3, "feedback_gain": 1.0}
 #: "no particular impact" of mass: relative range of the stable area over the masses below this
 MASS_IMPACT_TOL = 0.25
 #: literature values compared with (quoted, not measured)
@@ -46,6 +49,7 @@ class Plan:
     n_fp_muscle: int            #: grid of the muscle's fixed-point search (0: skipped)
     n_coarse: int               #: grids of the sensitivity, mass and activation studies
     n_band: int                 #: phi0 points of the band-width scans
+    n_preact_fp: int = 41       #: phi0 points (0-20 deg) of the pre-activated muscle's fixed points
     stiffness: tuple[float, ...] = (400.0, 550.0, 705.0, 1000.0, 1400.0)  # N m/rad
     rest_angles: tuple[float, ...] = (170.0,)  # deg
     masses: tuple[float, ...] = (60.0, 80.0, 100.0)  # kg
@@ -57,7 +61,7 @@ class Plan:
 def make_plan(quick: bool) -> Plan:
     if quick:
         return Plan(quick=True, n_main=23, time=100.0, time_muscle=20.0, n_fp=12, n_fp_muscle=0,
-                    n_coarse=14, n_band=451)
+                    n_coarse=14, n_band=451, n_preact_fp=5)
     return Plan(quick=False, n_main=61, time=100.0, time_muscle=100.0, n_fp=41, n_fp_muscle=5,
                 n_coarse=31, n_band=901, rest_angles=(160.0, 170.0, 175.0),
                 masses=(60.0, 70.0, 80.0, 90.0, 100.0))
@@ -222,6 +226,20 @@ def _reproduce(out: str, *, quick: bool, workers: int | None, scheduler: str | N
                           values={"stim0": s0, "feedback_gain": a}))
         stim.append((s0, a, ds))
 
+    # 6b. a pre-activated muscle with its CE at the optimum at touchdown (beyond the paper)
+    pre_values = dict(PREACTIVATED,
+                      knee_ref_angle=MODELS["muscle"]().touchdown_knee_angle)
+    preact = {
+        "grid": run("muscle-preactivated", _spec("muscle", V if not plan.quick else Vc,
+                                                 _lin(0.0, 20.0, plan.n_main if not plan.quick
+                                                      else plan.n_coarse),
+                                                 plan.time_muscle, values=pre_values))[0],
+        "fp": run("fp-muscle-preactivated",
+                  _spec("muscle", (5.0,), _lin(0.0, 20.0, plan.n_preact_fp), plan.time_muscle,
+                        fixed_points=True, values=pre_values))[0],
+        "values": pre_values,
+    }
+
     # figures
     figs = {}
     for name, data in (("fig3", []), ("fig4", []), ("fig5", [paths[m] for m in MODELS_3]),
@@ -233,13 +251,76 @@ def _reproduce(out: str, *, quick: bool, workers: int | None, scheduler: str | N
 
     wall = _time.perf_counter() - t_start
     text = _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, run.log, wall,
-                   workers=workers, scheduler=label or scheduler)
+                   workers=workers, scheduler=label or scheduler, preact=preact)
     path = os.path.join(out, "REPRODUCTION.md")
     tmp = path + ".tmp"
     with open(tmp, "w") as fh:
         fh.write(text)
     os.replace(tmp, path)
     return path
+
+
+def _report_preactivated(w, summary, preact, plan) -> None:
+    """Claim 3 again, for a muscle pre-activated and at its optimum length at touchdown."""
+    ds, fpd, values = preact["grid"], preact["fp"], preact["values"]
+    w("### 3b. Beyond the published sets: a pre-activated muscle\n")
+    w(f"Geyer et al.'s geometry puts the CE at {0.62:.2f} l_opt at touchdown (f_l = 0.08) and the "
+      "pre-stimulation of the published sets is 0.01-0.145: the muscle is nearly silent when the "
+      "foot lands, and at running speeds the stance is over before the delayed positive "
+      "feedback has built up force. Runners pre-activate their extensors before touchdown, so "
+      f"this study sets STIM0 = {values['stim0']:g}, a = {values['feedback_gain']:g} and the "
+      f"knee reference angle to the touchdown knee angle ({math.degrees(values['knee_ref_angle']):.2f}"
+      " deg: the CE at l_opt, the SE slack at touchdown); everything else as before.\n")
+    st = _periodic(ds)
+    surv = np.isin(ds["outcome"].values, (1, 2))
+    v0 = ds.v0.values[:, None]
+    slow = np.broadcast_to(v0 < 5.0, surv.shape)
+    acc = surv & slow & (ds.v_last.values > v0)
+    w(f"Forward simulation, v0 {ds.v0.values.min():g}-{ds.v0.values.max():g} m/s x phi0 "
+      f"{ds.phi0_deg.values.min():g}-{ds.phi0_deg.values.max():g} deg ({ds.sizes['v0']} x "
+      f"{ds.sizes['phi0_deg']}), {plan.time_muscle:g} s: {_outcome_counts(ds)}.")
+    if surv.any():
+        vl = ds.v_last.values[surv]
+        phis = np.broadcast_to(ds.phi0_deg.values[None, :], surv.shape)[surv]
+        w(f"- {int(surv.sum())} runs survive the whole span (phi0 {phis.min():.3g}-{phis.max():.3g} "
+          f"deg), ending at touchdown speeds {vl.min():.3g}-{vl.max():.3g} m/s; "
+          f"{int(st.sum())} of them converged to a period-1 orbit within the tolerance")
+        w(f"- slow starts (v0 < 5 m/s) that survive and end faster than they started: "
+          f"{int(acc.sum())} of {int((surv & slow).sum())} surviving slow starts")
+    else:
+        w("- no run survives the span")
+    fv = fpd.fp_v.values[0]
+    stable = fpd.fp_stable.values[0] == 1
+    phi_fp = fpd.phi0_deg.values
+    rows = [(phi_fp[j], fv[j, q], float(fpd.fp_delta_deg.values[0, j, q]),
+             float(fpd.fp_mult_abs.values[0, j, q]))
+            for j, q in np.argwhere(stable)]
+    w(f"\nFixed points of the 2-D map (speeds 1.5-12.5 m/s) at {len(phi_fp)} leg angles "
+      f"{phi_fp.min():g}-{phi_fp.max():g} deg: {int(np.isfinite(fv).sum())} fixed points, "
+      f"{len(rows)} stable:\n")
+    vmax = max((r[1] for r in rows), default=math.nan)
+    if rows:
+        w("| phi0 (deg) | v* (m/s) | delta* (deg) | max abs(lambda) |")
+        w("|---|---|---|---|")
+        for phi, v, d, lam in rows:
+            w(f"| {phi:.3g} | {v:.4g} | {d:.4g} | {lam:.4f} |")
+        w("")
+    ok = bool(rows) and vmax <= LIT["paper_vmax_muscle"] + 1.0 and bool(acc.any())
+    w(f"{_verdict(ok)} (qualitatively, with this tuned set): "
+      + (f"stable period-1 running exists, the fastest stable orbit runs at {vmax:.3g} m/s "
+         f"(paper: none above ~{LIT['paper_vmax_muscle']:g} m/s) and "
+         f"{int(acc.sum())} slow starts are accelerated. " if rows else
+         "no stable period-1 orbit was found. ")
+      + (f"The largest multiplier magnitudes lie at {min(r[3] for r in rows):.3f}-"
+         f"{max(r[3] for r in rows):.3f}, close to 1, so forward runs converge slowly: within "
+         f"{plan.time_muscle:g} s they end next to the orbit rather than on it (RUNNING), as "
+         "the paper says of its Fig. 5(f). " if rows else "")
+      + "Criterion as in claim 3: stable orbits exist, none faster than 8.5 m/s, and some slow "
+      "starts accelerate.\n")
+    summary.append(f"| 3b. the same with a pre-activated muscle (STIM0 {values['stim0']:g}, "
+                   f"a {values['feedback_gain']:g}, CE at l_opt at touchdown) | "
+                   f"{len(rows)} stable orbits, fastest {_fmt(vmax)} m/s, {int(acc.sum())} slow "
+                   f"starts accelerated | {_verdict(ok)} (tuned) |")
 
 
 def _outcome_counts(ds) -> str:
@@ -251,7 +332,7 @@ def _outcome_counts(ds) -> str:
 
 
 def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wall, *,
-            workers, scheduler) -> str:
+            workers, scheduler, preact=None) -> str:
     L: list[str] = []
     w = L.append
     summary: list[str] = []
@@ -472,6 +553,9 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
           f"activation sets the limits are {', '.join(_fmt(x) for x in limits)} m/s "
           "(the paper: the limit does not move with the activation parameters). Criterion: "
           "stable orbits exist, none faster than 8.5 m/s, and some slow starts accelerate.\n")
+
+    if preact is not None:
+        _report_preactivated(w, summary, preact, plan)
 
     # -- claim 4
     w("## 4. Body mass has no particular impact\n")
