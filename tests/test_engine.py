@@ -23,7 +23,7 @@ from bipedmj._engine_callback import control_callback
 from bipedmj.cli import main as cli_main
 from bipedmj.legs import segmented_energy, spring_energy
 from bipedmj.params import MuscleParams, SegmentedParams, SlipParams
-from bipedmj.poincare import Outcome, ReferenceMap, simulate
+from bipedmj.poincare import Outcome, ReferenceMap, fixed_points, simulate
 
 DEG = math.pi / 180.0
 
@@ -296,3 +296,18 @@ def test_simulate_and_cli_with_mujoco_engine():
     assert rc == 0
     doc = json.loads(buf.getvalue())
     assert doc["engine"] == "mujoco" and doc["model"] == "slip"
+
+
+def test_public_fixed_point_search_runs_on_the_engine():
+    """`fixed_points(..., engine="mujoco")` (what the CLI calls) finds the SLIP's stable and
+    unstable orbits where the reference does: delta* within 0.05 deg, multiplier within 0.02
+    (the issue's tolerances; the engine's first-order error at dt = 1e-5 s is ~6e-4 deg).
+    A 10-point bracketing grid keeps this to ~50 engine strides."""
+    params, phi0, v0, _ = GAITS["slip"]
+    ref = fixed_points(params, v0, phi0, n_delta=10)
+    eng = fixed_points(params, v0, phi0, engine="mujoco", n_delta=10)
+    assert len(eng) == len(ref) == 2
+    for a, b in zip(eng, ref):
+        assert a.delta_deg == pytest.approx(b.delta_deg, abs=0.05)
+        assert a.multipliers[0].real == pytest.approx(b.multipliers[0].real, abs=0.02)
+        assert a.stable == b.stable
