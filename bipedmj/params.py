@@ -308,5 +308,6 @@ def check_gait(v0: float, phi0: float, delta0: float = 0.0) -> None:
         raise ValueError(f"v0 must be > 0 m/s, got {v0!r}")
     if not 0.0 <= phi0 < math.pi / 2:
         raise ValueError(f"phi0 must lie in [0 deg, 90 deg), got {math.degrees(phi0):g} deg")
-    if not -math.pi / 2 < delta0 <= math.pi / 2:
-        raise ValueError(f"delta0 must lie in (-90 deg, 90 deg], got {math.degrees(delta0):g} deg")
+    if not 0.0 <= delta0 <= math.pi / 2:  # the section: touchdown height, descending
+        raise ValueError(f"delta0 must lie in [0 deg, 90 deg] (a descending touchdown), got "
+                         f"{math.degrees(delta0):g} deg")

@@ -90,9 +90,6 @@ class ReferenceMap:
         self._traj = np.zeros((0, 7))
         self._work = _ref.new_work()
 
-    def with_tolerance(self, rtol: float) -> ReferenceMap:
-        return ReferenceMap(self.params, self.phi0, v_scale=self.v_scale, rtol=rtol)
-
     def _run(self, v: float, delta: float, traj: np.ndarray) -> int:
         u = v / self.v_scale
         return self._stride(self.p, self.v_scale, u * math.cos(delta),
@@ -156,7 +153,7 @@ def make_map(params: ModelParams, phi0: float, *, engine: str = "reference",
     if engine == "mujoco":
         from .engine import MujocoMap  # imported lazily: mujoco is heavy
 
-        return MujocoMap(params, phi0, **engine_options)
+        return MujocoMap(params, phi0, v_scale=v_scale, **engine_options)
     raise ValueError(f"unknown engine {engine!r}; choose reference or mujoco")
 
 
@@ -325,7 +322,7 @@ def fixed_points(params: ModelParams, v0: float, phi0: float, *, engine: str = "
         coarse = ReferenceMap(params, phi0, v_scale=v0, rtol=1e-10)
         fine = ReferenceMap(params, phi0, v_scale=v0, rtol=FD_RTOL)
     else:
-        coarse = fine = make_map(params, phi0, engine=engine, **engine_options)
+        coarse = fine = make_map(params, phi0, engine=engine, v_scale=v0, **engine_options)
     lo, hi = v_range if v_range is not None else (0.3 * v0, 2.5 * v0)
     if not 0 < lo < hi:
         raise ValueError(f"v_range must satisfy 0 < lo < hi, got {v_range!r}")
@@ -455,8 +452,7 @@ def _newton_2d(rmap: ReturnMap, v: float, d: float, iters: int = 30) -> FixedPoi
 def _fixed_points_2d(coarse: ReturnMap, fine: ReturnMap, vgrid: np.ndarray, n_delta: int
                      ) -> list[FixedPoint]:
     grid = _delta_grid(n_delta)
-    branches: list[list[tuple[float, float, float]]] = []  # per v: (v, delta_root, v'-v)
-    per_v = []
+    per_v = []  # per v: [(v, delta_root, v' - v)]
     for v in vgrid:
         def fun(d, v=v):
             ok, _, d1 = _eval(coarse, v, d)
@@ -478,7 +474,6 @@ def _fixed_points_2d(coarse: ReturnMap, fine: ReturnMap, vgrid: np.ndarray, n_de
             if ha == 0.0 or ha * hb < 0.0:
                 w = ha / (ha - hb) if ha != hb else 0.5
                 seeds.append((va + w * (vb - va), da + w * (db - da)))
-    del branches
     found = [fp for fp in (_newton_2d(fine, v, d) for v, d in seeds) if fp is not None]
     return _dedupe(found)
 

@@ -35,9 +35,7 @@ from scipy.integrate._ivp import dop853_coefficients as _dc
 from .legs import (
     knee_angle,
     knee_lever,
-    segmented_force,
     segmented_force_continued,
-    spring_force,
     spring_force_continued,
 )
 from .muscle import ce_velocity_of_state, mtc_length, se_force, stimulation
@@ -46,7 +44,6 @@ from .params import ModelParams, MuscleParams, SegmentedParams, SlipParams
 # ---------------------------------------------------------------------------------------
 # Model codes and packed-parameter layout (one place; see pack_params)
 SLIP, SEGMENTED, MUSCLE = 0, 1, 2
-MODEL_CODES = {"slip": SLIP, "segmented": SEGMENTED, "muscle": MUSCLE}
 
 P_R0, P_MASS, P_G = 0, 1, 2
 # slip
@@ -213,6 +210,18 @@ def _rhs(model, p, vs, t, y, dy, ht, hf, hdf, nh):
 
 
 @nb.njit(cache=True, error_model="numpy")
+def muscle_leg_force(p, r, l_ce):
+    """Axial force (N) of the muscle leg at leg length r and CE length l_ce (m): the SE force
+    (eq. 8) through the lever arm d at the knee (eq. 7), as an axial force by eq. (6)."""
+    s = p[P_S]
+    lever = knee_lever(r, s)
+    if lever <= 0.0:
+        return 0.0
+    l_mtc = mtc_length(knee_angle(r, s), p[P_LREF], p[P_D], p[P_PSIREF])
+    return p[P_D] * p[P_FMAX] * se_force(l_mtc - l_ce, p[P_LSLACK], p[P_EPSREF]) / lever
+
+
+@nb.njit(cache=True, error_model="numpy")
 def _muscle_force_rate(p, vs, y, dy):
     """Normalised MTC force and its rate per unit dimensionless time at state y."""
     r0 = p[P_R0]
@@ -307,7 +316,11 @@ def _grow(a):
 # no nnan among the fastmath flags: a NaN error norm must stay detectable
 @nb.njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
 def _step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nh, rtol, atol):
-    """One DOP853 step; fills ynew and K[12] = f(t+h, ynew); returns the error norm."""
+    """One DOP853 step; fills ynew and K[12] = f(t+h, ynew).
+
+    Returns (error norm, leg force [N] at ynew) -- the force of the FSAL evaluation, so the
+    accepted step's force is not computed again.
+    """
     for i in range(n):
         K[0, i] = f0[i]
     # (the same loop as in _dense over other stages; kept apart because constant bounds let
@@ -324,7 +337,7 @@ def _step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nh, rtol, ato
         for j in range(_NS):
             acc += _B[j] * K[j, i]
         ynew[i] = y[i] + h * acc
-    _rhs(model, p, vs, t + h, ynew, K[_NS], ht, hf, hdf, nh)
+    F_end = _rhs(model, p, vs, t + h, ynew, K[_NS], ht, hf, hdf, nh)
     e5 = 0.0
     e3 = 0.0
     for i in range(n):
@@ -337,8 +350,8 @@ def _step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nh, rtol, ato
         e5 += (a5 / sc) ** 2
         e3 += (a3 / sc) ** 2
     if e5 == 0.0 and e3 == 0.0:
-        return 0.0
-    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * n)
+        return 0.0, F_end
+    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * n), F_end
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -414,7 +427,8 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
         if h < 1e-14 * max(1.0, t):
             out[O_STEPS] = steps
             return NUMERICAL, t
-        err = _step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nh, rtol, atol)
+        err, F_new = _step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nh, rtol,
+                           atol)
         if not err <= 1.0:  # also catches NaN
             fac = 0.2 if not err == err else max(0.2, 0.9 * err ** -0.125)
             h *= fac
@@ -482,11 +496,7 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
             hf[nh] = fm
             hdf[nh] = dfm
             nh += 1
-            F = p[P_D] * p[P_FMAX] * fm / knee_lever(y[Y_RHO] * p[P_R0], p[P_S])
-        elif model == SLIP:
-            F = spring_force(y[Y_RHO] * p[P_R0], p[P_R0], p[P_K], p[P_NU])
-        else:
-            F = segmented_force(y[Y_RHO] * p[P_R0], p[P_S], p[P_C], p[P_PSI0])
+        F = F_new  # before lift-off the continued passive laws equal the unilateral ones
         g = gnew
         if ntraj > 0 and itraj < ntraj:
             traj[itraj, 0] = t

@@ -93,13 +93,16 @@ def parse_range(text: str, name: str) -> np.ndarray:
 #: modules whose code determines a grid point's result: a change to any of them changes the
 #: sweep key, so a checkpoint (or a reused dataset) never mixes two versions of the physics
 _PHYSICS_MODULES = ("params.py", "legs.py", "muscle.py", "reference.py", "poincare.py",
-                    "engine.py", "sweep.py")
+                    "engine.py", "_engine_callback.py", "sweep.py")
 
 
 def code_fingerprint() -> str:
     h = hashlib.sha256()
     here = os.path.dirname(os.path.abspath(__file__))
-    for name in _PHYSICS_MODULES:
+    models = os.path.join(here, "models")
+    names = list(_PHYSICS_MODULES) + sorted(
+        os.path.join("models", f) for f in os.listdir(models) if f.endswith(".xml"))
+    for name in names:  # the MJCF decides MuJoCo results as much as the code does
         path = os.path.join(here, name)
         if os.path.exists(path):
             with open(path, "rb") as fh:
@@ -571,8 +574,8 @@ def spec_from_args(model: str, params: ModelParams, *, v0: str, phi0: str, mass:
     v = parse_range(v0, "v0")
     p = parse_range(phi0, "phi0")
     m = parse_range(mass, "mass") if mass is not None else None
-    if not -90.0 < delta0_deg <= 90.0:
-        raise ValueError(f"--delta0 must lie in (-90, 90] deg, got {delta0_deg:g}")
+    if not 0.0 <= delta0_deg <= 90.0:  # as params.check_gait: a descending touchdown
+        raise ValueError(f"--delta0 must lie in [0, 90] deg, got {delta0_deg:g}")
     return SweepSpec(params=params, v0=tuple(v), phi0_deg=tuple(p),
                      mass=None if m is None else tuple(m), delta0=math.radians(delta0_deg),
                      time=time, engine=engine, fixed_points=fixed_points)

@@ -26,11 +26,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
 
-from .legs import knee_angle as _knee_angle
 from .legs import segmented_force, spring_force
-from .muscle import mtc_length, se_force
 from .params import ModelParams, MuscleParams, SegmentedParams, SlipParams, check_gait
 from .poincare import Outcome, ReferenceMap
+from .reference import muscle_leg_force, pack_params
 
 #: stance rows kept per stride at most; a muscle stance takes ~600 steps (1 ms max step)
 _MAX_STANCE_ROWS = 20000
@@ -93,16 +92,8 @@ def _force(params: ModelParams, r: np.ndarray, lam: np.ndarray) -> np.ndarray:
     if isinstance(p, SegmentedParams):
         return np.array([segmented_force(ri, p.segment_length, p.knee_stiffness,
                                          p.knee_rest_angle) for ri in r])
-    out = np.zeros(len(r))
-    s = p.segment_length
-    for i, (ri, li) in enumerate(zip(r, lam)):
-        psi = _knee_angle(ri, s)
-        half = ri / (2.0 * s)
-        lever = s * math.sqrt(1.0 - half * half) if half < 1.0 else 0.0
-        l_mtc = mtc_length(psi, p.mtc_ref_length, p.lever_arm, p.knee_ref_angle)
-        f = se_force(l_mtc - li * p.ce_opt_length, p.se_slack_length, p.se_ref_strain)
-        out[i] = p.lever_arm * p.max_force * f / lever if lever > 0.0 else 0.0
-    return out
+    _, packed = pack_params(p)
+    return np.array([muscle_leg_force(packed, ri, li * p.ce_opt_length) for ri, li in zip(r, lam)])
 
 
 def _stance_samples(params: ModelParams, rows: np.ndarray, tau: np.ndarray, v_scale: float

@@ -56,6 +56,7 @@ def test_replace_revalidates():
 @pytest.mark.parametrize("v0, phi0, delta0, fragment", [
     (0.0, 0.3, 0.0, "v0"), (-1.0, 0.3, 0.0, "v0"), (5.0, math.pi / 2, 0.0, "phi0"),
     (5.0, -0.1, 0.0, "phi0"), (5.0, 0.3, float("nan"), "delta0"), (5.0, 0.3, 2.0, "delta0"),
+    (5.0, 0.3, -0.2, "delta0"),  # an upward velocity is not a touchdown
 ])
 def test_bad_gaits(v0, phi0, delta0, fragment):
     with pytest.raises(ValueError, match=fragment):
