@@ -48,7 +48,7 @@ def main() -> None:
         s = t1 / tn
         print(f"{m:<10} {t1:13.2f} {spec.size / t1:9.0f} {tn:14.2f} {spec.size / tn:9.0f} "
               f"{s:9.2f} {s / a.workers:10.2f}")
-    print(f"all three models on {a.workers} workers: {total:.1f} s (target <= 120 s at 61 x 61)")
+    print(f"all three models on {a.workers} workers: {total:.1f} s at 61 x 61")
     # a CPU-bound sweep (fixed points, ~10-20 ms per point) where the fixed costs of a sweep
     # (pool start, netCDF write; ~0.3 s) do not hide the parallel efficiency
     n = 21

@@ -49,7 +49,6 @@ class Plan:
     n_fp_muscle: int            #: grid of the muscle's fixed-point search (0: skipped)
     n_coarse: int               #: grids of the sensitivity, mass and activation studies
     n_band: int                 #: phi0 points of the band-width scans
-    n_preact_fp: int = 41       #: phi0 points (0-20 deg) of the pre-activated muscle's fixed points
     stiffness: tuple[float, ...] = (400.0, 550.0, 705.0, 1000.0, 1400.0)  # N m/rad
     rest_angles: tuple[float, ...] = (170.0,)  # deg
     masses: tuple[float, ...] = (60.0, 80.0, 100.0)  # kg
@@ -61,7 +60,7 @@ class Plan:
 def make_plan(quick: bool) -> Plan:
     if quick:
         return Plan(quick=True, n_main=23, time=100.0, time_muscle=20.0, n_fp=12, n_fp_muscle=0,
-                    n_coarse=14, n_band=451, n_preact_fp=5)
+                    n_coarse=14, n_band=451)
     return Plan(quick=False, n_main=61, time=100.0, time_muscle=100.0, n_fp=41, n_fp_muscle=5,
                 n_coarse=31, n_band=901, rest_angles=(160.0, 170.0, 175.0),
                 masses=(60.0, 70.0, 80.0, 90.0, 100.0))
@@ -229,14 +228,18 @@ def _reproduce(out: str, *, quick: bool, workers: int | None, scheduler: str | N
     # 6b. a pre-activated muscle with its CE at the optimum at touchdown (beyond the paper)
     pre_values = dict(PREACTIVATED,
                       knee_ref_angle=MODELS["muscle"]().touchdown_knee_angle)
+    # forward runs and the fixed-point scan share their leg angles (0.25 deg; 0.5 quick) so
+    # every surviving run can be compared with the stable orbit at its own phi0
+    if plan.quick:
+        phi_grid, phi_fp, v_grid = _lin(5.0, 10.0, 11), _lin(6.0, 8.0, 5), Vc
+    else:
+        phi_grid, phi_fp, v_grid = _lin(0.0, 20.0, 81), _lin(5.0, 10.0, 21), V
     preact = {
-        "grid": run("muscle-preactivated", _spec("muscle", V if not plan.quick else Vc,
-                                                 _lin(0.0, 20.0, plan.n_main if not plan.quick
-                                                      else plan.n_coarse),
-                                                 plan.time_muscle, values=pre_values))[0],
+        "grid": run("muscle-preactivated", _spec("muscle", v_grid, phi_grid, plan.time_muscle,
+                                                 values=pre_values))[0],
         "fp": run("fp-muscle-preactivated",
-                  _spec("muscle", (5.0,), _lin(0.0, 20.0, plan.n_preact_fp), plan.time_muscle,
-                        fixed_points=True, values=pre_values))[0],
+                  _spec("muscle", (5.0,), phi_fp, plan.time_muscle, fixed_points=True,
+                        values=pre_values))[0],
         "values": pre_values,
     }
 
@@ -260,67 +263,104 @@ def _reproduce(out: str, *, quick: bool, workers: int | None, scheduler: str | N
     return path
 
 
+#: a surviving run "ends at" a stable orbit when its last touchdown speed is within this
+#: relative distance of the orbit's (a multiplier of ~0.997 leaves a 100 s run, ~300 strides,
+#: at about 0.4 of its initial distance, so "on the orbit" to 1e-8 can't be asked for)
+NEAR_ORBIT = 0.05
+#: the paper's "no stable solutions with velocities higher than ca. 7.5 m/s", read as 7.5 m/s
+#: to within the +-1 m/s that "ca." and the paper's coarse Fig. 5 allow
+VMAX_SLACK = 1.0
+
+
 def _report_preactivated(w, summary, preact, plan) -> None:
     """Claim 3 again, for a muscle pre-activated and at its optimum length at touchdown."""
+    from .muscle import force_length, isometric_ce_length
+    from .params import MuscleParams
+
     ds, fpd, values = preact["grid"], preact["fp"], preact["values"]
+    ref = MuscleParams()
+    lam = isometric_ce_length(ref) / ref.ce_opt_length
+    fl = force_length(lam * ref.ce_opt_length, ref.ce_opt_length, ref.fl_width,
+                      math.log(ref.fl_residual))
     w("### 3b. Beyond the published sets: a pre-activated muscle\n")
-    w(f"Geyer et al.'s geometry puts the CE at {0.62:.2f} l_opt at touchdown (f_l = 0.08) and the "
-      "pre-stimulation of the published sets is 0.01-0.145: the muscle is nearly silent when the "
-      "foot lands, and at running speeds the stance is over before the delayed positive "
-      "feedback has built up force. Runners pre-activate their extensors before touchdown, so "
-      f"this study sets STIM0 = {values['stim0']:g}, a = {values['feedback_gain']:g} and the "
-      f"knee reference angle to the touchdown knee angle ({math.degrees(values['knee_ref_angle']):.2f}"
-      " deg: the CE at l_opt, the SE slack at touchdown); everything else as before.\n")
-    st = _periodic(ds)
-    surv = np.isin(ds["outcome"].values, (1, 2))
-    v0 = ds.v0.values[:, None]
-    slow = np.broadcast_to(v0 < 5.0, surv.shape)
-    acc = surv & slow & (ds.v_last.values > v0)
-    w(f"Forward simulation, v0 {ds.v0.values.min():g}-{ds.v0.values.max():g} m/s x phi0 "
-      f"{ds.phi0_deg.values.min():g}-{ds.phi0_deg.values.max():g} deg ({ds.sizes['v0']} x "
-      f"{ds.sizes['phi0_deg']}), {plan.time_muscle:g} s: {_outcome_counts(ds)}.")
-    if surv.any():
-        vl = ds.v_last.values[surv]
-        phis = np.broadcast_to(ds.phi0_deg.values[None, :], surv.shape)[surv]
-        w(f"- {int(surv.sum())} runs survive the whole span (phi0 {phis.min():.3g}-{phis.max():.3g} "
-          f"deg), ending at touchdown speeds {vl.min():.3g}-{vl.max():.3g} m/s; "
-          f"{int(st.sum())} of them converged to a period-1 orbit within the tolerance")
-        w(f"- slow starts (v0 < 5 m/s) that survive and end faster than they started: "
-          f"{int(acc.sum())} of {int((surv & slow).sum())} surviving slow starts")
-    else:
-        w("- no run survives the span")
+    w(f"Geyer et al.'s geometry puts the CE at {lam:.2f} l_opt at touchdown (f_l = {fl:.2f}) and "
+      "the pre-stimulation of the published sets is 0.01-0.145: the muscle is nearly silent "
+      "when the foot lands, and at running speeds the stance is over before the delayed "
+      "positive feedback has built up force. Runners pre-activate their extensors before "
+      f"touchdown, so this study sets STIM0 = {values['stim0']:g}, a = "
+      f"{values['feedback_gain']:g} and the knee reference angle to the touchdown knee angle "
+      f"({math.degrees(values['knee_ref_angle']):.2f} deg: the CE at l_opt, the SE slack at "
+      "touchdown); everything else as before. These values are chosen here, not published.\n")
+
+    # stable orbits per leg angle
     fv = fpd.fp_v.values[0]
     stable = fpd.fp_stable.values[0] == 1
     phi_fp = fpd.phi0_deg.values
-    rows = [(phi_fp[j], fv[j, q], float(fpd.fp_delta_deg.values[0, j, q]),
-             float(fpd.fp_mult_abs.values[0, j, q]))
-            for j, q in np.argwhere(stable)]
-    w(f"\nFixed points of the 2-D map (speeds 1.5-12.5 m/s) at {len(phi_fp)} leg angles "
-      f"{phi_fp.min():g}-{phi_fp.max():g} deg: {int(np.isfinite(fv).sum())} fixed points, "
-      f"{len(rows)} stable:\n")
+    rows = [(float(phi_fp[j]), float(fv[j, q]), float(fpd.fp_delta_deg.values[0, j, q]),
+             float(fpd.fp_mult_abs.values[0, j, q])) for j, q in np.argwhere(stable)]
+    orbit = {}  # phi0 -> speeds of its stable orbits
+    for phi, v, _, _ in rows:
+        orbit.setdefault(round(phi, 6), []).append(v)
+    vmin_fp, vmax_fp = 0.3 * 5.0, 2.5 * 5.0  # fixed_points' default range at v0 = 5 m/s
+    w(f"Fixed points of the 2-D map (speeds {vmin_fp:g}-{vmax_fp:g} m/s) at {len(phi_fp)} leg "
+      f"angles {phi_fp.min():g}-{phi_fp.max():g} deg: {int(np.isfinite(fv).sum())} fixed "
+      f"points, {len(rows)} stable" + (":\n" if rows else ".\n"))
     vmax = max((r[1] for r in rows), default=math.nan)
     if rows:
         w("| phi0 (deg) | v* (m/s) | delta* (deg) | max abs(lambda) |")
         w("|---|---|---|---|")
-        for phi, v, d, lam in rows:
-            w(f"| {phi:.3g} | {v:.4g} | {d:.4g} | {lam:.4f} |")
+        for phi, v, d, lam_ in rows:
+            w(f"| {phi:.4g} | {v:.4g} | {d:.4g} | {lam_:.4f} |")
         w("")
-    ok = bool(rows) and vmax <= LIT["paper_vmax_muscle"] + 1.0 and bool(acc.any())
+
+    # forward runs against those orbits
+    surv = np.isin(ds["outcome"].values, (1, 2))
+    V0 = np.broadcast_to(ds.v0.values[:, None], surv.shape)
+    PHI = np.broadcast_to(ds.phi0_deg.values[None, :], surv.shape)
+    vl = ds.v_last.values
+    near = np.zeros_like(surv)
+    slow_to_orbit = np.zeros_like(surv)
+    for i, j in np.argwhere(surv):
+        for v_star in orbit.get(round(float(PHI[i, j]), 6), []):
+            if abs(vl[i, j] - v_star) <= NEAR_ORBIT * v_star:
+                near[i, j] = True
+                slow_to_orbit[i, j] |= V0[i, j] < (1 - NEAR_ORBIT) * v_star
+    w(f"Forward simulation, v0 {ds.v0.values.min():g}-{ds.v0.values.max():g} m/s x phi0 "
+      f"{ds.phi0_deg.values.min():g}-{ds.phi0_deg.values.max():g} deg ({ds.sizes['v0']} x "
+      f"{ds.sizes['phi0_deg']}), {plan.time_muscle:g} s: {_outcome_counts(ds)}.")
+    if surv.any():
+        w(f"- {int(surv.sum())} runs survive the whole span, at phi0 "
+          f"{PHI[surv].min():.4g}-{PHI[surv].max():.4g} deg, ending at touchdown speeds "
+          f"{vl[surv].min():.3g}-{vl[surv].max():.3g} m/s; {int(_periodic(ds).sum())} converged "
+          "to a period-1 orbit within the convergence tolerance")
+        w(f"- {int(near.sum())} of them end within {100 * NEAR_ORBIT:g} % of the speed of a "
+          "stable orbit at their leg angle; "
+          f"{int(slow_to_orbit.sum())} of those started slower than the orbit and were "
+          "accelerated to it")
+        w(f"- the other {int((surv & ~near).sum())} survivors end away from any stable orbit "
+          "(at leg angles without one, or still drifting): they are slow transients along "
+          "nearly neutral directions of the map, not periodic running")
+    else:
+        w("- no run survives the span")
+    w("")
+    ok = bool(rows) and vmax <= LIT["paper_vmax_muscle"] + VMAX_SLACK and bool(slow_to_orbit.any())
     w(f"{_verdict(ok)} (qualitatively, with this tuned set): "
-      + (f"stable period-1 running exists, the fastest stable orbit runs at {vmax:.3g} m/s "
-         f"(paper: none above ~{LIT['paper_vmax_muscle']:g} m/s) and "
-         f"{int(acc.sum())} slow starts are accelerated. " if rows else
-         "no stable period-1 orbit was found. ")
-      + (f"The largest multiplier magnitudes lie at {min(r[3] for r in rows):.3f}-"
-         f"{max(r[3] for r in rows):.3f}, close to 1, so forward runs converge slowly: within "
-         f"{plan.time_muscle:g} s they end next to the orbit rather than on it (RUNNING), as "
-         "the paper says of its Fig. 5(f). " if rows else "")
-      + "Criterion as in claim 3: stable orbits exist, none faster than 8.5 m/s, and some slow "
-      "starts accelerate.\n")
+      + (f"stable period-1 running exists at {len(orbit)} of the {len(phi_fp)} leg angles, the "
+         f"fastest stable orbit runs at {vmax:.3g} m/s (paper: none above "
+         f"~{LIT['paper_vmax_muscle']:g} m/s), and {int(slow_to_orbit.sum())} slow starts are "
+         "accelerated to a stable orbit. " if rows else "no stable period-1 orbit was found. ")
+      + (f"The largest multiplier magnitudes are {min(r[3] for r in rows):.4f}-"
+         f"{max(r[3] for r in rows):.4f}, close to 1: runs approach the orbit slowly and after "
+         f"{plan.time_muscle:g} s end next to it rather than on it (RUNNING), as the paper says "
+         "of its Fig. 5(f). " if rows else "")
+      + f"Criterion: stable orbits exist, none faster than {LIT['paper_vmax_muscle'] + VMAX_SLACK:g}"
+      f" m/s (\"ca. 7.5 m/s\" read as +-{VMAX_SLACK:g} m/s), and some slow start ends within "
+      f"{100 * NEAR_ORBIT:g} % of a stable orbit's speed.\n")
     summary.append(f"| 3b. the same with a pre-activated muscle (STIM0 {values['stim0']:g}, "
                    f"a {values['feedback_gain']:g}, CE at l_opt at touchdown) | "
-                   f"{len(rows)} stable orbits, fastest {_fmt(vmax)} m/s, {int(acc.sum())} slow "
-                   f"starts accelerated | {_verdict(ok)} (tuned) |")
+                   f"{len(rows)} stable orbits, fastest {_fmt(vmax)} m/s, "
+                   f"{int(slow_to_orbit.sum())} slow starts accelerated to one | "
+                   f"{_verdict(ok)} (tuned) |")
 
 
 def _outcome_counts(ds) -> str:

@@ -40,7 +40,7 @@ import numpy as np
 
 from . import __version__
 from .params import MODELS, ModelParams, check_gait
-from .poincare import Outcome, fixed_points, simulate
+from .poincare import CONVERGENCE_TOL, Outcome, fixed_points, simulate
 
 #: sweep-level outcome, beyond :class:`Outcome`: the simulation "converged" on a stride of zero
 #: duration. At phi0 = 0 with a horizontal touchdown velocity the leg touches and leaves the
@@ -553,7 +553,8 @@ def assemble(spec: SweepSpec, chunks: list[dict[str, np.ndarray]], *, command: s
         "mass_swept": int(spec.mass is not None),
         "outcome_names": json.dumps({str(k): v for k, v in OUTCOME_NAMES.items()}),
         "stable_definition": "outcome == PERIODIC: forward iteration converged to a period-1 "
-                             "orbit (max(|dv|/v, |d delta|) <= 1e-8 between strides)",
+                             f"orbit (max(|dv|/v, |d delta|) <= {CONVERGENCE_TOL:g} between "
+                             "strides)",
         "bipedmj_version": __version__,
         "sweep_key": spec.key(),
         "command_line": command if command is not None else shlex.join(sys.argv),
