@@ -184,7 +184,8 @@ def fig5(out: str, data: Sequence[str]) -> None:
     """The paper's six panels: steady touchdown direction (left) and speed (right)."""
     sets = _by_model(data)
     if not sets:
-        raise ValueError("fig5 needs sweep files (--data) of the slip, segmented, muscle models")
+        raise ValueError("fig5 needs sweep files (--data) of one or more of the slip, segmented, "
+                         "muscle models (a row of panels per model found)")
     models = [m for m in MODEL_TITLES if m in sets]
     sets = {m: _single_grid(sets[m], m) for m in models}
     stable_vals = lambda var: np.concatenate([sets[m][var].values[_periodic(sets[m])]

@@ -398,7 +398,11 @@ def _iter_dask(spec, chunks, scheduler, workers):
                                processes=True, dashboard_address=None, silence_logs=50)
         client = Client(cluster)
     else:
-        client = Client(scheduler)
+        try:
+            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
+        except (OSError, TimeoutError) as e:
+            raise ValueError(f"cannot reach the Dask scheduler at {scheduler} "
+                             f"within {CONNECT_TIMEOUT} s ({type(e).__name__})") from None
     try:
         futures = [client.submit(run_chunk, spec, c, pure=False) for c in chunks]
         try:
@@ -431,6 +435,19 @@ def output_exists_error(out: str) -> str:
     return f"{out} exists (a finished sweep); pass --force to overwrite it"
 
 
+#: address schemes of a Dask scheduler
+_SCHEMES = ("tcp://", "tls://", "inproc://", "ucx://", "ws://", "wss://")
+#: seconds to wait for a Dask scheduler before giving up
+CONNECT_TIMEOUT = 10
+
+
+def check_scheduler(scheduler: str | None) -> None:
+    if scheduler is None or scheduler == "local" or scheduler.startswith(_SCHEMES):
+        return
+    raise ValueError(f"--scheduler must be 'local' or an address like tcp://HOST:PORT, "
+                     f"got {scheduler!r}")
+
+
 def run_sweep(spec: SweepSpec, out: str, *, workers: int | None = None,
               scheduler: str | None = None, force: bool = False, progress: bool = True,
               chunk_size: int | None = None, stop_after_chunks: int | None = None,
@@ -442,8 +459,11 @@ def run_sweep(spec: SweepSpec, out: str, *, workers: int | None = None,
     ``stop_after_chunks``: stop after saving that many chunks, leaving the checkpoint as a
     killed run would (returns None) -- for tests and for splitting work by hand.
     """
+    if os.path.isdir(out):
+        raise ValueError(f"--out {out} is a directory; give a file name")
     if os.path.exists(out) and not force:
         raise ValueError(output_exists_error(out))
+    check_scheduler(scheduler)
     parent = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(parent):
         raise ValueError(f"output directory {parent} does not exist")
@@ -480,6 +500,10 @@ def run_sweep(spec: SweepSpec, out: str, *, workers: int | None = None,
             chunks_done.append(result)
             if bar is not None:
                 bar.update(len(result["index"]))
+    except BaseException:
+        if not chunks_done:  # nothing saved: leave no checkpoint behind
+            ckpt.remove()
+        raise
     finally:
         if bar is not None:
             bar.close()

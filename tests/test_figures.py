@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pytest
 
 from bipedmj import params_for
 from bipedmj.cli import main
-from bipedmj.figures import FIGURES, make_figure, stable_area
+from bipedmj.figures import make_figure, stable_area
 from bipedmj.sweep import SweepSpec, load, run_sweep
 
 plt = pytest.importorskip("matplotlib.pyplot")
@@ -52,15 +54,13 @@ def test_figure_from_saved_data(tmp_path, data, name, keys):
 
 
 def test_fig5_uses_the_data(tmp_path, data):
-    """Two different datasets must give two different images (the figure reads the file)."""
+    """Two datasets of the same model (default and stiff knee: the same titles, different
+    outcomes) must give two different images: the figure draws the file's data."""
     a, b = tmp_path / "a.png", tmp_path / "b.png"
-    make_figure("fig5", [data["slip"]], str(a))
-    make_figure("fig5", [data["seg-stiff"]], str(b))  # a segmented file: different content
+    assert (load(data["segmented"]).outcome.values != load(data["seg-stiff"]).outcome.values).any()
+    make_figure("fig5", [data["segmented"]], str(a))
+    make_figure("fig5", [data["seg-stiff"]], str(b))
     assert not np.array_equal(plt.imread(a), plt.imread(b))
-
-
-def test_every_figure_is_listed():
-    assert set(FIGURES) >= {"fig3", "fig4", "fig5", "multipliers"}
 
 
 def test_cli_figure_and_errors(tmp_path, data, capsys):
@@ -89,7 +89,16 @@ def test_quick_reproduction_writes_report(tmp_path):
     text = open(path).read()
     for claim in ("## 1.", "## 2.", "## 3.", "## 4.", "## Summary"):
         assert claim in text
-    assert text.count("**REPRODUCED**") + text.count("**DIFFERS**") >= 8
+    # the report's numbers obey the physics: energy conservation of the passive legs to the
+    # integration tolerance, Seyfarth's ~2 deg SLIP band at 5 m/s, and the segmented leg
+    # running slower than the SLIP can
+    devs = [float(x) for x in re.findall(r"max \|v_TD - v0\| / v0 = ([0-9.e+-]+)", text)]
+    assert len(devs) == 2 and max(devs) < 1e-6
+    width = float(re.search(r"\| slip \| 5 \| ([0-9.]+) \|", text).group(1))
+    assert 1.5 <= width <= 3.0
+    vmin = dict(re.findall(r"\| (slip|segmented) \| PERIODIC [^|]*\| [0-9.]+ \| ([0-9.]+) \|",
+                           text))
+    assert float(vmin["segmented"]) < float(vmin["slip"])
     for f in ("fig3", "fig4", "fig5", "multipliers", "sensitivity", "mass"):
         _not_blank(tmp_path / f"{f}.png")
     assert len(list((tmp_path / "data").glob("*.nc"))) >= 10

@@ -209,6 +209,8 @@ def test_numerical_failure_is_an_outcome(tmp_path, monkeypatch):
     ["--v0", "1:5:3", "--phi0", "10:20:3", "--time", "0"],
     ["--v0", "1:5:3", "--phi0", "10:20:3", "--workers", "0"],
     ["--v0", "1:5:3", "--phi0", "10:20:3", "--set", "nope=1"],
+    ["--v0", "1:5:3", "--phi0", "10:20:3", "--delta0", "-10"],   # upward: not a touchdown
+    ["--v0", "1:5:3", "--phi0", "10:20:3", "--scheduler", "foo"],  # not an address
 ])
 def test_bad_ranges_exit_2_and_write_nothing(tmp_path, capsys, args):
     out = tmp_path / "x.nc"
@@ -217,6 +219,14 @@ def test_bad_ranges_exit_2_and_write_nothing(tmp_path, capsys, args):
     err = capsys.readouterr().err.strip()
     assert err.startswith("bipedmj: error:") and "\n" not in err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_output_that_is_a_directory_is_refused(tmp_path, capsys):
+    (tmp_path / "d").mkdir()
+    code = main(["sweep", "slip", "--v0", "5:5:1", "--phi0", "20:24:3", "--out",
+                 str(tmp_path / "d"), "--force", "--no-progress"])
+    assert code == 2 and "directory" in capsys.readouterr().err
+    assert [p.name for p in tmp_path.iterdir()] == ["d"] and not any((tmp_path / "d").iterdir())
 
 
 def test_cli_sweep_writes_file(tmp_path, capsys):
