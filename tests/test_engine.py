@@ -35,8 +35,8 @@ GAITS = {
     "segmented": (SegmentedParams(), 22.0 * DEG, 5.0, 16.82 * DEG),
     "muscle": (MuscleParams(), 0.0, 1.78, 90.0 * DEG),
 }
-#: one-stride budgets (delta in deg, relative v) from the issue; the measured errors at
-#: dt = 1e-5 s are ~1e-3 deg and ~1e-9 (passive: energy is conserved) and 1e-3 (muscle)
+#: one-stride tolerances (delta in deg, relative v); the measured errors at dt = 1e-5 s
+#: are ~1e-3 deg and ~1e-9 (passive: energy is conserved) and 1e-3 (muscle)
 STRIDE_TOL = {"slip": (0.02, 5e-4), "segmented": (0.02, 5e-4), "muscle": (0.1, 3e-3)}
 
 
@@ -301,7 +301,7 @@ def test_simulate_and_cli_with_mujoco_engine():
 def test_public_fixed_point_search_runs_on_the_engine():
     """`fixed_points(..., engine="mujoco")` (what the CLI calls) finds the SLIP's stable and
     unstable orbits where the reference does: delta* within 0.05 deg, multiplier within 0.02
-    (the issue's tolerances; the engine's first-order error at dt = 1e-5 s is ~6e-4 deg).
+    (the validation tolerances; the engine's first-order error at dt = 1e-5 s is ~6e-4 deg).
     A 10-point bracketing grid keeps this to ~50 engine strides."""
     params, phi0, v0, _ = GAITS["slip"]
     ref = fixed_points(params, v0, phi0, n_delta=10)
