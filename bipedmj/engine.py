@@ -217,9 +217,7 @@ def _post_step(p, st, qpos, qvel, foot_xpos, hist, dt, phi0, psi_td):
             qpos[2] = phi0 + 0.5 * (math.pi - psi_td)
         qvel[2] = 0.0
         qvel[3] = 0.0
-        if qpos[1] <= 0.0:
-            return EV_STUMBLED
-        return EV_NONE
+        return EV_NONE  # the flight loop itself checks for the ground and for touchdown
     # stance: foot_xpos is the foot position of the state the step started from
     slip = abs(foot_xpos[0] - st[S_PIN_X])
     pen = st[S_PIN_Z] - foot_xpos[2]

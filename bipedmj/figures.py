@@ -98,7 +98,8 @@ def _value_layer(ax, ds, var: str, cmap: str, vmin: float, vmax: float):
                          cmap=cmap, vmin=vmin, vmax=vmax, shading="flat", rasterized=True)
 
 
-def _single_grid(ds, name: str):
+def _single_grid(ds):
+    """A (v0, phi0) grid: the middle mass of a mass sweep."""
     if "mass" in ds.dims:
         ds = ds.isel(mass=ds.sizes["mass"] // 2)
     return ds
@@ -187,7 +188,7 @@ def fig5(out: str, data: Sequence[str]) -> None:
         raise ValueError("fig5 needs sweep files (--data) of one or more of the slip, segmented, "
                          "muscle models (a row of panels per model found)")
     models = [m for m in MODEL_TITLES if m in sets]
-    sets = {m: _single_grid(sets[m], m) for m in models}
+    sets = {m: _single_grid(sets[m]) for m in models}
     stable_vals = lambda var: np.concatenate([sets[m][var].values[_periodic(sets[m])]
                                               for m in models] + [np.array([0.0])])
     d_all, v_all = stable_vals("delta_td_deg"), stable_vals("v_td")
@@ -241,7 +242,7 @@ def multipliers(out: str, data: Sequence[str]) -> None:
     sets = [s for s in sets if int(s.attrs.get("fixed_points", 0)) and "fp_mult_abs" in s]
     if not sets:
         raise ValueError("the multiplier map needs sweeps run with --fixed-points (--data)")
-    sets = [_single_grid(s, "") for s in sets]
+    sets = [_single_grid(s) for s in sets]
     n = len(sets)
     fig, axes = plt.subplots(1, n, figsize=(3.5 * n + 0.6, 3.2), sharex=True, sharey=True,
                              constrained_layout=True, squeeze=False)
