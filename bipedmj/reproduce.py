@@ -26,6 +26,10 @@ STIM_SETS = ((0.01, 2.64), (0.03, 2.94), (0.145, 1.84))
 #: beyond the published sets: a pre-activated muscle whose CE sits at its optimum length at
 #: touchdown (knee reference angle = touchdown knee angle, so f_l = 1 there instead of 0.08)
 PREACTIVATED = {"stim0": 0.3, "feedback_gain": 1.0}
+#: activation parameters (STIM0, a) of the speed-limit study, and its fixed-point search grid
+PREACT_STIM = (0.2, 0.25, 0.3)
+PREACT_GAIN = (0.75, 1.0, 1.25, 1.5)
+PREACT_FP_GRID = (21, 46)  # (speeds, directions): 0.66 m/s and 2 deg apart
 #: "no particular impact" of mass: relative range of the stable area over the masses below this
 MASS_IMPACT_TOL = 0.25
 #: literature values compared with (quoted, not measured)
@@ -243,6 +247,20 @@ def _reproduce(out: str, *, quick: bool, workers: int | None, scheduler: str | N
         "values": pre_values,
     }
 
+    # 6c. does the speed limit move with the activation parameters? (fixed points only)
+    if plan.quick:
+        sets, phi_act = ((0.2, 1.25), (0.3, 1.0)), _lin(7.5, 11.0, 3)
+    else:
+        sets = tuple((s0, a) for s0 in PREACT_STIM for a in PREACT_GAIN)
+        phi_act = _lin(5.0, 14.0, 19)
+    preact["activation"] = []
+    for s0, a in sets:
+        vals = dict(pre_values, stim0=s0, feedback_gain=a)
+        ds_a, _ = run(f"fp-muscle-preactivated-stim{s0:g}-a{a:g}",
+                      _spec("muscle", (6.0,), phi_act, plan.time_muscle, fixed_points=True,
+                            fp_grid=PREACT_FP_GRID, values=vals))
+        preact["activation"].append((s0, a, ds_a))
+
     # figures
     figs = {}
     for name, data in (("fig3", []), ("fig4", []), ("fig5", [paths[m] for m in MODELS_3]),
@@ -360,6 +378,57 @@ def _report_preactivated(w, summary, preact, plan) -> None:
                    f"a {values['feedback_gain']:g}, CE at l_opt at touchdown) | "
                    f"{len(rows)} stable orbits, fastest {_fmt(vmax)} m/s, "
                    f"{int(slow_to_orbit.sum())} slow starts accelerated to one | "
+                   f"{_verdict(ok)} (tuned) |")
+    _report_activation(w, summary, preact.get("activation", []))
+
+
+def _stable_orbits(ds) -> list[tuple[float, float, float]]:
+    """(phi0 deg, v m/s, max |lambda|) of every stable fixed point in a fixed-point sweep."""
+    st = ds.fp_stable.values[0] == 1
+    return [(float(ds.phi0_deg.values[j]), float(ds.fp_v.values[0, j, q]),
+             float(ds.fp_mult_abs.values[0, j, q])) for j, q in np.argwhere(st)]
+
+
+def _report_activation(w, summary, runs) -> None:
+    """The paper: the ~7.5 m/s limit "could not be moved to higher velocities by changing the
+    parameters of the activation model"."""
+    if not runs:
+        return
+    phis = runs[0][2].phi0_deg.values
+    n_v, n_d = PREACT_FP_GRID
+    w(f"**Does the speed limit move with the activation parameters?** Stable fixed points of "
+      f"the pre-activated muscle for {len(runs)} (STIM0, a) sets at leg angles "
+      f"{phis.min():g}-{phis.max():g} deg ({len(phis)} values; search over speeds "
+      f"{0.3 * 6:g}-{2.5 * 6:g} m/s on a {n_v} x {n_d} grid):\n")
+    w("| STIM0 | a | leg angles with a stable orbit | phi0 range (deg) | stable speeds (m/s) "
+      "| max abs(lambda) |")
+    w("|---|---|---|---|---|---|")
+    fastest, band_lo, band_hi = [], [], []
+    for s0, a, d in runs:
+        orb = _stable_orbits(d)
+        if orb:
+            ph = [o[0] for o in orb]
+            vs = [o[1] for o in orb]
+            lam = [o[2] for o in orb]
+            fastest.append(max(vs))
+            band_lo.append(min(ph))
+            band_hi.append(max(ph))
+            w(f"| {s0:g} | {a:g} | {len(set(ph))} | {min(ph):.3g}-{max(ph):.3g} | "
+              f"{min(vs):.3g}-{max(vs):.3g} | {min(lam):.3f}-{max(lam):.3f} |")
+        else:
+            w(f"| {s0:g} | {a:g} | 0 | n/a | n/a | n/a |")
+    w("")
+    vmax = max(fastest, default=math.nan)
+    ok = bool(fastest) and vmax <= LIT["paper_vmax_muscle"] + VMAX_SLACK
+    w(f"{_verdict(ok)}: {len(fastest)} of {len(runs)} sets run stably somewhere; across all of "
+      f"them the fastest stable orbit runs at {_fmt(vmax)} m/s (paper: the ~"
+      f"{LIT['paper_vmax_muscle']:g} m/s limit did not move with the activation parameters; "
+      f"criterion: none faster than {LIT['paper_vmax_muscle'] + VMAX_SLACK:g} m/s). Per set, "
+      f"the fastest stable orbit lies at {_fmt(min(fastest, default=math.nan))}-"
+      f"{_fmt(vmax)} m/s, while the bands of leg angles lie anywhere in "
+      f"{_fmt(min(band_lo, default=math.nan))}-{_fmt(max(band_hi, default=math.nan))} deg.\n")
+    summary.append(f"| 3c. pre-activated muscle: the speed limit does not move with (STIM0, a) | "
+                   f"fastest stable orbit over {len(runs)} sets {_fmt(vmax)} m/s | "
                    f"{_verdict(ok)} (tuned) |")
 
 

@@ -122,6 +122,8 @@ class SweepSpec:
     time: float = 100.0                   #: simulated time span per point (s)
     engine: str = "reference"
     fixed_points: bool = False            #: also record every fixed point and its multipliers
+    #: resolution of the fixed-point search (n_v, n_delta); None: fixed_points' defaults
+    fp_grid: tuple[int, int] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "v0", tuple(float(x) for x in self.v0))
@@ -175,6 +177,7 @@ class SweepSpec:
             "phi0_deg": list(self.phi0_deg), "mass": None if self.mass is None else list(self.mass),
             "delta0": self.delta0, "time": self.time, "engine": self.engine,
             "fixed_points": self.fixed_points, "version": __version__, "code": code_fingerprint(),
+            **({"fp_grid": list(self.fp_grid)} if self.fp_grid is not None else {}),
         }
 
     def key(self) -> str:
@@ -236,10 +239,11 @@ def evaluate_point(params: ModelParams, v0: float, phi0_deg: float, *, delta0: f
     return out
 
 
-def evaluate_fixed_points(params: ModelParams, v0: float, phi0_deg: float, *, engine: str
-                          ) -> list:
+def evaluate_fixed_points(params: ModelParams, v0: float, phi0_deg: float, *, engine: str,
+                          grid: tuple[int, int] | None = None) -> list:
+    kw = {} if grid is None else {"n_v": grid[0], "n_delta": grid[1]}
     try:
-        fps = fixed_points(params, v0, math.radians(phi0_deg), engine=engine)
+        fps = fixed_points(params, v0, math.radians(phi0_deg), engine=engine, **kw)
     except (ValueError, ArithmeticError, FloatingPointError, RuntimeError, np.linalg.LinAlgError):
         return []
     return fps[:MAX_FIXED_POINTS]
@@ -259,7 +263,8 @@ def run_chunk(spec: SweepSpec, indices: Sequence[int]) -> dict[str, np.ndarray]:
         for k, value in row.items():
             out[k][j] = value
         if spec.fixed_points:
-            fp_rows.append(evaluate_fixed_points(params, v0, phi0_deg, engine=spec.engine))
+            fp_rows.append(evaluate_fixed_points(params, v0, phi0_deg, engine=spec.engine,
+                                                 grid=spec.fp_grid))
     out["index"] = idx
     if spec.fixed_points:
         nfp = max([len(r) for r in fp_rows] + [1])
