@@ -29,7 +29,6 @@ OUTCOME_STYLE = {
     "BACKDROPPED": ("#a6a6a6", "backdropped (stopped / moved back)"),
     "RUNNING": ("#e6c88c", "ran the full time, no period-1 orbit"),
     "NUMERICAL": ("#d62728", "numerical failure"),
-    "GRAZING": ("#ffffff", "zero-length contact (phi0 = 0)"),
 }
 
 plt.rcParams.update({"font.size": 9, "axes.titlesize": 9, "axes.labelsize": 9,

@@ -245,6 +245,9 @@ def simulate_map(rmap: ReturnMap, v0: float, delta0: float, *, time: float = 100
         if s.outcome is not Outcome.OK:
             outcome = s.outcome
             break
+        if s.t_stance + s.t_flight <= _ref.ZERO_STRIDE * rmap.params.touchdown_length / v:
+            outcome = Outcome.STUMBLED  # a contact that never loads the leg (ZERO_STRIDE)
+            break
         t += s.t_stance + s.t_flight
         v, d = s.v, s.delta
         rows.append((t, v, d))

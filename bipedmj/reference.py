@@ -70,6 +70,10 @@ N_OUT = 16
 W_K, W_F7, W_Y, W_YNEW, W_TMP, W_F0, W_Y0 = 0, 16, 23, 24, 25, 26, 27
 W_ROWS = 28
 
+#: a stride shorter than this (dimensionless time) is no gait: at phi0 = 0 a horizontal
+#: touchdown velocity can touch down and lift off at once, over and over without time passing;
+#: the leg is never loaded and the mass can't be carried, so forward iteration calls it STUMBLED
+ZERO_STRIDE = 1e-12
 #: knee angle (rad) at which the muscle leg is straight and locks: contact ends there, just
 #: before the lever s cos(psi/2) of eq. (6) vanishes and the leg force diverges
 KNEE_LOCK_ANGLE = math.radians(179.0)
@@ -609,6 +613,8 @@ def simulate(model, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, 
         code = stride(model, p, vs, vx, vy, phi0, rtol, atol, out, traj, work)
         if code != OK:
             return code, k, 0
+        if out[O_T_STANCE] + out[O_T_FLIGHT] <= ZERO_STRIDE:
+            return STUMBLED, k, 0  # a contact that never loads the leg (see ZERO_STRIDE)
         t += out[O_T_STANCE] + out[O_T_FLIGHT]
         vx, vy = out[O_VX], out[O_VY]
         td[k + 1, 0] = t

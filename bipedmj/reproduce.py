@@ -468,9 +468,6 @@ def _report(plan, main, fp, sens_slip, sens, bands, mass_ds, stim, figs, log, wa
     for m, ds in main.items():
         w(f"| {m} | {_outcome_counts(ds)} | {stable_area(ds):.3g} | {_fmt(min_stable_speed(ds))} |")
     w("")
-    if any((d["outcome"].values == 10).any() for d in main.values()):
-        w("GRAZING marks phi0 = 0 with a horizontal touchdown velocity: the contact lasts zero "
-          "time and the 'orbit' is no gait; it is counted as not stable.")
     w("RUNNING: survived the whole "
       "time span without converging (slowly contracting or marginal orbits near the border of "
       "the stable region, or period-k cycles).\n")

@@ -42,14 +42,7 @@ from . import __version__
 from .params import MODELS, ModelParams, check_gait
 from .poincare import CONVERGENCE_TOL, Outcome, fixed_points, simulate
 
-#: sweep-level outcome, beyond :class:`Outcome`: the simulation "converged" on a stride of zero
-#: duration. At phi0 = 0 with a horizontal touchdown velocity the leg touches and leaves the
-#: ground in the same instant; that is no running gait, so it counts as not stable.
-GRAZING = 10
-#: a stride shorter than this (s) is a grazing contact, not a stride
-GRAZING_STRIDE_TIME = 1e-6
-
-OUTCOME_NAMES: dict[int, str] = {int(o): o.name for o in Outcome} | {GRAZING: "GRAZING"}
+OUTCOME_NAMES: dict[int, str] = {int(o): o.name for o in Outcome}
 #: largest number of fixed points stored per grid point (the fp dimension is padded to the
 #: largest number found, at most this)
 MAX_FIXED_POINTS = 16
@@ -225,9 +218,6 @@ def evaluate_point(params: ModelParams, v0: float, phi0_deg: float, *, delta0: f
         return out
     code = int(res.outcome)
     td = res.touchdowns
-    if res.outcome is Outcome.PERIODIC and len(td) >= 2 and \
-            td[-1, 0] - td[-2, 0] < GRAZING_STRIDE_TIME:
-        code = GRAZING
     out.update(outcome=code, strides=res.strides, sim_time=res.time, period=res.period,
                v_last=float(td[-1, 1]), delta_last_deg=math.degrees(float(td[-1, 2])))
     if code == int(Outcome.PERIODIC):

@@ -180,3 +180,18 @@ def test_oscillating_convergence_is_periodic_not_a_period_2_cycle():
                              fps[0].delta + 0.01)):
         assert sim.outcome is Outcome.PERIODIC and sim.period == 1
         assert sim.steady[1] == pytest.approx(fps[0].delta, abs=1e-6)
+
+
+def test_a_stride_of_zero_duration_is_not_a_gait():
+    # a contact that never loads the leg returns the same touchdown state after no time; the
+    # iteration must not call that PERIODIC (it would never advance in time either)
+    from bipedmj.poincare import Stride
+
+    class Grazing:
+        params, phi0, engine = SlipParams(), 0.0, "test"
+
+        def step(self, v, delta):
+            return Stride(Outcome.OK, v, delta, 0.0, 0.0, None, 0.0, 0.0, 0.0, 1.0, 1.0)
+
+    r = simulate_map(Grazing(), 5.0, 0.0, time=1.0)
+    assert r.outcome is Outcome.STUMBLED and r.strides == 0

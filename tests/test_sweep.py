@@ -12,7 +12,7 @@ import xarray as xr
 from bipedmj import Outcome, fixed_points, params_for, simulate
 from bipedmj.cli import main
 from bipedmj.poincare import CONVERGENCE_TOL
-from bipedmj.sweep import GRAZING, OUTCOME_NAMES, Checkpoint, SweepSpec, load, parse_range, run_sweep
+from bipedmj.sweep import OUTCOME_NAMES, Checkpoint, SweepSpec, load, parse_range, run_sweep
 
 #: a grid crossing the SLIP's stable band (phi0 ~ 20-26 deg at 4-6 m/s) and phi0 = 0
 SLIP_SPEC = dict(v0=(4.0, 5.0, 6.0), phi0_deg=(0.0, 20.0, 22.0, 24.0, 26.0), time=20.0)
@@ -53,10 +53,6 @@ def test_sweep_equals_point_by_point_simulate(tmp_path):
             r = simulate(p, v0, math.radians(phi), time=spec.time)
             pt = ds.sel(v0=v0, phi0_deg=phi)
             code = int(pt.outcome)
-            if phi == 0.0 and r.outcome is Outcome.PERIODIC:
-                assert code == GRAZING  # zero-duration contact, not a gait
-                assert float(pt.v_td) == 0.0
-                continue
             assert code == int(r.outcome)
             assert int(pt.strides) == r.strides
             if r.outcome is Outcome.PERIODIC:
