@@ -12,7 +12,7 @@ import time
 import mujoco
 
 from bipedmj import engine
-from bipedmj._engine_callback import S_PHASE, STANCE, control_callback, point_context, python_callback
+from bipedmj.engine.callback import S_PHASE, STANCE, control_callback, point_context, python_callback
 from bipedmj.params import MuscleParams, SegmentedParams, SlipParams
 
 DEG = math.pi / 180

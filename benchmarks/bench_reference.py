@@ -21,20 +21,22 @@ import numba as nb
 import numpy as np
 
 from bipedmj import MuscleParams, SegmentedParams, SlipParams
-from bipedmj import reference as R
 from bipedmj.baseline import baseline_stride
-from bipedmj.poincare import ReferenceMap
+from bipedmj.reference import layout as L
+from bipedmj.reference.dop853 import new_work
+from bipedmj.reference.iterate import STRIDE
+from bipedmj.reference.map import ReferenceMap
 
 
 @nb.njit
 def _loop(kernel, p, vs, vx, vy, phi0, rtol, n):
-    out = np.zeros(R.N_OUT)
+    out = np.zeros(L.N_OUT)
     traj = np.zeros((0, 7))
-    work = R.new_work()
+    work = new_work()
     acc = 0.0
     for _ in range(n):
         kernel(p, vs, vx, vy, phi0, rtol, rtol, out, traj, work)
-        acc += out[R.O_VX]
+        acc += out[L.O_VX]
     return acc
 
 
@@ -67,11 +69,11 @@ def main() -> None:
         n = 200 if name == "muscle" else 5000
         t_py = _median_time(lambda: [rmap(v0, d) for _ in range(n)], n, args.repeat)
         vx, vy = math.cos(d), -math.sin(d)
-        t_nb = _median_time(lambda: _loop(R.STRIDE[rmap.code], rmap.p, v0, vx, vy, phi0, 1e-10, n), n,
+        t_nb = _median_time(lambda: _loop(STRIDE[rmap.code], rmap.p, v0, vx, vy, phi0, 1e-10, n), n,
                             args.repeat)
         rmap(v0, d)
         per[name] = t_py
-        print(f"{name:<10} {t_py * 1e6:10.2f}us {t_nb * 1e6:10.2f}us {int(rmap._out[R.O_STEPS]):6d}")
+        print(f"{name:<10} {t_py * 1e6:10.2f}us {t_nb * 1e6:10.2f}us {int(rmap._out[L.O_STEPS]):6d}")
 
     # side by side with solve_ivp at the same requested tolerance, SLIP
     params, v0, phi_deg, d_deg = CASES["slip"]

@@ -3,24 +3,46 @@
 Three legs (the spring-mass model, a passive two-segment leg, and a two-segment leg driven by
 a Hill-type muscle with delayed positive force feedback) in two independent implementations:
 a compiled reference ODE of the paper's equations and a MuJoCo engine.
+
+The public API is below; its names are imported on first use, so ``import bipedmj`` (and the
+command line's ``--version`` and ``--help``) stay fast.
 """
 
-__version__ = "0.1.0"
+from __future__ import annotations
 
-from .params import MODELS, MuscleParams, SegmentedParams, SlipParams, params_for  # noqa: E402
-from .poincare import (  # noqa: E402
-                       FixedPoint,
-                       Outcome,
-                       ReferenceMap,
-                       SimulationResult,
-                       Stride,
-                       fixed_points,
-                       make_map,
-                       simulate,
-)
+import importlib
 
-__all__ = [
-    "MODELS", "SlipParams", "SegmentedParams", "MuscleParams", "params_for",
-    "Outcome", "Stride", "FixedPoint", "SimulationResult", "ReferenceMap",
-    "make_map", "simulate", "fixed_points", "__version__",
-]
+__version__ = "0.2.0"
+
+#: public name -> module that defines it
+_API = {
+    "MODELS": "params", "ModelParams": "params", "SlipParams": "params",
+    "SegmentedParams": "params", "MuscleParams": "params", "params_for": "params",
+    "InputError": "errors", "GridPointError": "errors",
+    "Outcome": "section", "Reason": "section", "Stride": "section", "LiftoffState": "section",
+    "ReturnMap": "section", "SimulationResult": "section",
+    "make_map": "maps",
+    "ReferenceMap": "reference.map",
+    "simulate": "analysis.iterate", "simulate_map": "analysis.iterate",
+    "FixedPoint": "analysis.fixed_points", "FixedPointSearch": "analysis.fixed_points",
+    "fixed_points": "analysis.fixed_points",
+    "SweepSpec": "sweep.spec", "run_sweep": "sweep.run", "sweep_dataset": "sweep.run",
+    "load_sweep": "sweep.dataset",
+    "sample_gait": "trajectory", "render_video": "render",
+}
+_ALIASES = {"load_sweep": "load", "render_video": "write_video"}
+
+__all__ = ["__version__", *_API]
+
+
+def __getattr__(name: str):
+    if name not in _API:
+        raise AttributeError(f"module 'bipedmj' has no attribute {name!r}")
+    module = importlib.import_module(f".{_API[name]}", __name__)
+    value = getattr(module, _ALIASES.get(name, name))
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)

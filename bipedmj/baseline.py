@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .legs import segmented_force, spring_force
+from .laws.legs import segmented_force, spring_force
 from .params import ModelParams, SegmentedParams, SlipParams
 
 

@@ -17,10 +17,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
-import numpy as np
+from .errors import InputError, ParameterError
 
 
 def _f(default: float, unit: str, doc: str, source: str, *, deg: bool = False) -> Any:
@@ -30,27 +31,32 @@ def _f(default: float, unit: str, doc: str, source: str, *, deg: bool = False) -
 def _check_finite(obj: Any) -> None:
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
-        if not isinstance(value, (int, float)) or isinstance(value, bool):
-            raise ValueError(f"{f.name} must be a number, got {value!r}")
+        if not isinstance(value, numbers.Real) or isinstance(value, bool):
+            raise ParameterError(f.name, f"{f.name} must be a number, got {value!r}")
         if not math.isfinite(value):
-            raise ValueError(f"{f.name} must be finite, got {value!r}")
+            raise ParameterError(f.name, f"{f.name} must be finite, got {value!r}")
 
 
 def _positive(obj: Any, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
         if not value > 0:
-            raise ValueError(f"{name} must be > 0, got {value!r}")
+            raise ParameterError(name, f"{name} must be > 0, got {value!r}")
 
 
-def _angle_in(obj: Any, name: str, lo: float, hi: float, lo_open: bool = True) -> None:
-    value = getattr(obj, name)
-    ok = (value > lo if lo_open else value >= lo) and value < hi
+def _require(ok: bool, name: str, message: str) -> None:
+    """Raise a ParameterError for field ``name`` unless ``ok``."""
     if not ok:
-        raise ValueError(
-            f"{name} must lie in {'(' if lo_open else '['}{math.degrees(lo):g} deg, "
-            f"{math.degrees(hi):g} deg), got {math.degrees(value):g} deg"
-        )
+        raise ParameterError(name, message)
+
+
+def _angle_in(obj: Any, name: str, lo: float, hi: float) -> None:
+    """An angle field (rad) in the open interval (lo, hi); the message speaks degrees, the unit
+    in which every angle parameter is addressed on the command line (``<name>_deg``)."""
+    value = getattr(obj, name)
+    _require(lo < value < hi, name,
+             f"{name}_deg must lie in ({math.degrees(lo):g}, {math.degrees(hi):g}) deg, got "
+             f"{math.degrees(value):.6g} deg ({name} = {value:.6g} rad)")
 
 
 @dataclass(frozen=True)
@@ -122,22 +128,37 @@ class ModelParams:
         return rows
 
     @classmethod
-    def from_cli(cls, values: dict[str, str]) -> ModelParams:
-        """Build from ``--set NAME=VALUE`` strings; raises ValueError naming the bad item."""
+    def cli_name(cls, field_name: str) -> str:
+        """The command-line name of a field (``<name>_deg`` for angles)."""
+        f = next(f for f in dataclasses.fields(cls) if f.name == field_name)
+        return field_name + ("_deg" if f.metadata.get("deg") else "")
+
+    @classmethod
+    def from_cli(cls, values: dict[str, str], base: ModelParams | None = None) -> ModelParams:
+        """Build from ``--set NAME=VALUE`` strings (on top of ``base``, default the defaults).
+
+        Raises InputError naming the item as typed, e.g. ``--set knee_rest_angle_deg=190``.
+        """
         names = {f.name: f for f in dataclasses.fields(cls)}
         kwargs: dict[str, float] = {}
+        typed: dict[str, str] = {}
         for key, text in values.items():
             target = key[:-4] if key.endswith("_deg") else key
             f = names.get(target)
             if f is None or bool(f.metadata.get("deg")) != key.endswith("_deg"):
                 known = ", ".join(r["name"] for r in cls.describe())
-                raise ValueError(f"unknown parameter {key!r} for model {cls.model}; known: {known}")
+                raise InputError(f"unknown parameter {key!r} for model {cls.model}; known: {known}")
             try:
                 value = float(text)
             except (TypeError, ValueError):
-                raise ValueError(f"parameter {key}: cannot parse {text!r} as a number") from None
+                raise InputError(f"--set {key}={text}: cannot parse {text!r} as a number") from None
             kwargs[target] = math.radians(value) if key.endswith("_deg") else value
-        return cls(**kwargs)
+            typed[target] = f"{key}={text}"
+        try:
+            return dataclasses.replace(base, **kwargs) if base is not None else cls(**kwargs)
+        except ParameterError as e:
+            where = f"--set {typed[e.field]}: " if e.field in typed else ""
+            raise InputError(f"{where}{e}") from None
 
 
 @dataclass(frozen=True)
@@ -242,29 +263,24 @@ class MuscleParams(ModelParams):
                   "max_force", "ce_opt_length", "se_slack_length", "ce_max_velocity",
                   "fv_curvature", "se_ref_strain", "fl_width", "activation_time", "delay",
                   "activation_floor")
-        if self.leg_length >= 2.0 * self.segment_length:
-            raise ValueError(
-                f"leg_length must be < 2*segment_length = {2 * self.segment_length:g} m "
-                f"(the segments can't reach it), got {self.leg_length:g} m"
-            )
+        _require(self.leg_length < 2.0 * self.segment_length, "leg_length",
+                 f"leg_length must be < 2*segment_length = {2 * self.segment_length:g} m "
+                 f"(the segments can't reach it), got {self.leg_length:g} m")
         _angle_in(self, "knee_ref_angle", 0.0, math.pi)
-        if not self.fv_eccentric > 1.0:
-            raise ValueError(f"fv_eccentric must be > 1, got {self.fv_eccentric!r}")
-        if not 0.0 < self.fl_residual < 1.0:
-            raise ValueError(f"fl_residual must lie in (0, 1), got {self.fl_residual!r}")
-        if not 0.0 <= self.stim0 <= 1.0:
-            raise ValueError(f"stim0 must lie in [0, 1], got {self.stim0!r}")
-        if not self.feedback_gain >= 0.0:
-            raise ValueError(f"feedback_gain must be >= 0, got {self.feedback_gain!r}")
-        if not 0.0 < self.fv_regularization < 1.0:
-            raise ValueError(f"fv_regularization must lie in (0, 1), got {self.fv_regularization!r}")
-        if not self.activation_floor < 1.0:
-            raise ValueError(f"activation_floor must be < 1, got {self.activation_floor!r}")
-        if self.touchdown_mtc_length <= self.se_slack_length:
-            raise ValueError(
-                f"MTC length at touchdown {self.touchdown_mtc_length:g} m must exceed "
-                f"se_slack_length {self.se_slack_length:g} m"
-            )
+        _require(self.fv_eccentric > 1.0, "fv_eccentric",
+                 f"fv_eccentric must be > 1, got {self.fv_eccentric!r}")
+        _require(0.0 < self.fl_residual < 1.0, "fl_residual",
+                 f"fl_residual must lie in (0, 1), got {self.fl_residual!r}")
+        _require(0.0 <= self.stim0 <= 1.0, "stim0", f"stim0 must lie in [0, 1], got {self.stim0!r}")
+        _require(self.feedback_gain >= 0.0, "feedback_gain",
+                 f"feedback_gain must be >= 0, got {self.feedback_gain!r}")
+        _require(0.0 < self.fv_regularization < 1.0, "fv_regularization",
+                 f"fv_regularization must lie in (0, 1), got {self.fv_regularization!r}")
+        _require(self.activation_floor < 1.0, "activation_floor",
+                 f"activation_floor must be < 1, got {self.activation_floor!r}")
+        _require(self.touchdown_mtc_length > self.se_slack_length, "mtc_ref_length",
+                 f"MTC length at touchdown {self.touchdown_mtc_length:g} m must exceed "
+                 f"se_slack_length {self.se_slack_length:g} m")
 
     @property
     def touchdown_length(self) -> float:
@@ -295,19 +311,20 @@ def params_for(model: str, **values: float) -> ModelParams:
     try:
         cls = MODELS[model]
     except KeyError:
-        raise ValueError(f"unknown model {model!r}; choose one of {', '.join(MODELS)}") from None
+        raise InputError(f"unknown model {model!r}; choose one of {', '.join(MODELS)}") from None
     return cls(**values)
 
 
 def check_gait(v0: float, phi0: float, delta0: float = 0.0) -> None:
     """Validate a touchdown condition: speed (m/s), leg angle and velocity direction (rad)."""
     for name, value in (("v0", v0), ("phi0", phi0), ("delta0", delta0)):
-        if not isinstance(value, (int, float, np.floating)) or not math.isfinite(value):
-            raise ValueError(f"{name} must be a finite number, got {value!r}")
+        if not isinstance(value, numbers.Real) or isinstance(value, bool) \
+                or not math.isfinite(value):
+            raise InputError(f"{name} must be a finite number, got {value!r}")
     if not v0 > 0:
-        raise ValueError(f"v0 must be > 0 m/s, got {v0!r}")
+        raise InputError(f"v0 must be > 0 m/s, got {v0!r}")
     if not 0.0 <= phi0 < math.pi / 2:
-        raise ValueError(f"phi0 must lie in [0 deg, 90 deg), got {math.degrees(phi0):g} deg")
+        raise InputError(f"phi0 must lie in [0 deg, 90 deg), got {math.degrees(phi0):g} deg")
     if not 0.0 <= delta0 <= math.pi / 2:  # the section: touchdown height, descending
-        raise ValueError(f"delta0 must lie in [0 deg, 90 deg] (a descending touchdown), got "
+        raise InputError(f"delta0 must lie in [0 deg, 90 deg] (a descending touchdown), got "
                          f"{math.degrees(delta0):g} deg")

@@ -9,31 +9,29 @@ updates the scene; no physics is stepped here, so any engine's trajectory render
 * the leg is grey in flight and goes from yellow to red with the leg force in stance;
 * a strip chart of the leg force in body weights is drawn into the lower right corner.
 
-Rendering is offscreen through ``mujoco.Renderer``. ``MUJOCO_GL`` defaults to ``egl`` (set
-here, before mujoco is imported, unless the caller chose a backend). If mujoco was imported
-elsewhere first, its backend was fixed then: import this module (or set MUJOCO_GL) first.
+Rendering is offscreen through ``mujoco.Renderer``. ``MUJOCO_GL`` defaults to ``egl``: it is
+set, unless the caller chose a backend, when this module first imports mujoco (on first use,
+not at import). If mujoco was imported elsewhere first, its backend was fixed then; the
+renderer then switches to the headless backend itself (see :func:`_adopt_backend`).
 """
 
 from __future__ import annotations
 
+import contextlib
+import math
 import os
+import shutil
+import tempfile
+import time as _time
+from collections.abc import Iterator
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
 
-if not os.environ.get("MUJOCO_GL", "").strip():  # unset or empty: headless EGL
-    os.environ["MUJOCO_GL"] = "egl"
+import numpy as np
 
-import contextlib  # noqa: E402
-import math  # noqa: E402
-import shutil  # noqa: E402
-import tempfile  # noqa: E402
-import time as _time  # noqa: E402
-from collections.abc import Iterator  # noqa: E402
-from dataclasses import dataclass  # noqa: E402
-from importlib import resources  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-import numpy as np  # noqa: E402
-
-from .trajectory import GaitTrajectory  # noqa: E402
+from .errors import InputError
+from .trajectory import GaitTrajectory
 
 #: output formats and the mediapy codec writing them
 FORMATS = {".mp4": "h264", ".gif": "gif"}
@@ -65,6 +63,8 @@ mujoco = None
 def _mj():
     global mujoco
     if mujoco is None:
+        if not os.environ.get("MUJOCO_GL", "").strip():  # unset or empty: headless EGL
+            os.environ["MUJOCO_GL"] = "egl"
         backend = os.environ.get("MUJOCO_GL", "").strip().lower()
         try:
             import mujoco as _m
@@ -110,7 +110,7 @@ def load_scene(model: str) -> mujoco.MjModel:
     _mj()
     path = scene_path(model)
     if not path.exists():
-        raise ValueError(f"no visual scene for model {model!r} ({path.name} missing)")
+        raise InputError(f"no visual scene for model {model!r} ({path.name} missing)")
     return mujoco.MjModel.from_xml_path(str(path))
 
 
@@ -122,17 +122,17 @@ def check_frame_size(m: mujoco.MjModel, width: int, height: int) -> None:
     bw, bh = m.vis.global_.offwidth, m.vis.global_.offheight
     for name, value, limit in (("width", width, bw), ("height", height, bh)):
         if not isinstance(value, (int, np.integer)) or value < 1:
-            raise ValueError(f"{name} must be a positive number of pixels, got {value!r}")
+            raise InputError(f"{name} must be a positive number of pixels, got {value!r}")
         if value > limit:
-            raise ValueError(f"{name} {value} exceeds the offscreen buffer ({limit} px)")
+            raise InputError(f"{name} {value} exceeds the offscreen buffer ({limit} px)")
     if width % 2 or height % 2:
-        raise ValueError(f"width and height must be even for video encoding, got {width}x{height}")
+        raise InputError(f"width and height must be even for video encoding, got {width}x{height}")
 
 
 def check_camera(m: mujoco.MjModel, camera: str) -> None:
     names = camera_names(m)
     if camera not in names:
-        raise ValueError(f"unknown camera {camera!r}; choose one of {', '.join(names)}")
+        raise InputError(f"unknown camera {camera!r}; choose one of {', '.join(names)}")
 
 
 def _backend_hint(backend: str, err: BaseException) -> str:
@@ -366,14 +366,14 @@ def check_output(path: str | os.PathLike) -> Path:
     """Validate an output file name before anything is computed: suffix, directory, rights."""
     p = Path(path)
     if p.suffix.lower() not in FORMATS:
-        raise ValueError(f"output must end in {' or '.join(FORMATS)}, got {str(p)!r}")
+        raise InputError(f"output must end in {' or '.join(FORMATS)}, got {str(p)!r}")
     if p.is_dir():
-        raise ValueError(f"output {str(p)!r} is a directory")
+        raise InputError(f"output {str(p)!r} is a directory")
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
-        raise ValueError(f"output directory {str(parent)!r} does not exist")
+        raise InputError(f"output directory {str(parent)!r} does not exist")
     if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
-        raise ValueError(f"output {str(p)!r} is not writable")
+        raise InputError(f"output {str(p)!r} is not writable")
     return p
 
 
@@ -400,7 +400,7 @@ def write_video(traj: GaitTrajectory, path: str | os.PathLike, *, fps: float, wi
 
     out = check_output(path)
     if not (math.isfinite(fps) and fps > 0):
-        raise ValueError(f"fps must be > 0, got {fps!r}")
+        raise InputError(f"fps must be > 0, got {fps!r}")
     use_bundled_ffmpeg()
     codec = FORMATS[out.suffix.lower()]
     fd, tmp = tempfile.mkstemp(prefix=f".{out.stem}.", suffix=out.suffix.lower(),

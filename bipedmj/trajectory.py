@@ -3,7 +3,7 @@
 :class:`GaitTrajectory` holds arrays on one time grid (SI units, angles in rad). Any engine
 that can say where the body, the foot and the knee are at given times can fill it;
 :func:`sample_reference` fills it from the reference engine by integrating strides with
-:class:`~bipedmj.poincare.ReferenceMap`:
+:class:`~bipedmj.reference.map.ReferenceMap`:
 
 * stance: the accepted integrator steps of each stance (polar state and its derivatives)
   are interpolated at the sample times by cubic Hermite polynomials (C1, exact at the
@@ -26,10 +26,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
 
-from .legs import segmented_force, spring_force
+from .errors import InputError
+from .laws.packed import axial_force, pack_params
 from .params import ModelParams, MuscleParams, SegmentedParams, SlipParams, check_gait
-from .poincare import Outcome, ReferenceMap
-from .reference import muscle_leg_force, pack_params
+from .reference.map import ReferenceMap
+from .section import Outcome
 
 #: stance rows kept per stride at most; a muscle stance takes ~600 steps (1 ms max step)
 _MAX_STANCE_ROWS = 20000
@@ -54,13 +55,13 @@ class GaitTrajectory:
     def __post_init__(self) -> None:
         n = len(self.t)
         if n < 1:
-            raise ValueError("a trajectory needs at least one sample")
+            raise InputError("a trajectory needs at least one sample")
         for name in ("x", "z", "leg_angle", "leg_length", "knee_angle", "stance", "leg_force"):
             a = getattr(self, name)
             if np.shape(a) != (n,):
-                raise ValueError(f"{name} has shape {np.shape(a)}, expected ({n},)")
+                raise InputError(f"{name} has shape {np.shape(a)}, expected ({n},)")
         if n > 1 and not np.all(np.diff(self.t) > 0):
-            raise ValueError("t must be strictly increasing")
+            raise InputError("t must be strictly increasing")
 
     def __len__(self) -> int:
         return len(self.t)
@@ -86,14 +87,9 @@ def _segment(params: ModelParams) -> float | None:
 
 def _force(params: ModelParams, r: np.ndarray, lam: np.ndarray) -> np.ndarray:
     """Leg force (N) at leg lengths r (m); lam = l_ce/l_opt (muscle only)."""
-    p = params
-    if isinstance(p, SlipParams):
-        return np.array([spring_force(ri, p.leg_length, p.stiffness, p.exponent) for ri in r])
-    if isinstance(p, SegmentedParams):
-        return np.array([segmented_force(ri, p.segment_length, p.knee_stiffness,
-                                         p.knee_rest_angle) for ri in r])
-    _, packed = pack_params(p)
-    return np.array([muscle_leg_force(packed, ri, li * p.ce_opt_length) for ri, li in zip(r, lam)])
+    code, packed = pack_params(params)
+    l_opt = getattr(params, "ce_opt_length", 0.0)
+    return np.array([axial_force(code, packed, ri, li * l_opt) for ri, li in zip(r, lam)])
 
 
 def _stance_samples(params: ModelParams, rows: np.ndarray, tau: np.ndarray, v_scale: float
@@ -118,6 +114,68 @@ def _stance_samples(params: ModelParams, rows: np.ndarray, tau: np.ndarray, v_sc
     return r, phi, force
 
 
+def _check_span(dt, strides, time) -> None:
+    if (strides is None) == (time is None):
+        raise InputError("give exactly one of strides or time")
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise InputError(f"dt must be > 0 s, got {dt!r}")
+    if strides is not None and strides < 1:
+        raise InputError(f"strides must be >= 1, got {strides!r}")
+    if time is not None and not (math.isfinite(time) and time > 0):
+        raise InputError(f"time must be > 0 s, got {time!r}")
+
+
+def _grid(t0: float, duration: float, dt: float) -> np.ndarray:
+    """Sample times of the global grid k dt in [t0, t0 + duration), relative to t0."""
+    j0 = math.ceil(t0 / dt - 1e-9)
+    j1 = math.ceil((t0 + duration) / dt - 1e-9)
+    return np.clip(np.arange(j0, j1) * dt - t0, 0.0, duration)
+
+
+def _stance_chunk(params, rows, t_td, t_st, dt, foot, v):
+    """Columns (t, x, z, phi, r, stance, F) of one stance's samples."""
+    tau = np.clip(_grid(t_td, t_st, dt), 0.0, rows[-1, 0])
+    r, phi, force = _stance_samples(params, rows, tau, v)
+    return (tau + t_td, foot + r * np.sin(phi), r * np.cos(phi), phi, r,
+            np.ones(len(tau), bool), force)
+
+
+def _flight_chunk(params, stride, v, t_lo, foot, phi0, dt):
+    """Columns of one flight's samples (ballistic, leg at the touchdown pose) and the next
+    foot position (the foot lands r0 sin(phi0) ahead of the body)."""
+    r0, g = params.touchdown_length, params.gravity
+    lo = stride.liftoff
+    xl = foot + lo.rho * r0 * math.sin(lo.phi)
+    zl = lo.rho * r0 * math.cos(lo.phi)
+    vx = v * (lo.drho * math.sin(lo.phi) + lo.rho * lo.dphi * math.cos(lo.phi))
+    vz = v * (lo.drho * math.cos(lo.phi) - lo.rho * lo.dphi * math.sin(lo.phi))
+    tau = _grid(t_lo, stride.t_flight, dt)
+    n = len(tau)
+    chunk = (tau + t_lo, xl + vx * tau, zl + vz * tau - 0.5 * g * tau * tau,
+             np.full(n, -phi0), np.full(n, r0), np.zeros(n, bool), np.zeros(n))
+    return chunk, xl + vx * stride.t_flight + r0 * math.sin(phi0)
+
+
+def _record(params, chunks, t_end, time, outcome) -> GaitTrajectory:
+    cols = [np.concatenate([c[i] for c in chunks]) for i in range(7)] if chunks else \
+        [np.zeros(0)] * 7
+    t = cols[0]
+    keep = t <= t_end + 1e-12
+    if time is not None:
+        keep &= t <= time + 1e-12
+    t, x, z, phi, r, stance, force = (c[keep] for c in cols)
+    if len(t) == 0:
+        raise InputError(f"the gait ended at once ({outcome.name}); nothing to sample")
+    s_len = _segment(params)
+    if s_len is None:
+        knee = np.full(len(t), np.nan)
+    else:
+        knee = np.arccos(np.clip(1.0 - r * r / (2.0 * s_len * s_len), -1.0, 1.0))
+    return GaitTrajectory(model=params.model, engine="reference", t=t, x=x, z=z, leg_angle=phi,
+                          leg_length=r, knee_angle=knee, stance=stance.astype(bool),
+                          leg_force=force, outcome=outcome.name)
+
+
 def sample_reference(params: ModelParams, v0: float, phi0: float, *, delta0: float = 0.0,
                      dt: float, strides: int | None = None, time: float | None = None,
                      rtol: float = 1e-10) -> GaitTrajectory:
@@ -129,19 +187,8 @@ def sample_reference(params: ModelParams, v0: float, phi0: float, *, delta0: flo
     names the failure.
     """
     check_gait(v0, phi0, delta0)
-    if (strides is None) == (time is None):
-        raise ValueError("give exactly one of strides or time")
-    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt must be > 0 s, got {dt!r}")
-    if strides is not None and strides < 1:
-        raise ValueError(f"strides must be >= 1, got {strides!r}")
-    if time is not None and not (math.isfinite(time) and time > 0):
-        raise ValueError(f"time must be > 0 s, got {time!r}")
-
+    _check_span(dt, strides, time)
     rmap = ReferenceMap(params, phi0, v_scale=v0, rtol=rtol)
-    r0 = params.touchdown_length
-    g = params.gravity
-    s_len = _segment(params)
     chunks: list[tuple[np.ndarray, ...]] = []  # (t, x, z, phi, r, stance, F)
     t_td, foot = 0.0, 0.0
     v, delta = v0, delta0
@@ -155,58 +202,19 @@ def sample_reference(params: ModelParams, v0: float, phi0: float, *, delta0: flo
         if time is not None and t_td >= time:
             break
         stride, rows = rmap.stance_trajectory(v, delta, n_max=_MAX_STANCE_ROWS)
-        t_st = stride.t_stance
-        ok = stride.outcome is Outcome.OK
-        if t_st > 0 and len(rows) > 0:
-            # last sample time strictly inside this stance, on the global grid
-            j0 = math.ceil(t_td / dt - 1e-9)
-            j1 = math.ceil((t_td + t_st) / dt - 1e-9)
-            tau = np.arange(j0, j1) * dt - t_td
-            tau = np.clip(tau, 0.0, rows[-1, 0])
-            r, phi, force = _stance_samples(params, rows, tau, v)
-            chunks.append((tau + t_td, foot + r * np.sin(phi), r * np.cos(phi), phi, r,
-                           np.ones(len(tau), bool), force))
-        if not ok:
+        if stride.t_stance > 0 and len(rows) > 0:
+            chunks.append(_stance_chunk(params, rows, t_td, stride.t_stance, dt, foot, v))
+        if stride.outcome is not Outcome.OK:
             outcome = stride.outcome
-            t_end = t_td + max(t_st, 0.0)
+            t_end = t_td + max(stride.t_stance, 0.0)
             break
-        lo = stride.liftoff
-        vs = v
-        xl = foot + lo.rho * r0 * math.sin(lo.phi)
-        zl = lo.rho * r0 * math.cos(lo.phi)
-        vx = vs * (lo.drho * math.sin(lo.phi) + lo.rho * lo.dphi * math.cos(lo.phi))
-        vz = vs * (lo.drho * math.cos(lo.phi) - lo.rho * lo.dphi * math.sin(lo.phi))
-        t_lo = t_td + t_st
-        t_fl = stride.t_flight
-        j0 = math.ceil(t_lo / dt - 1e-9)
-        j1 = math.ceil((t_lo + t_fl) / dt - 1e-9)
-        tau = np.arange(j0, j1) * dt - t_lo
-        tau = np.clip(tau, 0.0, t_fl)
-        n = len(tau)
-        chunks.append((tau + t_lo, xl + vx * tau, zl + vz * tau - 0.5 * g * tau * tau,
-                       np.full(n, -phi0), np.full(n, r0), np.zeros(n, bool), np.zeros(n)))
-        # next touchdown: the body is at xl + vx t_fl, the foot lands r0 sin(phi0) ahead
-        foot = xl + vx * t_fl + r0 * math.sin(phi0)
-        t_td = t_lo + t_fl
+        t_lo = t_td + stride.t_stance
+        chunk, foot = _flight_chunk(params, stride, v, t_lo, foot, phi0, dt)
+        chunks.append(chunk)
+        t_td = t_lo + stride.t_flight
         v, delta = stride.v, stride.delta
         k += 1
-
-    cols = [np.concatenate([c[i] for c in chunks]) for i in range(7)] if chunks else \
-        [np.zeros(0)] * 7
-    t, x, z, phi, r, stance, force = cols
-    keep = t <= t_end + 1e-12
-    if time is not None:
-        keep &= t <= time + 1e-12
-    t, x, z, phi, r, stance, force = (c[keep] for c in (t, x, z, phi, r, stance, force))
-    if len(t) == 0:
-        raise ValueError(f"the gait ended at once ({outcome.name}); nothing to sample")
-    if s_len is None:
-        knee = np.full(len(t), np.nan)
-    else:
-        knee = np.arccos(np.clip(1.0 - r * r / (2.0 * s_len * s_len), -1.0, 1.0))
-    return GaitTrajectory(model=params.model, engine="reference", t=t, x=x, z=z, leg_angle=phi,
-                          leg_length=r, knee_angle=knee, stance=stance.astype(bool),
-                          leg_force=force, outcome=outcome.name)
+    return _record(params, chunks, t_end, time, outcome)
 
 
 def from_samples(model: str, engine: str, time: np.ndarray, x: np.ndarray, z: np.ndarray,
@@ -236,11 +244,11 @@ def sample_mujoco(params: ModelParams, v0: float, phi0: float, *, delta0: float 
                   dt: float, strides: int | None = None, time: float | None = None,
                   **engine_options) -> GaitTrajectory:
     """The MuJoCo engine's gait (``bipedmj.engine``) on the same record and time grid."""
-    from .engine import MujocoMap  # mujoco is heavy: imported on use
+    from .engine.map import MujocoMap  # mujoco is heavy: imported on use
 
     check_gait(v0, phi0, delta0)
     if (strides is None) == (time is None):
-        raise ValueError("give exactly one of strides or time")
+        raise InputError("give exactly one of strides or time")
     rmap = MujocoMap(params, phi0, v_scale=v0, **engine_options)
     every = max(1, int(min(dt, 1e-3) / rmap.timestep))  # about 1 ms between samples
     if time is not None:  # enough strides for the span, from the first one's duration
@@ -275,7 +283,7 @@ def sample_gait(params: ModelParams, v0: float, phi0: float, *, engine: str = "r
     try:
         sampler = SAMPLERS[engine]
     except KeyError:
-        raise ValueError(f"no trajectory sampler for engine {engine!r}; "
+        raise InputError(f"no trajectory sampler for engine {engine!r}; "
                          f"available: {', '.join(SAMPLERS)}") from None
     return sampler(params, v0, phi0, **options)
 
@@ -330,26 +338,26 @@ def gait_from_results(path: str, model: str, at: tuple[float, float], *,
     import xarray as xr
 
     if not os.path.isfile(path):
-        raise ValueError(f"results file {path!r} does not exist")
+        raise InputError(f"results file {path!r} does not exist")
     try:
         with xr.open_dataset(path) as f:
             ds = f.load()
     except Exception as e:  # noqa: BLE001 - any reader failure is a bad input file
-        raise ValueError(f"cannot read results {path!r}: {' '.join(str(e).split())}") from None
+        raise InputError(f"cannot read results {path!r}: {' '.join(str(e).split())}") from None
     missing = [k for k in ("v0", "phi0_deg") if k not in ds.coords] + \
         [k for k in ("v_td", "delta_td_deg", "outcome") if k not in ds]
     if missing:
-        raise ValueError(f"results {path!r} lack {', '.join(missing)}: not a saved sweep")
+        raise InputError(f"results {path!r} lack {', '.join(missing)}: not a saved sweep")
     file_model = str(ds.attrs.get("model", model))
     if file_model != model:
-        raise ValueError(f"results {path!r} are for model {file_model!r}, not {model!r}")
+        raise InputError(f"results {path!r} are for model {file_model!r}, not {model!r}")
     params = _sweep_params(dict(ds.attrs), model, dict(sets or {}))
     sel = {}
     for name, want in (("v0", at[0]), ("phi0_deg", at[1])):
         grid = np.asarray(ds[name].values, dtype=float)
         step = float(np.min(np.diff(np.sort(grid)))) if len(grid) > 1 else 0.0
         if not grid.min() - step - 1e-9 <= want <= grid.max() + step + 1e-9:
-            raise ValueError(f"--at {name} = {want:g} lies outside the grid "
+            raise InputError(f"--at {name} = {want:g} lies outside the grid "
                              f"[{grid.min():g}, {grid.max():g}] of {path!r}")
         sel[name] = int(np.argmin(np.abs(grid - want)))
     if "mass" in ds.dims:  # a mass sweep: the grid mass nearest to the parameters' mass

@@ -18,12 +18,11 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from bipedmj import engine
-from bipedmj._engine_callback import control_callback
+from bipedmj import Outcome, ReferenceMap, engine, fixed_points, simulate
 from bipedmj.cli import main as cli_main
-from bipedmj.legs import segmented_energy, spring_energy
+from bipedmj.engine.callback import control_callback
+from bipedmj.laws.legs import segmented_energy, spring_energy
 from bipedmj.params import MuscleParams, SegmentedParams, SlipParams
-from bipedmj.poincare import Outcome, ReferenceMap, fixed_points, simulate
 
 DEG = math.pi / 180.0
 

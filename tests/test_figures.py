@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 
 from bipedmj import params_for
+from bipedmj.analysis.metrics import stable_area
 from bipedmj.cli import main
-from bipedmj.figures import make_figure, stable_area
+from bipedmj.figures import make_figure
 from bipedmj.sweep import SweepSpec, load, run_sweep
 
 plt = pytest.importorskip("matplotlib.pyplot")
@@ -85,7 +86,7 @@ def test_quick_reproduction_writes_report(tmp_path):
     """The whole quick reproduction: every claim judged, every figure written (~20-60 s)."""
     from bipedmj.reproduce import reproduce
 
-    path = reproduce(str(tmp_path), quick=True, workers=2)
+    path = reproduce(str(tmp_path), quick=True, workers=2).path
     text = open(path).read()
     for claim in ("## 1.", "## 2.", "## 3.", "## 4.", "## Summary"):
         assert claim in text

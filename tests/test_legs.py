@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from bipedmj.legs import knee_angle, segmented_energy, segmented_force, spring_energy, spring_force
+from bipedmj.laws.legs import knee_angle, segmented_energy, segmented_force, spring_energy, spring_force
 from bipedmj.params import SegmentedParams
 
 

@@ -3,7 +3,8 @@ import math
 import numpy as np
 import pytest
 
-from bipedmj.muscle import (
+from bipedmj.laws.delay import history_value
+from bipedmj.laws.muscle import (
     ce_velocity,
     force_length,
     force_velocity,
@@ -13,7 +14,6 @@ from bipedmj.muscle import (
     stimulation,
 )
 from bipedmj.params import MuscleParams
-from bipedmj.reference import history_value
 
 P = MuscleParams()
 VMAX, K, N = P.ce_max_velocity, P.fv_curvature, P.fv_eccentric

@@ -5,10 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from bipedmj import MuscleParams, SegmentedParams, SlipParams
+from bipedmj import MuscleParams, Outcome, ReferenceMap, SegmentedParams, SlipParams, fixed_points
 from bipedmj.baseline import baseline_stride
-from bipedmj.legs import segmented_energy, spring_energy
-from bipedmj.poincare import Outcome, ReferenceMap, fixed_points
+from bipedmj.laws.legs import segmented_energy, spring_energy
 
 
 def _energy(params, rows, v_scale):
@@ -115,7 +114,7 @@ def test_stumbling_and_backdropping_are_classified():
 def test_muscle_step_limit_keeps_the_delay_interpolant_accurate():
     # the Hermite delay line is 4th order in the step; halving the max step twice must not
     # move the stride by more than the integration tolerance allows
-    from bipedmj import reference as R
+    from bipedmj.laws import packed as R
 
     params = MuscleParams()
     rmap = ReferenceMap(params, 0.0, v_scale=1.8, rtol=1e-11)
@@ -190,7 +189,7 @@ def test_muscle_stance_never_fails_numerically(v0, phi_deg):
     # short of the feedback switch-on breakpoint (a 1e-17 s step), and the knee straightening
     # under load, where the lever s cos(psi/2) -> 0 makes the force diverge before the
     # full-extension event could be seen. Contact now ends at the locked knee angle.
-    from bipedmj import reference as R
+    from bipedmj.laws import packed as R
 
     params = MuscleParams(**STRONG_MUSCLE)
     rmap = ReferenceMap(params, math.radians(phi_deg), v_scale=v0)

@@ -17,11 +17,13 @@ os.environ.setdefault("MUJOCO_GL", "egl")  # before anything imports mujoco
 import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
-from bipedmj import render  # noqa: E402
+from bipedmj import (
+    ReferenceMap,  # noqa: E402
+    render,  # noqa: E402
+)
 from bipedmj.cli import main  # noqa: E402
-from bipedmj.legs import segmented_force  # noqa: E402
+from bipedmj.laws.legs import segmented_force  # noqa: E402
 from bipedmj.params import SegmentedParams, SlipParams  # noqa: E402
-from bipedmj.poincare import ReferenceMap  # noqa: E402
 from bipedmj.trajectory import gait_from_results, sample_reference  # noqa: E402
 
 W, H = 96, 64

@@ -11,8 +11,10 @@ import xarray as xr
 
 from bipedmj import Outcome, fixed_points, params_for, simulate
 from bipedmj.cli import main
-from bipedmj.poincare import CONVERGENCE_TOL
-from bipedmj.sweep import OUTCOME_NAMES, Checkpoint, SweepSpec, load, parse_range, run_sweep
+from bipedmj.convergence import CONVERGENCE_TOL
+from bipedmj.section import OUTCOME_NAMES
+from bipedmj.sweep import SweepSpec, load, parse_range, run_sweep
+from bipedmj.sweep.checkpoint import Checkpoint
 
 #: a grid crossing the SLIP's stable band (phi0 ~ 20-26 deg at 4-6 m/s) and phi0 = 0
 SLIP_SPEC = dict(v0=(4.0, 5.0, 6.0), phi0_deg=(0.0, 20.0, 22.0, 24.0, 26.0), time=20.0)
@@ -54,6 +56,7 @@ def test_sweep_equals_point_by_point_simulate(tmp_path):
             pt = ds.sel(v0=v0, phi0_deg=phi)
             code = int(pt.outcome)
             assert code == int(r.outcome)
+            assert int(pt.reason) == int(r.reason)  # every outcome carries its reason
             assert int(pt.strides) == r.strides
             if r.outcome is Outcome.PERIODIC:
                 n_periodic += 1
@@ -143,18 +146,18 @@ def test_interrupted_sweep_resumes_to_the_same_dataset(tmp_path):
     assert ck.done_mask(ck.load()).sum() == 8
     # rerun with a different chunking (and a pool): only the 7 missing points are computed
     computed = []
-    import bipedmj.sweep as sw
-    orig = sw.run_chunk
+    import bipedmj.sweep.executors as ex
+    orig = ex.run_chunk
 
     def spy(s, idx):
         computed.extend(int(i) for i in idx)
         return orig(s, idx)
 
-    sw.run_chunk = spy
+    ex.run_chunk = spy
     try:
         run_sweep(spec, out, workers=1, progress=False, chunk_size=3)
     finally:
-        sw.run_chunk = orig
+        ex.run_chunk = orig
     assert sorted(computed) == list(range(8, 15))
     assert not os.path.exists(ck.path)
     _results_equal(xr.open_dataset(ref), xr.open_dataset(out))
@@ -180,19 +183,28 @@ def test_process_pool_equals_serial(tmp_path):
     _results_equal(xr.open_dataset(a), xr.open_dataset(b))
 
 
-def test_numerical_failure_is_an_outcome(tmp_path, monkeypatch):
-    import bipedmj.sweep as sw
+def test_an_injected_bug_fails_loudly_naming_the_grid_point(tmp_path, monkeypatch):
+    """A bug is never turned into an outcome: an exception at one grid point stops the sweep
+    with a GridPointError naming that point; the chunks finished before it stay in the
+    checkpoint and no output file is written."""
+    import bipedmj.sweep.point as point
+    from bipedmj import GridPointError
 
-    def boom(*a, **k):
-        raise FloatingPointError("overflow")
+    real = point.simulate
 
-    monkeypatch.setattr(sw, "simulate", boom)
-    spec = _spec(v0=(5.0,), phi0_deg=(22.0,), time=1.0)
-    out = str(tmp_path / "n.nc")
-    run_sweep(spec, out, workers=1, progress=False)
-    ds = xr.open_dataset(out)
-    assert int(ds.outcome.values.ravel()[0]) == int(Outcome.NUMERICAL)
-    assert float(ds.v_td.values.ravel()[0]) == 0.0
+    def buggy(params, v0, phi0, **kw):
+        if v0 == 5.0 and abs(math.degrees(phi0) - 24.0) < 1e-9:
+            return 1 / 0
+        return real(params, v0, phi0, **kw)
+
+    monkeypatch.setattr(point, "simulate", buggy)
+    spec = _spec()
+    out = str(tmp_path / "b.nc")
+    with pytest.raises(GridPointError, match=r"v0 = 5 m/s, phi0 = 24 deg.*ZeroDivisionError"):
+        run_sweep(spec, out, workers=1, progress=False, chunk_size=4)
+    assert not os.path.exists(out)
+    # grid index of (5, 24) is 1 * 5 + 3 = 8: the chunks [0-3] and [4-7] were saved
+    assert Checkpoint(out, spec).done_mask(Checkpoint(out, spec).load()).sum() == 8
 
 
 @pytest.mark.parametrize("args", [

@@ -5,8 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from bipedmj import MuscleParams, SlipParams
-from bipedmj.poincare import Outcome, ReferenceMap, fixed_points, simulate, simulate_map
+from bipedmj import MuscleParams, Outcome, ReferenceMap, SlipParams, fixed_points, simulate, simulate_map
 
 
 def test_fixed_point_residual_and_multiplier_match_forward_iteration(conservative_gait):
@@ -48,7 +47,7 @@ def test_unstable_fixed_point_repels():
 
 def test_multiplier_is_insensitive_to_the_difference_step(conservative_gait):
     # FD_STEP balances rounding (rtol/h) and truncation (h^2): a 4x change of h must not move it
-    from bipedmj import poincare
+    from bipedmj.analysis import fixed_points as poincare
 
     params, v0, phi0 = conservative_gait
     lam = fixed_points(params, v0, phi0)[0].multipliers[0].real
@@ -185,7 +184,7 @@ def test_oscillating_convergence_is_periodic_not_a_period_2_cycle():
 def test_a_stride_of_zero_duration_is_not_a_gait():
     # a contact that never loads the leg returns the same touchdown state after no time; the
     # iteration must not call that PERIODIC (it would never advance in time either)
-    from bipedmj.poincare import Stride
+    from bipedmj.section import Stride
 
     class Grazing:
         params, phi0, engine = SlipParams(), 0.0, "test"

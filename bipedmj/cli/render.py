@@ -3,18 +3,24 @@
 from __future__ import annotations
 
 import argparse
+import logging
 import math
 import sys
 
-from .cli import UsageError, _kv
-from .params import MODELS, ModelParams
+from ..params import MODELS, ModelParams
+from .common import UsageError, add_set
+
+log = logging.getLogger(__name__)
 
 #: the length of a video when neither --strides nor --time is given
 DEFAULT_STRIDES = 4
 
 
+HELP = "offscreen video (mp4 or gif) of a gait, drawn by MuJoCo"
+
+
 def register(sub) -> None:
-    p = sub.add_parser("render", help="offscreen video (mp4 or gif) of a gait, drawn by MuJoCo")
+    p = sub.add_parser("render", help=HELP, description=HELP)
     p.add_argument("model", choices=list(MODELS), metavar="MODEL",
                    help="one of: " + ", ".join(MODELS))
     p.add_argument("--v0", type=float, help="touchdown speed (m/s)")
@@ -25,8 +31,7 @@ def register(sub) -> None:
     g.add_argument("--strides", type=int, default=None,
                    help=f"length in strides (default {DEFAULT_STRIDES})")
     g.add_argument("--time", type=float, default=None, help="length in simulated seconds")
-    p.add_argument("--set", dest="sets", type=_kv, action="append", metavar="NAME=VALUE",
-                   help="override a model parameter; repeatable")
+    add_set(p)
     p.add_argument("--from", dest="results", metavar="RESULTS",
                    help="a saved sweep (netCDF) to take the gait from, with --at")
     p.add_argument("--at", metavar="V,PHI0", help="grid point of --from: speed (m/s), angle (deg)")
@@ -74,7 +79,7 @@ def _check_numbers(args: argparse.Namespace) -> None:
 
 def _gait(args: argparse.Namespace) -> tuple[ModelParams, float, float, float, str]:
     """(params, v0, phi0 [rad], delta0 [rad], note) from the arguments or a saved sweep."""
-    from .params import check_gait
+    from ..params import check_gait
 
     if args.results is None:
         if args.v0 is None or args.phi0 is None:
@@ -85,7 +90,7 @@ def _gait(args: argparse.Namespace) -> tuple[ModelParams, float, float, float, s
         return params, args.v0, math.radians(args.phi0), math.radians(delta0), ""
     if args.v0 is not None or args.phi0 is not None:
         raise UsageError("--v0/--phi0 come from the grid point with --from; leave them out")
-    from .trajectory import gait_from_results
+    from ..trajectory import gait_from_results
 
     at = _parse_at(args.at)
     point = gait_from_results(args.results, args.model, at, delta0_deg=args.delta0,
@@ -93,10 +98,10 @@ def _gait(args: argparse.Namespace) -> tuple[ModelParams, float, float, float, s
     return point.params, point.v_td, point.phi0, point.delta_td, point.note
 
 
-def cmd_render(args: argparse.Namespace) -> int:
+def run(args: argparse.Namespace) -> int:
     _check_numbers(args)
-    from . import render  # sets MUJOCO_GL before mujoco is imported
-    from .trajectory import sample_gait
+    from .. import render
+    from ..trajectory import sample_gait
 
     out = render.check_output(args.out)
     try:
@@ -111,7 +116,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     try:
         fps = render.playback_fps(out, args.fps)
         if fps != args.fps:
-            print(f"GIF frame delays are whole centiseconds: {fps:g} fps instead of {args.fps:g}")
+            log.warning("GIF frame delays are whole centiseconds: %g fps instead of %g", fps,
+                        args.fps)
         dt = 1.0 / (fps * args.slowmo)  # simulated seconds between frames
         strides = args.strides if args.time is None and args.strides is not None else None
         if args.time is None and strides is None:
@@ -133,6 +139,3 @@ def cmd_render(args: argparse.Namespace) -> int:
           f"({traj.t[-1]:.3f} s simulated, slow motion x{args.slowmo:g}), "
           f"{stats.bytes / 1024:.0f} KiB, drawn at {stats.render_fps:.0f} frames/s{end}")
     return 0
-
-
-COMMANDS = {"render": cmd_render}

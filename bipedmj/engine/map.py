@@ -55,8 +55,12 @@ import mujoco
 import numba as nb
 import numpy as np
 
-from . import reference as _ref
-from ._engine_callback import (
+from ..laws import packed as _ref
+from ..laws.legs import knee_angle, knee_lever
+from ..laws.muscle import ce_velocity_of_state, mtc_length, se_force, stimulation
+from ..params import ModelParams, MuscleParams, SegmentedParams, SlipParams, check_gait
+from ..section import MAX_STANCE_TIME, LiftoffState, Outcome, Reason, Stride
+from .callback import (
     FLIGHT,
     N_STATE,
     S_ACT,
@@ -77,10 +81,6 @@ from ._engine_callback import (
     generalized_force,
     point_context,
 )
-from .legs import knee_angle
-from .muscle import ce_velocity_of_state, mtc_length, se_force, stimulation
-from .params import ModelParams, MuscleParams, SegmentedParams, SlipParams, check_gait
-from .poincare import LiftoffState, Outcome, Stride
 
 #: default timestep (s): the largest that meets the validation tolerances of
 #: tests/test_engine.py for all three models (semi-implicit Euler is first order)
@@ -89,8 +89,6 @@ DEFAULT_TIMESTEP = 1e-5
 FOOT_RADIUS = 0.02
 #: mass (kg) MuJoCo needs on each leg body that the paper has massless (see the XML)
 LEG_BODY_MASS = 1e-6
-#: stance longer than this (s) is a collapse (as the reference)
-MAX_STANCE_TIME = _ref.MAX_STANCE_TIME
 
 _SCENES = {"slip": "scene_slip.xml", "segmented": "scene_segmented.xml",
            "muscle": "scene_segmented.xml"}
@@ -204,7 +202,7 @@ def _muscle_advance(p, st, qpos, hist, dt):
 
 
 #: post-step event codes
-EV_NONE, EV_LIFTOFF, EV_STUMBLED, EV_BACKDROPPED = 0, 1, 2, 3
+EV_NONE, EV_LIFTOFF, EV_STUMBLED, EV_BACKDROPPED, EV_COLLAPSE = 0, 1, 2, 3, 4
 
 
 @nb.njit(cache=True)
@@ -340,7 +338,6 @@ class MujocoMap:
             return 0.0
         if self.code == _ref.SLIP:
             return float(self.st[S_FORCE])
-        from .legs import knee_lever
         r, _ = _leg_polar(self.p, self.st, self.data.qpos)
         lever = knee_lever(r, self.p[_ref.P_S])
         return float(self.st[S_FORCE] / lever) if lever > 0 else 0.0
@@ -386,12 +383,13 @@ class MujocoMap:
         td_drho = (vx * math.sin(-phi0) + vz * math.cos(-phi0)) / vs
         td_dphi = (vx * math.cos(-phi0) - vz * math.sin(-phi0)) / vs / 1.0
 
-        def fail(outcome, t_stance=0.0, t_flight=0.0, lo=None, peak=0.0, rmin=r0, apex=0.0):
+        def fail(outcome, reason, t_stance=0.0, t_flight=0.0, lo=None, peak=0.0, rmin=r0,
+                 apex=0.0):
             return (Stride(outcome, math.nan, math.nan, t_stance, t_flight, lo, td_drho, td_dphi,
-                           peak, rmin, apex), 0.0, 0.0, t)
+                           peak, rmin, apex, reason), 0.0, 0.0, t)
 
         if vx < 0.0:
-            return fail(Outcome.BACKDROPPED)
+            return fail(Outcome.BACKDROPPED, Reason.BACKWARD_TOUCHDOWN)
         self._begin_stance(qpos[0], vx, vz, t)
         t_td = t
         peak, rmin = 0.0, r0
@@ -414,7 +412,7 @@ class MujocoMap:
             if ev != EV_NONE:
                 break
             if k >= n_max:
-                ev = EV_STUMBLED
+                ev = EV_COLLAPSE
                 break
         t_lo = float(d.time)
         t_stance = t_lo - t_td
@@ -428,10 +426,12 @@ class MujocoMap:
         lo = LiftoffState(rho / r0, phi, (qvel[0] * er[0] + qvel[1] * er[1]) / vs,
                           (qvel[0] * ep[0] + qvel[1] * ep[1]) / rho * tscale)
         self._end_stance()
-        if ev == EV_STUMBLED:
-            return fail(Outcome.STUMBLED, t_stance, lo=lo, peak=peak, rmin=rmin)
+        if ev == EV_STUMBLED or ev == EV_COLLAPSE:
+            return fail(Outcome.STUMBLED, Reason.GROUND if ev == EV_STUMBLED else Reason.COLLAPSE,
+                        t_stance, lo=lo, peak=peak, rmin=rmin)
         if ev == EV_BACKDROPPED or qvel[0] < 0.0:
-            return fail(Outcome.BACKDROPPED, t_stance, lo=lo, peak=peak, rmin=rmin)
+            return fail(Outcome.BACKDROPPED, Reason.MOVED_BACK if ev == EV_BACKDROPPED
+                        else Reason.BACKWARD_LIFTOFF, t_stance, lo=lo, peak=peak, rmin=rmin)
         # flight: re-arm the touchdown detector only once the foot has left the ground
         armed = False
         apex = float(qpos[1])
@@ -451,13 +451,14 @@ class MujocoMap:
                     armed = True
                 elif qvel[1] < 0.0:
                     # descending with the foot still in the ground: it can't be placed
-                    return fail(Outcome.STUMBLED, t_stance, lo=lo, peak=peak, rmin=rmin,
-                                apex=apex)
+                    return fail(Outcome.STUMBLED, Reason.NO_APEX, t_stance, lo=lo, peak=peak,
+                                rmin=rmin, apex=apex)
                 continue
             if ncon > 0 and self._foot_touches():
                 break
             if qpos[1] <= 0.0 or k >= n_max:
-                return fail(Outcome.STUMBLED, t_stance, lo=lo, peak=peak, rmin=rmin, apex=apex)
+                return fail(Outcome.STUMBLED, Reason.NO_APEX, t_stance, lo=lo, peak=peak,
+                            rmin=rmin, apex=apex)
         # locate the crossing of the touchdown height inside the step (ballistic backwards)
         z, w = float(qpos[1]), float(qvel[1])
         disc = w * w + 2.0 * g * (z - h_td)
@@ -490,6 +491,10 @@ class MujocoMap:
     def step(self, v: float, delta: float) -> Stride:
         strides, _ = self._run(v, delta, 1)
         return strides[0]
+
+    def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
+        s = self.step(v, delta)
+        return int(s.outcome), s.v, s.delta
 
     def trajectory(self, v: float, delta: float, *, strides: int = 1,
                    sample_every: int = 10) -> Trajectory:

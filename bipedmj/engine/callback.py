@@ -24,9 +24,9 @@ import numpy as np
 from numba import types
 from numba.extending import intrinsic
 
-from . import reference as _ref
-from .legs import knee_lever, segmented_force, spring_force
-from .muscle import mtc_length, se_force
+from ..laws import packed as _ref
+from ..laws.legs import knee_lever, segmented_force, spring_force
+from ..laws.muscle import mtc_length, se_force
 
 # Engine state vector layout (float64 array shared by the callback and the stepping loop)
 (S_MODEL, S_PHASE, S_QADR, S_LCE, S_ACT, S_T_TD, S_NHIST, S_FORCE, S_PIN_X, S_PIN_Z,

@@ -1,0 +1,76 @@
+"""``bipedmj fixed-points``: every fixed point of the return map with its Floquet multipliers."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from .common import UsageError, add_gait, add_model, multipliers_json, params_from
+
+HELP = "all fixed points of the touchdown return map, with their Floquet multipliers"
+DESCRIPTION = HELP + (
+    ". Conservative legs (slip, segmented) keep v = v0, so their map is searched in the "
+    "direction alone; the muscle leg's 2-D map is searched over touchdown speeds "
+    "--v-range (default 0.3*v0 to 2.5*v0).")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("fixed-points", help=HELP, description=DESCRIPTION)
+    add_model(p)
+    add_gait(p)
+    p.add_argument("--v-range", default=None, metavar="LO:HI",
+                   help="muscle only: touchdown speeds searched (m/s), default 0.3*v0:2.5*v0")
+
+
+def _v_range(text: str | None, model: str) -> tuple[float, float] | None:
+    if text is None:
+        return None
+    if model != "muscle":
+        raise UsageError("--v-range applies to the muscle model only (the passive legs keep "
+                         "v = v0)")
+    try:
+        lo, hi = (float(x) for x in text.split(":"))
+    except ValueError:
+        raise UsageError(f"--v-range expects LO:HI (m/s), got {text!r}") from None
+    if not 0 < lo < hi or not math.isfinite(hi):
+        raise UsageError(f"--v-range needs 0 < LO < HI, got {text!r}")
+    return lo, hi
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..analysis.fixed_points import search
+    from ..params import check_gait
+
+    params = params_from(args.model, args.sets)
+    phi0 = math.radians(args.phi0)
+    check_gait(args.v0, phi0)
+    v_range = _v_range(args.v_range, args.model)
+    rec = search(params, args.v0, phi0, engine=args.engine, v_range=v_range)
+    fps = rec.points
+    doc = {
+        "model": args.model, "engine": args.engine, "v0": args.v0, "phi0_deg": args.phi0,
+        "params": params.cli_dict(),
+        "v_range": list(v_range or (0.3 * args.v0, 2.5 * args.v0)) if args.model == "muscle"
+        else None,
+        "fixed_points": [{"v": fp.v, "delta_deg": fp.delta_deg, "multipliers": multipliers_json(fp),
+                          "stable": fp.stable, "refined": fp.refined} for fp in fps],
+        "search": {"failed_brackets": rec.failed_brackets, "unrefined": rec.unrefined,
+                   "abandoned_seeds": rec.abandoned_seeds, "rejected_roots": rec.rejected_roots},
+    }
+    if args.json:
+        print(json.dumps(doc, indent=2))
+        return 0
+    print(f"{args.model} ({args.engine}) at v0 = {args.v0:g} m/s, phi0 = {args.phi0:g} deg: "
+          f"{len(fps)} fixed point(s)")
+    if fps:
+        print(f"{'v (m/s)':>12}  {'delta (deg)':>12}  {'|lambda|max':>11}  stable  multipliers")
+        for fp in fps:
+            mags = max(abs(z) for z in fp.multipliers)
+            ms = ", ".join(f"{complex(z).real:.6g}" if abs(complex(z).imag) < 1e-12
+                           else f"{complex(z).real:.5g}{complex(z).imag:+.5g}j"
+                           for z in fp.multipliers)
+            note = "" if fp.refined else "  (coarse root: refinement failed)"
+            print(f"{fp.v:12.6f}  {fp.delta_deg:12.6f}  {mags:11.6f}  {str(fp.stable):>6}  "
+                  f"{ms}{note}")
+    return 0

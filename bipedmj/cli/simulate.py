@@ -1,0 +1,76 @@
+"""``bipedmj simulate``: iterate the return map from a touchdown state and classify the run."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+
+from .common import UsageError, add_gait, add_model, jsonable, params_from
+
+HELP = "iterate the return map from a touchdown state (100 s or --strides)"
+
+
+def register(sub) -> None:
+    p = sub.add_parser("simulate", help=HELP, description=HELP)
+    add_model(p)
+    add_gait(p, delta=True)
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--time", type=float, default=None, help="time span (s), default 100")
+    g.add_argument("--strides", type=int, default=None, help="number of strides")
+
+
+def document(args, params, res) -> dict:
+    """The JSON record of a run: its inputs, parameters and result."""
+    steady = res.steady
+    return {
+        "model": args.model, "engine": res.engine, "v0": args.v0, "phi0_deg": args.phi0,
+        "delta0_deg": args.delta0, "time_span": 100.0 if args.time is None else args.time,
+        "max_strides": args.strides, "params": params.cli_dict(),
+        "outcome": res.outcome.name, "reason": res.reason.name,
+        "strides": res.strides, "time": res.time,
+        "touchdowns": [{"t": float(t), "v": jsonable(float(v)), "delta_deg": math.degrees(d)}
+                       for t, v, d in res.touchdowns],
+        "steady": None if steady is None else {"v": steady[0],
+                                               "delta_deg": math.degrees(steady[1])},
+        "period": res.period,
+    }
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..analysis.iterate import simulate
+    from ..params import check_gait
+
+    params = params_from(args.model, args.sets)
+    phi0, delta0 = math.radians(args.phi0), math.radians(args.delta0)
+    check_gait(args.v0, phi0, delta0)
+    if args.time is not None and not args.time > 0:
+        raise UsageError(f"--time must be > 0 s, got {args.time:g}")
+    time = 100.0 if args.time is None else args.time
+    res = simulate(params, args.v0, phi0, delta0=delta0, time=time, strides=args.strides,
+                   engine=args.engine)
+    if args.json:
+        print(json.dumps(document(args, params, res), indent=2))
+        return 0
+    _table(args, res)
+    return 0
+
+
+def _table(args, res) -> None:
+    steady = res.steady
+    print(f"{args.model} ({res.engine}): {res.outcome.name} ({res.reason.name}) after "
+          f"{res.strides} strides, {res.time:.3f} s"
+          + (f", period {res.period}" if res.period > 1 else ""))
+    if steady is not None:
+        print(f"steady touchdown: v = {steady[0]:.9g} m/s, delta = "
+              f"{math.degrees(steady[1]):.9g} deg")
+    rows = res.touchdowns
+    show = list(range(min(len(rows), 8))) + list(range(max(8, len(rows) - 3), len(rows)))
+    print(f"{'stride':>6}  {'t (s)':>10}  {'v (m/s)':>12}  {'delta (deg)':>12}")
+    last = -1
+    for i in show:
+        if i != last + 1:
+            print(f"{'...':>6}")
+        t, v, d = rows[i]
+        print(f"{i:6d}  {t:10.4f}  {v:12.8f}  {math.degrees(d):12.8f}")
+        last = i

@@ -1,0 +1,50 @@
+"""``bipedmj sweep``: a parameter study over v0 x phi0 [x mass] (the paper's Fig. 5)."""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+
+from .common import add_engine, add_model, add_set, add_workers, check_workers, params_from
+
+HELP = "parameter study over v0 x phi0 [x mass] (paper Fig. 5), resumable, parallel"
+
+
+def register(sub) -> None:
+    p = sub.add_parser("sweep", help=HELP, description=HELP)
+    add_model(p)
+    p.add_argument("--v0", required=True, metavar="START:STOP:N",
+                   help="touchdown speeds (m/s), N evenly spaced values START..STOP")
+    p.add_argument("--phi0", required=True, metavar="START:STOP:N",
+                   help="leg angles to the vertical (deg), in [0, 90)")
+    p.add_argument("--mass", metavar="START:STOP:N", default=None,
+                   help="body masses (kg); adds a mass dimension")
+    p.add_argument("--delta0", type=float, default=0.0,
+                   help="initial touchdown velocity direction below horizontal (deg), default 0")
+    p.add_argument("--time", type=float, default=100.0, help="time span per point (s), default 100")
+    add_engine(p)
+    p.add_argument("--fixed-points", action="store_true",
+                   help="also record every fixed point and its Floquet multipliers")
+    add_set(p)
+    add_workers(p)
+    p.add_argument("--out", default=None, help="output netCDF file (default MODEL-sweep.nc)")
+    p.add_argument("--force", action="store_true", help="overwrite a finished output")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..sweep.run import run_sweep
+    from ..sweep.spec import spec_from_args
+
+    check_workers(args.workers)
+    params = params_from(args.model, args.sets)
+    spec = spec_from_args(args.model, params, v0=args.v0, phi0=args.phi0, mass=args.mass,
+                          delta0_deg=args.delta0, time=args.time, engine=args.engine,
+                          fixed_points=args.fixed_points)
+    out = args.out or f"{args.model}-sweep.nc"
+    command = shlex.join(["bipedmj"] + sys.argv[1:]) if sys.argv else None
+    run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler, force=args.force,
+              progress=not (args.no_progress or args.quiet), command=command)
+    print(out)
+    return 0

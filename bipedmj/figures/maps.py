@@ -1,0 +1,117 @@
+"""Maps over the (v0, phi0) plane from sweep files: the paper's Fig. 5 and the multipliers."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..analysis.metrics import periodic, single_grid, stable_multiplier
+from ..errors import InputError
+from .common import (
+    MODEL_TITLES,
+    data_files,
+    edges,
+    new_figure,
+    open_all,
+    outcome_layer,
+    value_layer,
+)
+
+
+def one_per_model(paths: Sequence[str]) -> dict:
+    """The sweep of each model among the files; two sweeps of one model are refused (name
+    the file you mean instead of a folder)."""
+    from ..sweep.dataset import load
+
+    found: dict = {}
+    names: dict = {}
+    for p in data_files(paths):
+        ds = load(p)
+        m = ds.attrs.get("model")
+        if m in found:
+            raise InputError(f"two {m} sweeps among --data ({os.path.basename(names[m])}, "
+                             f"{os.path.basename(p)}): pass the one to draw as a file")
+        found[m], names[m] = ds, p
+    return found
+
+
+def fig5(out: str, data: Sequence[str]) -> None:
+    """The paper's six panels: steady touchdown direction (left) and speed (right)."""
+    from matplotlib.patches import Patch
+
+    sets = one_per_model(data)
+    models = [m for m in MODEL_TITLES if m in sets]
+    if not models:
+        raise InputError("fig5 needs sweep files (--data) of one or more of the slip, "
+                         "segmented, muscle models (a row of panels per model found)")
+    sets = {m: single_grid(sets[m]) for m in models}
+
+    def stable_values(var):
+        return np.concatenate([sets[m][var].values[periodic(sets[m])] for m in models]
+                              + [np.array([0.0])])
+
+    dlim = (0.0, max(1.0, float(np.nanmax(stable_values("delta_td_deg")))))
+    vlim = (0.0, max(1.0, float(np.nanmax(stable_values("v_td")))))
+    n = len(models)
+    fig = new_figure(figsize=(7.2, 2.35 * n + 0.6), layout="constrained")
+    axes = fig.subplots(n, 2, sharex=True, sharey=True, squeeze=False)
+    handles: dict[str, Patch] = {}
+    panels = (("delta_td_deg", "viridis", dlim, r"$\bar\delta_{TD}$",
+               "steady touchdown direction below horizontal (deg)"),
+              ("v_td", "plasma", vlim, r"$\bar v_{TD}$", "steady touchdown speed (m/s)"))
+    for i, m in enumerate(models):
+        ds = sets[m]
+        for j, (var, cmap, lim, lab, cbar) in enumerate(panels):
+            ax = axes[i, j]
+            for h in outcome_layer(ax, ds):
+                handles[h.get_label()] = h
+            mesh = value_layer(ax, ds, var, cmap, *lim)
+            ax.set_title(f"({'abcdef'[2 * i + j]}) {MODEL_TITLES[m]}: {lab}  "
+                         f"[{int(periodic(ds).sum())}/{ds['outcome'].size} stable]")
+            if j == 0:
+                ax.set_ylabel(r"leg angle $\varphi_0$ (deg)")
+            if i == n - 1:
+                ax.set_xlabel(r"initial speed $v_0$ (m/s)")
+            if i == 0:
+                fig.colorbar(mesh, ax=axes[:, j], location="top", shrink=0.8, aspect=30,
+                             pad=0.01).set_label(cbar)
+    fig.legend(handles=list(handles.values()), loc="outside lower center", ncol=3, frameon=False,
+               title="no stable period-1 orbit (value set to 0 in the paper):")
+    fig.savefig(out)
+
+
+def multipliers(out: str, data: Sequence[str]) -> None:
+    """How stable: the largest Floquet multiplier magnitude of the stable fixed points."""
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    sets = [s for s in open_all(data) if int(s.attrs.get("fixed_points", 0)) and "fp_mult_abs" in s]
+    if not sets:
+        raise InputError("the multiplier map needs sweeps run with --fixed-points (--data)")
+    sets = [single_grid(s) for s in sets]
+    n = len(sets)
+    fig = new_figure(figsize=(3.5 * n + 0.6, 3.2), layout="constrained")
+    axes = fig.subplots(1, n, sharex=True, sharey=True, squeeze=False)
+    mesh = None
+    for ax, ds in zip(axes[0], sets):
+        lam = stable_multiplier(ds).T
+        nofp = np.isnan(lam)
+        ax.pcolormesh(edges(ds.v0.values), edges(ds.phi0_deg.values),
+                      np.ma.masked_array(np.ones_like(lam), ~nofp),
+                      cmap=ListedColormap(["#bfbfbf"]), shading="flat", rasterized=True)
+        mesh = ax.pcolormesh(edges(ds.v0.values), edges(ds.phi0_deg.values),
+                             np.ma.masked_invalid(lam), cmap="magma_r", vmin=0.0, vmax=1.0,
+                             shading="flat", rasterized=True)
+        ok = np.isfinite(lam)
+        best = f", min {np.nanmin(lam):.3f}" if ok.any() else ""
+        ax.set_title(f"{MODEL_TITLES.get(ds.attrs['model'], ds.attrs['model'])}"
+                     f" [{int(ok.sum())} pts{best}]")
+        ax.set_xlabel(r"$v_0$ (m/s)")
+    axes[0, 0].set_ylabel(r"$\varphi_0$ (deg)")
+    cb = fig.colorbar(mesh, ax=axes[0, :], shrink=0.9)
+    cb.set_label(r"max $|\lambda|$ of the stable fixed point (0: deadbeat, 1: neutral)")
+    fig.legend(handles=[Patch(facecolor="#bfbfbf", label="no stable fixed point")],
+               loc="outside lower center", frameon=False)
+    fig.savefig(out)

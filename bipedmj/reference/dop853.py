@@ -1,0 +1,112 @@
+"""The Dormand-Prince 8(5,3) step of the reference stance, its dense output and interpolant.
+
+The tableau and error norm are those of ``scipy.integrate.DOP853``; the step is compiled with
+numba against the stance right-hand side (:func:`bipedmj.reference.rhs.rhs`). The dense output
+is scipy's 7th-order interpolant (3 extra stages), used to locate events inside a step.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+from scipy.integrate._ivp import dop853_coefficients as _dc
+
+from .layout import W_ROWS
+from .rhs import rhs
+
+_A = np.ascontiguousarray(_dc.A[:_dc.N_STAGES, :_dc.N_STAGES])
+_B = np.ascontiguousarray(_dc.B)
+_C = np.ascontiguousarray(_dc.C[:_dc.N_STAGES])
+_E3 = np.ascontiguousarray(_dc.E3)
+_E5 = np.ascontiguousarray(_dc.E5)
+NS = _dc.N_STAGES  # 12
+_AX = np.ascontiguousarray(_dc.A)  # with the 3 extra stages of the dense output
+_CX = np.ascontiguousarray(_dc.C)
+_D = np.ascontiguousarray(_dc.D)
+#: rows of the dense-output coefficient array
+DENSE_ROWS = _dc.INTERPOLATOR_POWER
+#: order of the error estimate: step-size factors go as err^(-1/ORDER_EXP)
+ORDER_EXP = 8.0
+
+
+@nb.njit(cache=True)
+def new_work():
+    """Scratch space of the stance integrator, reused across strides."""
+    return np.zeros((W_ROWS, 6))
+
+
+# no nnan among the fastmath flags: a NaN error norm must stay detectable
+@nb.njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
+def step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nh, rtol, atol):
+    """One DOP853 step; fills ynew and K[12] = f(t+h, ynew).
+
+    Returns (error norm, leg force [N] at ynew) -- the force of the FSAL evaluation, so the
+    accepted step's force is not computed again.
+    """
+    for i in range(n):
+        K[0, i] = f0[i]
+    # (the same loop as in dense() over other stages; kept apart because constant bounds let
+    # numba unroll it: a shared helper measured 6 % slower per stride)
+    for s in range(1, NS):
+        for i in range(n):
+            acc = 0.0
+            for j in range(s):
+                acc += _A[s, j] * K[j, i]
+            tmp[i] = y[i] + h * acc
+        rhs(model, p, vs, t + _C[s] * h, tmp, K[s], ht, hf, hdf, nh)
+    for i in range(n):
+        acc = 0.0
+        for j in range(NS):
+            acc += _B[j] * K[j, i]
+        ynew[i] = y[i] + h * acc
+    F_end = rhs(model, p, vs, t + h, ynew, K[NS], ht, hf, hdf, nh)
+    e5 = 0.0
+    e3 = 0.0
+    for i in range(n):
+        sc = atol + rtol * max(abs(y[i]), abs(ynew[i]))
+        a5 = 0.0
+        a3 = 0.0
+        for j in range(NS + 1):
+            a5 += _E5[j] * K[j, i]
+            a3 += _E3[j] * K[j, i]
+        e5 += (a5 / sc) ** 2
+        e3 += (a3 / sc) ** 2
+    if e5 == 0.0 and e3 == 0.0:
+        return 0.0, F_end
+    return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * n), F_end
+
+
+@nb.njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
+def dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hf, hdf, nh):
+    """Dense-output coefficients of the last step (scipy DOP853's interpolant, 7th order)."""
+    for s in range(NS + 1, 16):
+        for i in range(n):
+            acc = 0.0
+            for j in range(s):
+                acc += _AX[s, j] * K[j, i]
+            tmp[i] = y[i] + h * acc
+        rhs(model, p, vs, t + _CX[s] * h, tmp, K[s], ht, hf, hdf, nh)
+    for i in range(n):
+        dy = ynew[i] - y[i]
+        F7[0, i] = dy
+        F7[1, i] = h * K[0, i] - dy
+        F7[2, i] = 2.0 * dy - h * (K[NS, i] + K[0, i])
+        for r in range(4):
+            acc = 0.0
+            for j in range(16):
+                acc += _D[r, j] * K[j, i]
+            F7[3 + r, i] = h * acc
+
+
+@nb.njit(cache=True, error_model="numpy")
+def interp(y, F7, x, n, out):
+    """State at the fraction x of the last step from its dense output."""
+    m = F7.shape[0]
+    for i in range(n):
+        acc = 0.0
+        for k in range(m):
+            acc += F7[m - 1 - k, i]
+            acc *= x if k % 2 == 0 else 1.0 - x
+        out[i] = acc + y[i]

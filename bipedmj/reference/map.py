@@ -1,0 +1,149 @@
+"""The reference engine's return map: the compiled stride behind the ReturnMap protocol."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..errors import InputError
+from ..laws.packed import P_R0, pack_params
+from ..params import ModelParams, check_gait
+from ..section import (
+    NUMERICAL,
+    OK,
+    R_STRIDE_CAP,
+    RUNNING,
+    LiftoffState,
+    Outcome,
+    Reason,
+    SimulationResult,
+    Stride,
+)
+from .dop853 import new_work
+from .iterate import SIMULATE, STRIDE
+from .layout import (
+    N_OUT,
+    O_APEX,
+    O_DPHI_LO,
+    O_DPHI_TD,
+    O_DRHO_LO,
+    O_DRHO_TD,
+    O_F_PEAK,
+    O_PHI_LO,
+    O_REASON,
+    O_RHO_LO,
+    O_RHO_MIN,
+    O_T_FLIGHT,
+    O_T_STANCE,
+    O_VX,
+    O_VY,
+)
+
+
+class ReferenceMap:
+    """The reference engine's return map (compiled stance, analytic flight)."""
+
+    engine = "reference"
+
+    def __init__(self, params: ModelParams, phi0: float, *, v_scale: float = 5.0,
+                 rtol: float = 1e-10, atol: float | None = None) -> None:
+        check_gait(v_scale, phi0)
+        if not 0.0 < rtol < 1e-2:
+            raise InputError(f"rtol must lie in (0, 1e-2), got {rtol!r}")
+        self.params = params
+        self.phi0 = float(phi0)
+        self.v_scale = float(v_scale)
+        self.rtol = float(rtol)
+        self.atol = float(rtol if atol is None else atol)
+        self.code, self.p = pack_params(params)
+        self._stride = STRIDE[self.code]
+        self._out = np.zeros(N_OUT)
+        self._traj = np.zeros((0, 7))
+        self._work = new_work()
+
+    @property
+    def time_unit(self) -> float:
+        """Seconds per unit of the kernels' dimensionless time, r0 / v_scale."""
+        return self.p[P_R0] / self.v_scale
+
+    def _run(self, v: float, delta: float, traj: np.ndarray) -> int:
+        u = v / self.v_scale
+        return self._stride(self.p, self.v_scale, u * math.cos(delta),
+                            -u * math.sin(delta), self.phi0, self.rtol, self.atol, self._out,
+                            traj, self._work)
+
+    def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
+        """Fast path: (outcome code, v', delta')."""
+        code = self._run(v, delta, self._traj)
+        o = self._out
+        if code != OK:
+            return code, math.nan, math.nan
+        return code, math.hypot(o[O_VX], o[O_VY]) * self.v_scale, math.atan2(-o[O_VY], o[O_VX])
+
+    def step(self, v: float, delta: float) -> Stride:
+        code = self._run(v, delta, self._traj)
+        return self._stride_from_out(code)
+
+    def stance_trajectory(self, v: float, delta: float, n_max: int = 20000
+                          ) -> tuple[Stride, np.ndarray]:
+        """The stride and its accepted stance steps: rows (t [s], rho, phi, rho', phi', act,
+        l_ce/l_opt)."""
+        traj = np.zeros((n_max, 7))
+        code = self._run(v, delta, traj)
+        stride = self._stride_from_out(code)
+        rows = traj[:, 0]
+        n = 1 + int(np.argmax(~(rows[1:] > 0))) if n_max > 1 else 1
+        out = traj[:n].copy()
+        out[:, 0] *= self.time_unit
+        return stride, out
+
+    def _stride_from_out(self, code: int) -> Stride:
+        o = self._out
+        tscale = self.time_unit
+        r0 = self.p[P_R0]
+        ok = code == OK
+        lo = None
+        if o[O_T_STANCE] > 0 and (ok or o[O_RHO_LO] > 0):
+            lo = LiftoffState(o[O_RHO_LO], o[O_PHI_LO], o[O_DRHO_LO], o[O_DPHI_LO])
+        return Stride(
+            outcome=Outcome(code),
+            v=math.hypot(o[O_VX], o[O_VY]) * self.v_scale if ok else math.nan,
+            delta=math.atan2(-o[O_VY], o[O_VX]) if ok else math.nan,
+            t_stance=o[O_T_STANCE] * tscale,
+            t_flight=o[O_T_FLIGHT] * tscale,
+            liftoff=lo,
+            touchdown_drho=o[O_DRHO_TD],
+            touchdown_dphi=o[O_DPHI_TD],
+            peak_force=o[O_F_PEAK],
+            min_leg_length=o[O_RHO_MIN] * r0,
+            apex_height=o[O_APEX] * r0,
+            reason=Reason(int(o[O_REASON])),
+        )
+
+    def iterate(self, v0: float, delta0: float, *, time: float, strides: int, tol: float,
+                max_period: int) -> SimulationResult:
+        """Forward iteration in the compiled loop (the rules of bipedmj.convergence).
+
+        ``v0`` must be this map's ``v_scale`` (the loop's time unit is r0 / v0).
+        """
+        if v0 != self.v_scale:
+            raise ValueError(f"iterate needs v0 == v_scale ({self.v_scale}), got {v0}")
+        t_max = time / self.time_unit
+        cap = min(strides, stride_cap(self.params, v0, time))
+        td = np.zeros((cap + 1, 3))
+        code, reason, k, period = SIMULATE[self.code](
+            self.p, v0, math.cos(delta0), -math.sin(delta0), self.phi0, t_max, cap, tol,
+            max_period, self.rtol, self.atol, td)
+        td = td[:k + 1]
+        rows = np.column_stack([td[:, 0] * self.time_unit, td[:, 1] * v0, td[:, 2]])
+        if code == RUNNING and period == 0 and k >= cap and cap < strides and rows[-1, 0] < time:
+            code, reason = NUMERICAL, R_STRIDE_CAP  # strides shorter than the cap allows
+        return SimulationResult(self.params.model, self.engine, Outcome(code), k,
+                                float(rows[-1, 0]), rows, period, Reason(reason))
+
+
+def stride_cap(params: ModelParams, v0: float, time: float) -> int:
+    """Most strides a run of ``time`` seconds may take: generous (a stride lasts at least its
+    stance, more than ~0.02 r0/v), bounded so the touchdown array stays small."""
+    return int(min(1_000_000, max(1000, 50 * time * max(v0, 1.0) / params.touchdown_length)))

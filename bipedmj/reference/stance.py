@@ -1,0 +1,268 @@
+"""One stance of the reference engine: DOP853 from touchdown to lift-off, events located exactly.
+
+Lift-off is located to integration accuracy as the root of the lift-off event function
+(:func:`bipedmj.laws.packed.liftoff_event`) on the accepted step's 7th-order dense output
+(Illinois iteration), so the event is exact to the local truncation error, not to a step
+boundary. The muscle's delayed force is read from the accepted-step history
+(:mod:`bipedmj.laws.delay`); the step is bounded by the muscle's step limit and by the delay
+itself, so every stage's delayed argument lies at or before the last accepted step, and the
+feedback switch-on at t = delay is a step breakpoint.
+
+Everything here is state in -> state out; the kernels allocate only their work arrays.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ..laws.packed import MUSCLE, P_DELAY, P_MAXSTEP, P_R0
+from ..section import (
+    BACKDROPPED,
+    MAX_STANCE_TIME,
+    NUMERICAL,
+    OK,
+    R_COLLAPSE,
+    R_GROUND,
+    R_MOVED_BACK,
+    R_NONE,
+    R_STEP_LIMIT,
+    R_STEP_UNDERFLOW,
+    STUMBLED,
+)
+from .dop853 import DENSE_ROWS, NS, ORDER_EXP, dense, interp, step
+from .layout import (
+    MAX_STEPS,
+    O_ACT_LO,
+    O_DPHI_LO,
+    O_DRHO_LO,
+    O_F_PEAK,
+    O_LAM_LO,
+    O_PHI_LO,
+    O_REASON,
+    O_RHO_LO,
+    O_RHO_MIN,
+    O_STEPS,
+    W_F0,
+    W_F7,
+    W_K,
+    W_TMP,
+    W_Y,
+    W_Y0,
+    W_YNEW,
+    Y_ACT,
+    Y_DPHI,
+    Y_DRHO,
+    Y_LAM,
+    Y_PHI,
+    Y_RHO,
+)
+from .rhs import liftoff_g, muscle_force_rate, rhs
+
+#: initial delay-line capacity (entries); grown by doubling
+_HISTORY = 1024
+
+
+@nb.njit(cache=True)
+def _grow(a):
+    b = np.empty(2 * a.shape[0])
+    b[:a.shape[0]] = a
+    return b
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _new_history(model, p, vs, y, f0, scratch):
+    """The delay line (times, forces, rates, length) with the touchdown force; none for the
+    passive legs (a scratch row that is never read)."""
+    if model != MUSCLE:
+        return scratch, scratch, scratch, 0
+    ht = np.empty(_HISTORY)
+    hf = np.empty(_HISTORY)
+    hdf = np.empty(_HISTORY)
+    fm, dfm = muscle_force_rate(p, vs, y, f0)
+    ht[0] = 0.0
+    hf[0] = fm
+    hdf[0] = dfm
+    return ht, hf, hdf, 1
+
+
+@nb.njit(cache=True)
+def _append(ht, hf, hdf, nh, t, fm, dfm):
+    """Store an accepted step's force and rate in the delay line."""
+    if nh == ht.shape[0]:
+        ht = _grow(ht)
+        hf = _grow(hf)
+        hdf = _grow(hdf)
+    ht[nh] = t
+    hf[nh] = fm
+    hdf[nh] = dfm
+    return ht, hf, hdf, nh + 1
+
+
+@nb.njit(cache=True)
+def _record(traj, itraj, t, y):
+    """Row (t, y[0:6]) of the optional stance trajectory; returns the next free row."""
+    if itraj < traj.shape[0]:
+        traj[itraj, 0] = t
+        for i in range(6):
+            traj[itraj, 1 + i] = y[i]
+        return itraj + 1
+    return itraj
+
+
+@nb.njit(cache=True)
+def _finish(out, steps, code, reason):
+    out[O_STEPS] = steps
+    out[O_REASON] = reason
+    return code
+
+
+@nb.njit(cache=True)
+def _limit(t, h, h_max, t_break):
+    """Step length bounded by h_max and landing on the breakpoint: (t, h, lands_on_break)."""
+    if h > h_max:
+        h = h_max
+    if t < t_break:
+        if t_break - t <= 1e-12 * t_break:
+            return t_break, h, False  # rounding left the clock a hair short of the breakpoint
+        if t + h >= t_break:
+            return t, t_break - t, True
+    return t, h, False
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _event_fraction(model, p, y, F7, n, tmp, g, gnew):
+    """Fraction of the last step where the lift-off event function crosses zero, by Illinois
+    iteration on the dense output; the result lies on the unloaded side of the event."""
+    xa, ga = 0.0, g
+    xb, gb = 1.0, gnew
+    side = 0
+    for _ in range(100):
+        xc = xb - gb * (xb - xa) / (gb - ga) if gb != ga else 0.5 * (xa + xb)
+        if not (xa < xc < xb):
+            xc = 0.5 * (xa + xb)
+        interp(y, F7, xc, n, tmp)
+        gc = liftoff_g(model, p, tmp)
+        if gc > 0.0:
+            xa, ga = xc, gc
+            if side == 1:
+                gb *= 0.5  # Illinois: keep the bracket shrinking from both ends
+            side = 1
+        else:
+            xb, gb = xc, gc
+            if side == -1:
+                ga *= 0.5
+            side = -1
+        if gc == 0.0 or xb - xa <= 1e-15:
+            break
+    return xb
+
+
+@nb.njit(cache=True)
+def _liftoff(out, y, traj, itraj, t, steps):
+    """Record the lift-off state; a mass rotating backwards at lift-off has backdropped."""
+    _record(traj, itraj, t, y)
+    if itraj + 1 < traj.shape[0]:
+        traj[itraj + 1, 0] = np.nan
+    out[O_RHO_LO] = y[Y_RHO]
+    out[O_PHI_LO] = y[Y_PHI]
+    out[O_DRHO_LO] = y[Y_DRHO]
+    out[O_DPHI_LO] = y[Y_DPHI]
+    out[O_ACT_LO] = y[Y_ACT]
+    out[O_LAM_LO] = y[Y_LAM]
+    if y[Y_DPHI] < 0.0:
+        return _finish(out, steps, BACKDROPPED, R_MOVED_BACK)
+    return _finish(out, steps, OK, R_NONE)
+
+
+@nb.njit(cache=True)
+def _after_step(out, y, F):
+    """Stance statistics and the failures an accepted step can show: (code, reason)."""
+    if y[Y_RHO] < out[O_RHO_MIN]:
+        out[O_RHO_MIN] = y[Y_RHO]
+    if F > out[O_F_PEAK]:
+        out[O_F_PEAK] = F
+    if y[Y_RHO] * math.cos(y[Y_PHI]) <= 0.0 or y[Y_RHO] <= 1e-6:
+        return STUMBLED, R_GROUND
+    if y[Y_DPHI] < 0.0:
+        return BACKDROPPED, R_MOVED_BACK
+    return OK, R_NONE
+
+
+@nb.njit(cache=True, error_model="numpy")
+def stance(model, p, vs, y0, rtol, atol, out, traj, work):
+    """Integrate one stance from touchdown state y0 to lift-off or failure.
+
+    Returns (outcome, t_liftoff) with OK for a regular lift-off; the lift-off state is left in
+    out[O_RHO_LO:...] and the reason of a failure in out[O_REASON]. ``traj`` (k x 7: t,
+    y[0:6]) receives the accepted steps if k > 0; ``work`` is a (W_ROWS x 6) scratch array
+    (see dop853.new_work).
+    """
+    n = 6 if model == MUSCLE else 4
+    K = work[W_K:W_K + 16]
+    F7 = work[W_F7:W_F7 + DENSE_ROWS]
+    y, ynew, tmp, f0 = work[W_Y], work[W_YNEW], work[W_TMP], work[W_F0]
+    for i in range(n):
+        y[i] = y0[i]
+    tscale = p[P_R0] / vs
+    t_max = MAX_STANCE_TIME / tscale
+    F = rhs(model, p, vs, 0.0, y, f0, work[W_Y0], work[W_Y0], work[W_Y0], 0)
+    ht, hf, hdf, nh = _new_history(model, p, vs, y, f0, work[W_Y0])
+    h_max, t_break = 1e300, 1e300
+    if model == MUSCLE:  # delayed arguments must lie in the past: h <= delay
+        h_max = min(p[P_MAXSTEP], p[P_DELAY]) / tscale
+        t_break = p[P_DELAY] / tscale
+    out[O_F_PEAK] = F
+    out[O_RHO_MIN] = y[Y_RHO]
+    itraj = _record(traj, 0, 0.0, y)
+    g = liftoff_g(model, p, y)
+    t = 0.0
+    h = min(0.2 * rtol ** 0.125, h_max)  # ~0.011 at rtol 1e-10: a few % of a stance
+    steps = 0
+    rejected = False
+    while True:
+        if steps >= MAX_STEPS:
+            return _finish(out, steps, NUMERICAL, R_STEP_LIMIT), t
+        if t >= t_max:
+            return _finish(out, steps, STUMBLED, R_COLLAPSE), t
+        steps += 1
+        t, h, land = _limit(t, h, h_max, t_break)
+        if h < 1e-14 * max(1.0, t):
+            return _finish(out, steps, NUMERICAL, R_STEP_UNDERFLOW), t
+        err, F_new = step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nh, rtol, atol)
+        if not err <= 1.0:  # also catches NaN
+            h *= 0.2 if not err == err else max(0.2, 0.9 * err ** (-1.0 / ORDER_EXP))
+            rejected = True
+            continue
+        gnew = liftoff_g(model, p, ynew)
+        if gnew <= 0.0:
+            # lift-off inside this accepted step: root of g on the step's dense output
+            # (3 extra stages), so the event costs no re-stepping
+            dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hf, hdf, nh)
+            x = _event_fraction(model, p, y, F7, n, tmp, g, gnew)
+            interp(y, F7, x, n, tmp)
+            t += x * h
+            for i in range(n):
+                y[i] = tmp[i]
+            return _liftoff(out, y, traj, itraj, t, steps), t
+        # accept
+        t = t_break if land else t + h
+        for i in range(n):
+            y[i] = ynew[i]
+            f0[i] = K[NS, i]
+        if model == MUSCLE:
+            fm, dfm = muscle_force_rate(p, vs, y, f0)
+            ht, hf, hdf, nh = _append(ht, hf, hdf, nh, t, fm, dfm)
+        F = F_new  # before lift-off the continued passive laws equal the unilateral ones
+        g = gnew
+        itraj = _record(traj, itraj, t, y)
+        code, reason = _after_step(out, y, F)
+        if code != OK:
+            return _finish(out, steps, code, reason), t
+        fac = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / ORDER_EXP))
+        if rejected:
+            fac = min(1.0, fac)
+        rejected = False
+        h *= fac

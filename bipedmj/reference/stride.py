@@ -1,0 +1,115 @@
+"""One touchdown-to-touchdown stride of the reference: the compiled stance, then closed-form
+ballistic flight back to touchdown height."""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+
+from ..laws.packed import MUSCLE, P_G, P_LCE_TD, P_R0, P_STIM0
+from ..section import (
+    BACKDROPPED,
+    OK,
+    R_BACKWARD_LIFTOFF,
+    R_BACKWARD_TOUCHDOWN,
+    R_NO_APEX,
+    STUMBLED,
+)
+from .layout import (
+    N_OUT,
+    O_APEX,
+    O_DPHI_LO,
+    O_DPHI_TD,
+    O_DRHO_LO,
+    O_DRHO_TD,
+    O_PHI_LO,
+    O_REASON,
+    O_RHO_LO,
+    O_T_FLIGHT,
+    O_T_STANCE,
+    O_VX,
+    O_VY,
+    W_Y0,
+    Y_ACT,
+    Y_DPHI,
+    Y_DRHO,
+    Y_LAM,
+    Y_PHI,
+    Y_RHO,
+)
+from .stance import stance
+
+
+@nb.njit(cache=True, error_model="numpy")
+def touchdown_state(vx, vy, phi0, lam_td, y):
+    """Polar stance state at touchdown for a velocity (vx, vy) (units of v_s, vy < 0 down)."""
+    phi = -phi0
+    y[Y_RHO] = 1.0
+    y[Y_PHI] = phi
+    # e_r = (sin phi, cos phi), e_phi = (cos phi, -sin phi)
+    y[Y_DRHO] = vx * math.sin(phi) + vy * math.cos(phi)
+    y[Y_DPHI] = vx * math.cos(phi) - vy * math.sin(phi)
+    y[Y_ACT] = 0.0
+    y[Y_LAM] = lam_td
+
+
+@nb.njit(cache=True)
+def _fail(out, code, reason):
+    out[O_REASON] = reason
+    return code
+
+
+@nb.njit(cache=True, error_model="numpy")
+def flight(p, vs, phi0, out):
+    """Ballistic flight from the lift-off state in ``out`` to the next touchdown (closed form).
+
+    Fills the next touchdown velocity out[O_VX], out[O_VY] (units of v_s), the flight time
+    and the apex; returns OK, or a failure with its reason in out[O_REASON].
+    """
+    rho = out[O_RHO_LO]
+    phi = out[O_PHI_LO]
+    drho = out[O_DRHO_LO]
+    dphi = out[O_DPHI_LO]
+    ux = drho * math.sin(phi) + rho * dphi * math.cos(phi)
+    uy = drho * math.cos(phi) - rho * dphi * math.sin(phi)
+    if ux < 0.0:
+        return _fail(out, BACKDROPPED, R_BACKWARD_LIFTOFF)
+    gam = p[P_G] * p[P_R0] / (vs * vs)
+    y_lo = rho * math.cos(phi)
+    h_td = math.cos(phi0)
+    disc = uy * uy + 2.0 * gam * (y_lo - h_td)
+    if disc < 0.0 or (y_lo < h_td and uy <= 0.0):
+        # the apex stays below touchdown height: the leg can't be placed
+        return _fail(out, STUMBLED, R_NO_APEX)
+    t_fl = (uy + math.sqrt(disc)) / gam
+    out[O_T_FLIGHT] = t_fl
+    out[O_APEX] = y_lo + (uy * uy / (2.0 * gam) if uy > 0.0 else 0.0)
+    out[O_VX] = ux
+    out[O_VY] = uy - gam * t_fl
+    return OK
+
+
+@nb.njit(cache=True, error_model="numpy")
+def stride(model, p, vs, vx, vy, phi0, rtol, atol, out, traj, work):
+    """One touchdown-to-touchdown stride from touchdown velocity (vx, vy) (units of v_s).
+
+    Returns an outcome code (OK or a failure, its reason in out[O_REASON]); the next
+    touchdown velocity is in out[O_VX], out[O_VY] and the phase durations (dimensionless) in
+    out[O_T_*].
+    """
+    for i in range(N_OUT):
+        out[i] = 0.0
+    y0 = work[W_Y0]
+    touchdown_state(vx, vy, phi0, p[P_LCE_TD], y0)
+    if model == MUSCLE:
+        y0[Y_ACT] = p[P_STIM0]
+    out[O_DRHO_TD] = y0[Y_DRHO]
+    out[O_DPHI_TD] = y0[Y_DPHI]
+    if vx < 0.0:
+        return _fail(out, BACKDROPPED, R_BACKWARD_TOUCHDOWN)
+    code, t_st = stance(model, p, vs, y0, rtol, atol, out, traj, work)
+    out[O_T_STANCE] = t_st
+    if code != OK:
+        return code
+    return flight(p, vs, phi0, out)

@@ -1,0 +1,327 @@
+"""The paper's claims, judged: pure functions from sweep datasets to verdict records.
+
+Each ``judge_*`` function takes datasets (xarray, as saved by the sweeps of :mod:`.plan`) and
+returns a frozen record of the numbers it measured and its verdict; nothing here formats
+text or touches files (the writer is :mod:`.report`). To change a claim's criterion, change
+its function and the constant it names.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..analysis.metrics import (
+    band,
+    outcome_counts,
+    outcome_mask,
+    periodic,
+    stable_area,
+    stable_area_per_mass,
+    stable_multiplier,
+    stable_speed_range,
+    surviving,
+    v_td_deviation,
+)
+
+#: literature values compared with (quoted, not measured)
+LIT = {"rs_band_slip_5": 2.0, "rs_band_seg_5": 17.0, "rs_vmin_slip": 3.5, "rs_vmin_seg": 1.5,
+       "paper_vmax_muscle": 7.5, "paper_area_ratio": 2.0}
+#: claim 1: v_TD = v0 "to the integration tolerance": largest relative deviation allowed
+ENERGY_TOL = 1e-6
+#: claim 2: area ratio windows (upper speed limits, m/s)
+AREA_WINDOWS = (6.0, 8.0, 10.0)
+#: claim 3: "slow" initial speeds (m/s)
+SLOW_SPEED = 3.0
+#: a surviving run "ends at" a stable orbit when its last touchdown speed is within this
+#: relative distance of the orbit's (a multiplier of ~0.997 leaves a 100 s run, ~300 strides,
+#: at about 0.4 of its initial distance, so "on the orbit" to 1e-8 can't be asked for)
+NEAR_ORBIT = 0.05
+#: the paper's "no stable solutions with velocities higher than ca. 7.5 m/s", read as 7.5 m/s
+#: to within the +-1 m/s that "ca." and the paper's coarse Fig. 5 allow
+VMAX_SLACK = 1.0
+#: claim 4: "no particular impact" of mass: relative range of the stable area below this
+MASS_IMPACT_TOL = 0.25
+
+
+@dataclass(frozen=True)
+class Fig5Summary:
+    rows: tuple[tuple[str, str, float, float], ...]  #: (model, outcome counts, area, vmin)
+
+
+def summarize_fig5(main: dict) -> Fig5Summary:
+    return Fig5Summary(tuple((m, outcome_counts(ds), stable_area(ds), stable_speed_range(ds)[0])
+                             for m, ds in main.items()))
+
+
+@dataclass(frozen=True)
+class EnergyClaim:
+    """Claim 1: conservative models keep v_TD = v0 where running is stable (eq. 16)."""
+
+    rows: tuple[tuple[str, int, float], ...]  #: (model, stable points, max |v_TD - v0|/v0)
+    ok: bool
+
+
+def judge_energy(main: dict) -> EnergyClaim:
+    rows = tuple((m, *v_td_deviation(main[m])) for m in ("slip", "segmented"))
+    return EnergyClaim(rows, all(n > 0 and dev < ENERGY_TOL for _, n, dev in rows))
+
+
+@dataclass(frozen=True)
+class AreaClaim:
+    """Claim 2: the two-segment leg enlarges the stable area at least by a factor of two."""
+
+    area_slip: float
+    area_seg: float
+    ratio: float
+    windows: tuple[tuple[float, float], ...]          #: (v0 upper limit, ratio)
+    sens_area_slip: float
+    sens: tuple[tuple[float, float, float, float, float, float], ...]  #: c, psi0, area, ratio, vmin, vmax
+    best: tuple[float, float, float] | None           #: (ratio, c, psi0) of the largest ratio
+    bands: dict                                        #: (model, v0) -> band record
+    speed_ranges: dict                                 #: model -> (vmin, vmax) on Fig. 5
+    ok: bool
+
+    @property
+    def band_ratio(self) -> float:
+        slip = self.bands[("slip", 5.0)]["width"]
+        return self.bands[("segmented", 5.0)]["width"] / slip if slip > 0 else math.nan
+
+
+def judge_area(main: dict, sens_slip, sens: list, bands: dict) -> AreaClaim:
+    a_slip, a_seg = stable_area(main["slip"]), stable_area(main["segmented"])
+    ratio = a_seg / a_slip if a_slip > 0 else math.nan
+    windows = []
+    for vcut in AREA_WINDOWS:
+        a1 = stable_area(main["slip"].sel(v0=slice(None, vcut + 1e-9)))
+        a2 = stable_area(main["segmented"].sel(v0=slice(None, vcut + 1e-9)))
+        windows.append((vcut, a2 / a1 if a1 > 0 else math.nan))
+    a0 = stable_area(sens_slip)
+    rows, best = [], None
+    for c, psi, ds in sens:
+        a = stable_area(ds)
+        r = a / a0 if a0 > 0 else math.nan
+        rows.append((c, psi, a, r, *stable_speed_range(ds)))
+        if math.isfinite(r) and (best is None or r > best[0]):
+            best = (r, c, psi)
+    b = {(m, v): band(bands[m], v) for m in ("slip", "segmented") for v in (3.0, 5.0)}
+    ranges = {m: stable_speed_range(main[m]) for m in ("slip", "segmented")}
+    return AreaClaim(a_slip, a_seg, ratio, tuple(windows), a0, tuple(rows), best, b, ranges,
+                     math.isfinite(ratio) and ratio >= LIT["paper_area_ratio"])
+
+
+@dataclass(frozen=True)
+class MultiplierSummary:
+    """Beyond the paper: how stable the orbits are, and whether the fixed-point analysis and
+    forward simulation agree."""
+
+    rows: tuple[tuple[str, int, int, int, float, float], ...]  #: model, nv, nphi, n, min, median
+    agreement: tuple[tuple[str, float, int, int, int, int], ...]  #: model, share, n, running, failed, unfound
+
+
+def summarize_multipliers(fp: dict) -> MultiplierSummary:
+    rows, agree = [], []
+    for m, ds in fp.items():
+        lam = stable_multiplier(ds)
+        ok = np.isfinite(lam)
+        rows.append((m, ds.sizes["v0"], ds.sizes["phi0_deg"], int(ok.sum()),
+                     float(np.nanmin(lam)) if ok.any() else math.nan,
+                     float(np.nanmedian(lam)) if ok.any() else math.nan))
+        if m == "muscle":
+            continue
+        st = periodic(ds)
+        same = st == ok
+        running = surviving(ds) & ~st
+        fell = outcome_mask(ds, "STUMBLED", "BACKDROPPED")
+        agree.append((m, float(same.mean()), int(same.size), int((~same & running).sum()),
+                      int((~same & fell).sum()), int((~same & st).sum())))
+    return MultiplierSummary(tuple(rows), tuple(agree))
+
+
+def _accelerated(ds) -> np.ndarray:
+    """Surviving runs that end faster than they started."""
+    return surviving(ds) & (ds.v_last.values > ds.v0.values[:, None])
+
+
+@dataclass(frozen=True)
+class MuscleClaim:
+    """Claim 3: slow starts accelerated to periodic running; none stable above ~7.5 m/s."""
+
+    counts: str
+    n_stable: int
+    vmax: float                  #: fastest steady touchdown speed (m/s)
+    n_slow: int                  #: grid points with v0 < SLOW_SPEED
+    slow_survive: int
+    slow_accelerated: int
+    slip_slow_survive: int       #: the SLIP's surviving slow starts, for comparison
+    longest_time: float
+    most_strides: int
+    fixed_points: tuple | None   #: (nv, nphi, n_fp, n_stable, rows (v0, phi0, v, delta, |lambda|))
+    #: per activation set: stim0, a, stable points, vmax, survivors, slow starts accelerated,
+    #: outcome counts
+    sets: tuple[tuple[float, float, int, float, int, int, str], ...]
+    any_stable: bool
+    ok: bool
+
+
+def judge_muscle(ds, slip, stim: list, fpm=None) -> MuscleClaim:
+    st = periodic(ds)
+    vmax = float(ds.v_td.values[st].max()) if st.any() else math.nan
+    slow = ds.v0.values < SLOW_SPEED
+    acc = _accelerated(ds)
+    sets = []
+    for s0, a, d in stim:
+        s = periodic(d)
+        slow_d = (d.v0.values < SLOW_SPEED)[:, None]
+        sets.append((s0, a, int(s.sum()), float(d.v_td.values[s].max()) if s.any() else math.nan,
+                     int(surviving(d).sum()), int((_accelerated(d) & slow_d).sum()),
+                     outcome_counts(d)))
+    fps = None
+    if fpm is not None:
+        sel = np.argwhere(np.isfinite(fpm.fp_v.values))[:8]
+        fps = (fpm.sizes["v0"], fpm.sizes["phi0_deg"], int(fpm.n_fp.values.sum()),
+               int((fpm.fp_stable.values == 1).sum()),
+               tuple((float(fpm.v0[i]), float(fpm.phi0_deg[j]), float(fpm.fp_v[i, j, q]),
+                      float(fpm.fp_delta_deg[i, j, q]), float(fpm.fp_mult_abs[i, j, q]))
+                     for i, j, q in sel))
+    any_stable = bool(st.any() or any(math.isfinite(r[3]) for r in sets))
+    ok = bool(st.any() and vmax <= LIT["paper_vmax_muscle"] + VMAX_SLACK and acc[slow].any())
+    return MuscleClaim(outcome_counts(ds), int(st.sum()), vmax,
+                       int(slow.sum() * ds.sizes["phi0_deg"]), int(surviving(ds)[slow].sum()),
+                       int(acc[slow].sum()),
+                       int(surviving(slip)[slip.v0.values < SLOW_SPEED].sum()),
+                       float(ds.sim_time.max()), int(ds.strides.max()), fps, tuple(sets),
+                       any_stable, ok)
+
+
+def stable_orbits(fpd) -> list[tuple[float, float, float, float]]:
+    """(phi0 deg, v m/s, delta deg, max |lambda|) of every stable fixed point of a one-speed
+    fixed-point sweep."""
+    st = fpd.fp_stable.values[0] == 1
+    return [(float(fpd.phi0_deg.values[j]), float(fpd.fp_v.values[0, j, q]),
+             float(fpd.fp_delta_deg.values[0, j, q]), float(fpd.fp_mult_abs.values[0, j, q]))
+            for j, q in np.argwhere(st)]
+
+
+@dataclass(frozen=True)
+class PreactivatedClaim:
+    """Claim 3 again, for a pre-activated muscle with its CE at the optimum at touchdown."""
+
+    values: dict                  #: the parameters that differ from the defaults
+    ce_length_default: float      #: touchdown CE length of the default muscle (l_opt)
+    fl_default: float             #: its force-length factor
+    phi_fp: tuple[float, ...]     #: leg angles of the fixed-point scan (deg)
+    v_search: tuple[float, float]  #: speed range of that search (m/s)
+    n_fixed_points: int
+    orbits: tuple[tuple[float, float, float, float], ...]  #: stable orbits (stable_orbits)
+    grid: tuple                   #: (v0 min, max, phi0 min, max, nv, nphi) of the forward runs
+    counts: str
+    n_survive: int
+    survive_phi: tuple[float, float]
+    survive_v_last: tuple[float, float]
+    n_periodic: int
+    n_near: int                   #: survivors within NEAR_ORBIT of a stable orbit's speed
+    n_accelerated: int            #: ... of those that started slower
+    ok: bool
+
+    @property
+    def vmax(self) -> float:
+        return max((o[1] for o in self.orbits), default=math.nan)
+
+    @property
+    def n_angles(self) -> int:
+        return len({o[0] for o in self.orbits})
+
+
+def judge_preactivated(ds, fpd, values: dict, default_ce: tuple[float, float],
+                       v_search: tuple[float, float]) -> PreactivatedClaim:
+    orbits = stable_orbits(fpd)
+    at_phi: dict = {}
+    for phi, v, _, _ in orbits:
+        at_phi.setdefault(round(phi, 6), []).append(v)
+    surv = surviving(ds)
+    V0 = np.broadcast_to(ds.v0.values[:, None], surv.shape)
+    PHI = np.broadcast_to(ds.phi0_deg.values[None, :], surv.shape)
+    vl = ds.v_last.values
+    near = np.zeros_like(surv)
+    slow_to_orbit = np.zeros_like(surv)
+    for i, j in np.argwhere(surv):
+        for v_star in at_phi.get(round(float(PHI[i, j]), 6), []):
+            if abs(vl[i, j] - v_star) <= NEAR_ORBIT * v_star:
+                near[i, j] = True
+                slow_to_orbit[i, j] |= V0[i, j] < (1 - NEAR_ORBIT) * v_star
+    vmax = max((o[1] for o in orbits), default=math.nan)
+    ok = bool(orbits) and vmax <= LIT["paper_vmax_muscle"] + VMAX_SLACK and bool(slow_to_orbit.any())
+    span = (lambda a: (float(a.min()), float(a.max()))) if surv.any() else (lambda a: (math.nan,) * 2)
+    return PreactivatedClaim(
+        values, default_ce[0], default_ce[1], tuple(float(x) for x in fpd.phi0_deg.values),
+        v_search, int(np.isfinite(fpd.fp_v.values[0]).sum()), tuple(orbits),
+        (float(ds.v0.min()), float(ds.v0.max()), float(ds.phi0_deg.min()),
+         float(ds.phi0_deg.max()), ds.sizes["v0"], ds.sizes["phi0_deg"]),
+        outcome_counts(ds), int(surv.sum()), span(PHI[surv]), span(vl[surv]),
+        int(periodic(ds).sum()), int(near.sum()), int(slow_to_orbit.sum()), ok)
+
+
+@dataclass(frozen=True)
+class ActivationClaim:
+    """The paper: the ~7.5 m/s limit "could not be moved to higher velocities by changing the
+    parameters of the activation model"."""
+
+    phi: tuple[float, ...]
+    v_search: tuple[float, float]
+    sets: tuple[tuple[float, float, tuple], ...]   #: (stim0, a, stable orbits)
+    ok: bool
+
+    @property
+    def fastest(self) -> list[float]:
+        return [max(o[1] for o in orb) for _, _, orb in self.sets if orb]
+
+    @property
+    def vmax(self) -> float:
+        return max(self.fastest, default=math.nan)
+
+
+def judge_activation(runs: list, v_search: tuple[float, float]) -> ActivationClaim | None:
+    if not runs:
+        return None
+    sets = tuple((s0, a, tuple(stable_orbits(d))) for s0, a, d in runs)
+    fastest = [max(o[1] for o in orb) for _, _, orb in sets if orb]
+    ok = bool(fastest) and max(fastest) <= LIT["paper_vmax_muscle"] + VMAX_SLACK
+    return ActivationClaim(tuple(float(x) for x in runs[0][2].phi0_deg.values), v_search, sets, ok)
+
+
+@dataclass(frozen=True)
+class MassClaim:
+    """Claim 4: variations of the body mass have no particular impact."""
+
+    masses: tuple[float, ...]
+    rows: tuple[tuple[str, tuple, float, float], ...]  #: model, areas, relative range, changed share
+    ok: bool
+
+
+def judge_mass(mass_ds: dict, reference_mass: float = 80.0) -> MassClaim:
+    rows, ok = [], True
+    masses = ()
+    for m, d in mass_ds.items():
+        areas = stable_area_per_mass(d)
+        masses = tuple(float(x) for x in d.mass.values)
+        rr = float((areas.max() - areas.min()) / areas.mean()) if areas.mean() > 0 else math.nan
+        ref = int(np.argmin(np.abs(d.mass.values - reference_mass)))
+        s = periodic(d)
+        changed = float((s != s[..., ref:ref + 1]).any(axis=-1).mean())
+        if math.isfinite(rr):
+            ok &= rr <= MASS_IMPACT_TOL
+        rows.append((m, tuple(float(a) for a in areas), rr, changed))
+    return MassClaim(masses, tuple(rows), ok)
+
+
+def default_ce_state(params) -> tuple[float, float]:
+    """(CE length at touchdown in l_opt, its force-length factor) of a muscle parameter set."""
+    from ..laws.muscle import force_length, isometric_ce_length
+
+    lam = isometric_ce_length(params) / params.ce_opt_length
+    fl = force_length(lam * params.ce_opt_length, params.ce_opt_length, params.fl_width,
+                      math.log(params.fl_residual))
+    return lam, float(fl)

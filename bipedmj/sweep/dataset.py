@@ -1,0 +1,152 @@
+"""A finished sweep as an xarray Dataset: assembly from chunks, the netCDF file, loading.
+
+The file is plain netCDF-4 (h5netcdf engine, or netCDF4 where h5py is missing): opening it
+needs only xarray. Dims ``v0``, ``phi0_deg`` (and ``mass``); the outcome and reason codes
+are named in the attributes (``outcome_names``, ``reason_names``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shlex
+import sys
+
+import numpy as np
+
+from .. import __version__
+from ..convergence import CONVERGENCE_TOL
+from ..errors import InputError
+from ..section import OUTCOME_NAMES, REASON_NAMES
+from .point import FP_SEARCH_VARS, FP_VARS, MULT_VARS, N_MULT, POINT_VARS
+from .spec import SweepSpec
+
+
+def netcdf_engine() -> str:
+    """The netCDF writer: h5netcdf when its h5py backend is installed, else netCDF4, else
+    scipy (netCDF-3). All write files that plain ``xarray.open_dataset`` reads."""
+    import importlib.util
+
+    if importlib.util.find_spec("h5py") is not None:
+        return "h5netcdf"
+    if importlib.util.find_spec("netCDF4") is not None:
+        return "netcdf4"
+    return "scipy"
+
+
+def _flat(spec: SweepSpec, chunks: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """Every variable over the flattened grid, filled from the chunks (in any order)."""
+    n = spec.size
+    table = dict(POINT_VARS)
+    flat = {k: np.full(n, s[1], dtype=s[0]) for k, s in POINT_VARS.items()}
+    if spec.fixed_points:
+        nfp = max([c["fp_v"].shape[1] for c in chunks] + [1])
+        for k, s in FP_VARS.items():
+            extra = (N_MULT,) if k in MULT_VARS else ()
+            flat[k] = np.full((n, nfp) + extra, s[1], dtype=s[0])
+        for k, s in FP_SEARCH_VARS.items():
+            flat[k] = np.full(n, s[1], dtype=s[0])
+        table.update(FP_VARS, **FP_SEARCH_VARS)
+    for c in chunks:
+        idx = c["index"]
+        for k in flat:
+            a = c[k]
+            if a.ndim >= 2:
+                flat[k][idx, :a.shape[1]] = a
+            else:
+                flat[k][idx] = a
+    return flat
+
+
+def assemble(spec: SweepSpec, chunks: list[dict[str, np.ndarray]], *, command: str | None = None,
+             wall_time: float | None = None):
+    """The xarray Dataset of a complete sweep from its chunks (in any order)."""
+    import xarray as xr
+
+    flat = _flat(spec, chunks)
+    dims = spec.dims
+    coords = {"v0": ("v0", np.array(spec.v0), {"units": "m/s",
+                                               "long_name": "initial touchdown speed"}),
+              "phi0_deg": ("phi0_deg", np.array(spec.phi0_deg),
+                           {"units": "deg", "long_name": "leg angle to the vertical at touchdown"})}
+    if spec.mass is not None:
+        coords["mass"] = ("mass", np.array(spec.mass), {"units": "kg", "long_name": "body mass"})
+    table = {**POINT_VARS, **FP_VARS, **FP_SEARCH_VARS}
+    data_vars = {}
+    for k, a in flat.items():
+        _, _, units, doc = table[k]
+        extra = ("fp",) + (("mult",) if a.ndim == 3 else ()) if k in FP_VARS else ()
+        data_vars[k] = (dims + extra, a.reshape(spec.shape + a.shape[1:]),
+                        {"units": units, "description": doc})
+    ds = xr.Dataset(data_vars, coords=coords)
+    for var, names in (("outcome", OUTCOME_NAMES), ("reason", REASON_NAMES)):
+        ds[var].attrs.update(flag_values=np.array(sorted(names), dtype=np.int8),
+                             flag_meanings=" ".join(names[k] for k in sorted(names)))
+    ds.attrs.update(_attributes(spec, command))
+    if wall_time is not None:
+        # not part of the results: with command_line, the only attributes that differ between
+        # runs of the same sweep
+        ds.attrs["wall_time_s"] = float(wall_time)
+    return ds
+
+
+def _attributes(spec: SweepSpec, command: str | None) -> dict:
+    cli = spec.params.cli_dict()
+    return {
+        "title": f"bipedmj parameter study: {spec.model} model (paper Fig. 5)",
+        "model": spec.model,
+        "engine": spec.engine,
+        "params_json": json.dumps(cli, sort_keys=True),
+        **{f"param_{k}": float(v) for k, v in cli.items()},
+        "delta0_deg": math.degrees(spec.delta0),
+        "time_span_s": spec.time,
+        "fixed_points": int(spec.fixed_points),
+        "mass_swept": int(spec.mass is not None),
+        "outcome_names": json.dumps({str(k): v for k, v in OUTCOME_NAMES.items()}),
+        "reason_names": json.dumps({str(k): v for k, v in REASON_NAMES.items()}),
+        "stable_definition": "outcome == PERIODIC: forward iteration converged to a period-1 "
+                             f"orbit (max(|dv|/v, |d delta|) <= {CONVERGENCE_TOL:g} between "
+                             "strides)",
+        "bipedmj_version": __version__,
+        "sweep_key": spec.key(),
+        "command_line": command if command is not None else shlex.join(sys.argv),
+        "created_by": "bipedmj.sweep",
+    }
+
+
+def write(ds, out: str) -> str:
+    """Write the dataset under a temporary name, then rename it to ``out`` (atomic)."""
+    tmp = f"{out}.tmp{os.getpid()}"
+    engine = netcdf_engine()
+    encoding = ({k: {"zlib": True, "complevel": 4} for k in ds.data_vars}
+                if engine in ("h5netcdf", "netcdf4") else None)
+    try:
+        ds.to_netcdf(tmp, engine=engine, encoding=encoding)
+        os.replace(tmp, out)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+    return out
+
+
+def load(path: str):
+    """Open a saved sweep (plain xarray; loaded into memory, file closed).
+
+    Raises InputError naming the file if it is missing or not a sweep file.
+    """
+    import xarray as xr
+
+    if not os.path.isfile(path):
+        raise InputError(f"no such data file: {path}")
+    try:
+        with xr.open_dataset(path) as ds:
+            ds = ds.load()
+    except Exception as e:  # noqa: BLE001 - any reader failure means: not a netCDF sweep
+        raise InputError(f"cannot read {path}: not a netCDF sweep file "
+                         f"({' '.join(str(e).split())[:120]})") from None
+    missing = [k for k in ("outcome",) if k not in ds] + \
+        [k for k in ("model", "outcome_names") if k not in ds.attrs]
+    if missing:
+        raise InputError(f"{path} is not a bipedmj sweep (it lacks {', '.join(missing)})")
+    return ds

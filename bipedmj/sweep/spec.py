@@ -1,0 +1,167 @@
+"""What a sweep computes: the grid, the model and everything that determines its results."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..errors import InputError
+from ..maps import ENGINES
+from ..params import MODELS, ModelParams, check_gait
+
+
+def parse_range(text: str, name: str) -> np.ndarray:
+    """``START:STOP:N`` -> N evenly spaced values from START to STOP inclusive.
+
+    A single number means one point. Raises InputError with a one-line message.
+    """
+    parts = text.split(":")
+    try:
+        if len(parts) == 1:
+            start = stop = float(parts[0])
+            n = 1
+        elif len(parts) == 3:
+            start, stop = float(parts[0]), float(parts[1])
+            n_f = float(parts[2])
+            if n_f != int(n_f):
+                raise ValueError
+            n = int(n_f)
+        else:
+            raise ValueError
+    except ValueError:
+        raise InputError(f"--{name} expects START:STOP:N (N an integer) or a number, got "
+                         f"{text!r}") from None
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise InputError(f"--{name}: START and STOP must be finite, got {text!r}")
+    if n < 1:
+        raise InputError(f"--{name}: N must be >= 1, got {n}")
+    if start > stop:
+        raise InputError(f"--{name}: START must be <= STOP, got {start:g} > {stop:g}")
+    if n == 1 and start != stop:
+        raise InputError(f"--{name}: N = 1 needs START == STOP, got {text!r}")
+    return np.linspace(start, stop, n)
+
+
+#: the files whose content determines a grid point's result (relative to the package): a
+#: change to any of them changes the sweep key, so a checkpoint (or a reused dataset) never
+#: mixes two versions of the physics. The MJCF decides MuJoCo results as much as the code.
+PHYSICS_SOURCES = ("params.py", "section.py", "convergence.py", "maps.py", "laws", "reference",
+                   "engine", "analysis", "models", "sweep/point.py")
+
+
+def code_fingerprint() -> str:
+    here = Path(__file__).resolve().parent.parent
+    files: list[Path] = []
+    for name in PHYSICS_SOURCES:
+        path = here / name
+        if path.is_dir():
+            files += sorted(p for p in path.rglob("*") if p.suffix in (".py", ".xml"))
+        elif path.exists():
+            files.append(path)
+    h = hashlib.sha256()
+    for f in files:
+        h.update(f.relative_to(here).as_posix().encode() + b"\0" + f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """Everything that determines a sweep's results (not how or where it runs)."""
+
+    params: ModelParams
+    v0: tuple[float, ...]                 #: touchdown speeds (m/s)
+    phi0_deg: tuple[float, ...]           #: leg angles to the vertical (deg)
+    mass: tuple[float, ...] | None = None  #: body masses (kg); None: params.mass, no dimension
+    delta0: float = 0.0                   #: initial touchdown direction below horizontal (rad)
+    time: float = 100.0                   #: simulated time span per point (s)
+    engine: str = "reference"
+    fixed_points: bool = False            #: also record every fixed point and its multipliers
+    #: resolution of the fixed-point search (n_v, n_delta); None: fixed_points' defaults
+    fp_grid: tuple[int, int] | None = None
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "v0", tuple(float(x) for x in self.v0))
+        object.__setattr__(self, "phi0_deg", tuple(float(x) for x in self.phi0_deg))
+        if self.mass is not None:
+            object.__setattr__(self, "mass", tuple(float(x) for x in self.mass))
+        if not self.v0 or not self.phi0_deg or (self.mass is not None and not self.mass):
+            raise InputError("every grid axis needs at least one value")
+        for v in self.v0:
+            if not v > 0:
+                raise InputError(f"--v0: speeds must be > 0 m/s, got {v:g}")
+        for p in self.phi0_deg:
+            if not 0.0 <= p < 90.0:
+                raise InputError(f"--phi0: leg angles must lie in [0, 90) deg, got {p:g}")
+        for m in self.mass or ():
+            if not m > 0:
+                raise InputError(f"--mass: masses must be > 0 kg, got {m:g}")
+            self.params.with_values(mass=m)  # validates
+        check_gait(self.v0[0], math.radians(self.phi0_deg[0]), self.delta0)
+        if not self.time > 0:
+            raise InputError(f"--time must be > 0 s, got {self.time!r}")
+        if self.engine not in ENGINES:
+            raise InputError(f"unknown engine {self.engine!r}; choose one of {', '.join(ENGINES)}")
+
+    @property
+    def model(self) -> str:
+        return self.params.model
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        s = (len(self.v0), len(self.phi0_deg))
+        return s + (len(self.mass),) if self.mass is not None else s
+
+    @property
+    def dims(self) -> tuple[str, ...]:
+        return ("v0", "phi0_deg", "mass") if self.mass is not None else ("v0", "phi0_deg")
+
+    @property
+    def size(self) -> int:
+        return int(np.prod(self.shape))
+
+    def point(self, i: int) -> tuple[float, float, float]:
+        """(v0 [m/s], phi0 [deg], mass [kg]) of flat index i."""
+        idx = np.unravel_index(i, self.shape)
+        m = self.mass[idx[2]] if self.mass is not None else self.params.mass
+        return self.v0[idx[0]], self.phi0_deg[idx[1]], m
+
+    def describe_point(self, i: int) -> str:
+        """The grid point as a user would name it: model, v0, phi0 [, mass], engine."""
+        v0, phi, m = self.point(i)
+        mass = f", mass = {m:g} kg" if self.mass is not None else ""
+        return (f"{self.model} ({self.engine}) at v0 = {v0:g} m/s, phi0 = {phi:g} deg{mass} "
+                f"(grid index {i})")
+
+    def canonical(self) -> dict:
+        return {
+            "model": self.model, "params": self.params.as_dict(), "v0": list(self.v0),
+            "phi0_deg": list(self.phi0_deg), "mass": None if self.mass is None else list(self.mass),
+            "delta0": self.delta0, "time": self.time, "engine": self.engine,
+            "fixed_points": self.fixed_points, "version": __version__, "code": code_fingerprint(),
+            **({"fp_grid": list(self.fp_grid)} if self.fp_grid is not None else {}),
+        }
+
+    def key(self) -> str:
+        text = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def spec_from_args(model: str, params: ModelParams, *, v0: str, phi0: str, mass: str | None,
+                   delta0_deg: float, time: float, engine: str, fixed_points: bool) -> SweepSpec:
+    """Build and validate a spec from command-line range strings (InputError on bad input)."""
+    if model not in MODELS:
+        raise InputError(f"unknown model {model!r}")
+    v = parse_range(v0, "v0")
+    p = parse_range(phi0, "phi0")
+    m = parse_range(mass, "mass") if mass is not None else None
+    if not 0.0 <= delta0_deg <= 90.0:  # as params.check_gait: a descending touchdown
+        raise InputError(f"--delta0 must lie in [0, 90] deg, got {delta0_deg:g}")
+    return SweepSpec(params=params, v0=tuple(v), phi0_deg=tuple(p),
+                     mass=None if m is None else tuple(m), delta0=math.radians(delta0_deg),
+                     time=time, engine=engine, fixed_points=fixed_points)
