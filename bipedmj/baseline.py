@@ -39,6 +39,27 @@ def _force(params: ModelParams):
     raise TypeError("the baseline covers the passive legs only")
 
 
+def baseline_stance(params: ModelParams, phi0: float, v: float, delta: float, times, *,
+                    rtol: float = 1e-12, atol: float = 1e-14) -> np.ndarray:
+    """Body positions (x, z) relative to the foot (m) at the stance times ``times`` (s from
+    touchdown), by the same Cartesian solve_ivp stance as baseline_stride."""
+    force = _force(params)
+    r0 = params.touchdown_length
+    m, g = params.mass, params.gravity
+
+    def stance(t, s):
+        x, y, vx, vy = s
+        r = math.hypot(x, y)
+        a = force(r) / (m * r)
+        return [vx, vy, a * x, a * y - g]
+
+    s0 = [-r0 * math.sin(phi0), r0 * math.cos(phi0), v * math.cos(delta), -v * math.sin(delta)]
+    times = np.asarray(times, dtype=float)
+    sol = solve_ivp(stance, (0.0, float(times.max())), s0, method="DOP853", rtol=rtol, atol=atol,
+                    t_eval=times)
+    return sol.y[:2].T
+
+
 def baseline_stride(params: ModelParams, phi0: float, v: float, delta: float, *,
                     rtol: float = 1e-10, atol: float = 1e-12,
                     method: str = "DOP853") -> BaselineStride:

@@ -194,3 +194,45 @@ def test_a_stride_of_zero_duration_is_not_a_gait():
 
     r = simulate_map(Grazing(), 5.0, 0.0, time=1.0)
     assert r.outcome is Outcome.STUMBLED and r.strides == 0
+
+
+class _Toy:
+    """A linear 1-D map delta' = c + 0.5 (delta - c) + offset that fails (STUMBLED) for
+    delta in the open interval ``hole``."""
+
+    engine = "toy"
+
+    def __init__(self, offset=0.0, hole=(9.0, 9.0), c=0.3):
+        self.params, self.phi0 = SlipParams(), 0.3
+        self.offset, self.hole, self.c = offset, hole, c
+
+    def __call__(self, v, d):
+        if self.hole[0] < d < self.hole[1]:
+            return int(Outcome.STUMBLED), math.nan, math.nan
+        return int(Outcome.OK), v, self.c + 0.5 * (d - self.c) + self.offset
+
+
+def test_a_failed_refinement_is_recorded_not_hidden():
+    # the fine map's root lies 2 * offset from the coarse one (slope 1/2): 4e-8 is inside the
+    # refinement bracket (+-1e-7), 1.6e-7 outside it. The second root is kept (its residual
+    # 8e-8 is below the jump limit 1e-7) but flagged, and counted
+    from bipedmj.analysis import fixed_points as F
+
+    for offset, refined in ((2e-8, True), (8e-8, False)):
+        rec = F.FixedPointSearch()
+        (fp,) = F._fixed_points_1d(_Toy(), _Toy(offset), 5.0, 31, rec)
+        assert fp.refined is refined and rec.unrefined == (0 if refined else 1)
+        assert fp.multipliers[0].real == pytest.approx(0.5, abs=1e-9)
+        expect = 0.3 + 2 * offset if refined else 0.3
+        assert fp.delta == pytest.approx(expect, abs=1e-12)
+
+
+def test_a_bracket_interrupted_by_a_failed_stride_is_counted():
+    # the residual changes sign across a failure region and has its root inside it: Brent
+    # meets a failed stride; the search counts the bracket instead of hiding it
+    from bipedmj.analysis import fixed_points as F
+
+    rec = F.FixedPointSearch()
+    toy = _Toy(hole=(0.29, 0.31))
+    assert F._fixed_points_1d(toy, toy, 5.0, 31, rec) == []
+    assert rec.failed_brackets == 1

@@ -90,3 +90,100 @@ def test_degrees_on_the_command_line(capsys):
     doc = json.loads(out)
     assert doc["touchdowns"][0]["delta_deg"] == pytest.approx(6.0)
     assert math.isfinite(doc["touchdowns"][1]["delta_deg"])
+
+
+# ---------------------------------------------------------------------------------------
+# bad input as a new user types it: exit 2, one line naming what was typed, nothing written
+
+
+@pytest.mark.parametrize("argv, fragment", [
+    (["reproduce", "--quick", "--out", "/dev/null/x"], "/dev/null/x"),
+    (["figure", "fig5", "--data", "DIR/e.txt", "--out", "DIR/f.png"], "e.txt"),
+    (["figure", "fig5", "--data", "DIR/missing.nc", "--out", "DIR/f.png"], "missing.nc"),
+    (["fixed-points", "segmented", "--v0", "5", "--phi0", "22", "--set",
+      "knee_rest_angle_deg=190"], "--set knee_rest_angle_deg=190"),
+    (["simulate", "slip", "--v0", "5", "--phi0", "22", "--set", "stiffness=abc"],
+     "--set stiffness=abc"),
+    (["fixed-points", "muscle", "--v0", "5", "--phi0", "22", "--v-range", "3"], "--v-range"),
+    (["fixed-points", "slip", "--v0", "5", "--phi0", "22", "--v-range", "1:2"], "muscle"),
+    (["sweep", "slip", "--v0", "1:2:3", "--phi0", "0:1:2", "--out", "/dev/null/x.nc"],
+     "/dev/null"),
+])
+def test_new_user_mistakes_are_one_line_exit_2(tmp_path, capsys, argv, fragment):
+    (tmp_path / "e.txt").write_text("not a sweep\n")
+    argv = [a.replace("DIR", str(tmp_path)) for a in argv]
+    before = sorted(p.name for p in tmp_path.iterdir())
+    code, out, err = run(capsys, *argv)
+    lines = err.strip().splitlines()
+    assert code == 2 and out == "" and len(lines) == 1, err
+    assert fragment in lines[0] and lines[0].startswith("bipedmj: error:")
+    assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_fig5_refuses_an_ambiguous_folder(tmp_path, capsys):
+    """A folder with two sweeps of one model: the figure says which, instead of picking one."""
+    from bipedmj import SweepSpec, params_for, run_sweep
+
+    for name, phi in (("a.nc", (22.0,)), ("b.nc", (24.0,))):
+        run_sweep(SweepSpec(params=params_for("slip"), v0=(5.0,), phi0_deg=phi, time=1.0),
+                  str(tmp_path / name), workers=1, progress=False)
+    code, out, err = run(capsys, "figure", "fig5", "--data", str(tmp_path), "--out",
+                         str(tmp_path / "f.png"))
+    assert code == 2 and "two slip sweeps" in err and "a.nc" in err and "b.nc" in err
+    assert not (tmp_path / "f.png").exists()
+
+
+def test_reproduce_keeps_an_existing_report(tmp_path, capsys):
+    report = tmp_path / "REPRODUCTION.md"
+    report.write_text("an earlier run\n")
+    code, out, err = run(capsys, "reproduce", "--quick", "--out", str(tmp_path))
+    assert code == 2 and "--force" in err and str(report) in err
+    assert report.read_text() == "an earlier run\n"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["REPRODUCTION.md"]
+
+
+def test_reproduce_writes_outside_the_committed_results_by_default():
+    from bipedmj.cli.main import build_parser
+
+    args = build_parser().parse_args(["reproduce", "--quick"])
+    assert args.out == "reproduction" and "renders" not in args.out
+
+
+def test_simulate_json_has_the_inputs_and_parameters(capsys):
+    code, out, _ = run(capsys, "simulate", "slip", "--v0", "5", "--phi0", "22", "--delta0", "3",
+                       "--strides", "2", "--set", "stiffness=21000", "--json")
+    doc = json.loads(out)
+    assert code == 0
+    assert (doc["v0"], doc["phi0_deg"], doc["delta0_deg"], doc["max_strides"]) == (5.0, 22.0, 3.0, 2)
+    assert doc["params"]["stiffness"] == 21000.0 and doc["params"]["leg_length"] == 1.0
+    assert doc["outcome"] == "RUNNING" and doc["reason"] == "STRIDE_COUNT"
+
+
+def test_help_names_the_muscle_search_range(capsys):
+    with pytest.raises(SystemExit):
+        main(["fixed-points", "--help"])
+    out = capsys.readouterr().out
+    assert "--v-range" in out and "0.3*v0" in out
+
+
+def test_version_and_help_are_fast():
+    """--version and --help import no scientific stack: no numba, scipy, xarray, mujoco."""
+    code = ("import sys, runpy; sys.argv = ['bipedmj', '--version']\n"
+            "try:\n    runpy.run_module('bipedmj', run_name='__main__')\n"
+            "except SystemExit:\n    pass\n"
+            "heavy = [m for m in ('numba', 'scipy', 'xarray', 'mujoco', 'matplotlib', 'dask')"
+            " if m in sys.modules]\nprint(heavy)")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert p.stdout.strip().splitlines()[-1] == "[]", p.stdout + p.stderr
+
+
+def test_quiet_and_verbose(tmp_path, capsys):
+    """-q: nothing on stderr (no progress bar); -v: the diagnostics (here: a resumed sweep);
+    results on stdout either way."""
+    out = tmp_path / "s.nc"
+    args = ["sweep", "slip", "--v0", "5:6:2", "--phi0", "20:24:3", "--time", "2", "--workers",
+            "1", "--out", str(out)]
+    code, stdout, err = run(capsys, "-q", *args)
+    assert code == 0 and stdout.strip() == str(out) and err == ""
+    code, stdout, err = run(capsys, "-v", *args, "--force", "--chunk-size", "1")
+    assert code == 0 and stdout.strip() == str(out) and "%" in err  # the progress bar

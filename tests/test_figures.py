@@ -1,19 +1,20 @@
-"""Figures are rendered from saved sweep files and are not blank."""
+"""Figures are drawn from the data they are given: each test reads the drawn arrays back
+from the matplotlib Figure and compares them with the datasets or with an independent
+computation of the physics, and checks the file written."""
 
 from __future__ import annotations
 
+import math
 import re
 
 import numpy as np
 import pytest
 
 from bipedmj import params_for
-from bipedmj.analysis.metrics import stable_area
+from bipedmj.analysis.metrics import periodic, stable_area, stable_multiplier
 from bipedmj.cli import main
 from bipedmj.figures import make_figure
 from bipedmj.sweep import SweepSpec, load, run_sweep
-
-plt = pytest.importorskip("matplotlib.pyplot")
 
 
 @pytest.fixture(scope="module")
@@ -34,41 +35,104 @@ def data(tmp_path_factory):
     return paths
 
 
-def _not_blank(path) -> float:
-    img = plt.imread(path)[..., :3]
-    # fraction of pixels that are not (near) white; an empty canvas has ~0
-    frac = float((img.min(axis=-1) < 0.9).mean())
-    assert img.shape[0] > 300 and img.shape[1] > 300
-    assert frac > 0.02, f"{path} looks blank ({frac:.3%} ink)"
-    return frac
+def _meshes(ax):
+    from matplotlib.collections import QuadMesh
+
+    return [c for c in ax.collections if isinstance(c, QuadMesh)]
 
 
-@pytest.mark.parametrize("name,keys", [
-    ("fig3", []), ("fig4", []), ("fig5", ["slip", "segmented", "muscle"]),
-    ("multipliers", ["fp"]), ("sensitivity", ["slip", "segmented", "seg-stiff"]),
-    ("mass", ["mass"]),
-])
-def test_figure_from_saved_data(tmp_path, data, name, keys):
-    out = tmp_path / f"{name}.png"
-    make_figure(name, [data[k] for k in keys], str(out))
-    _not_blank(out)
+def _png(path) -> None:
+    with open(path, "rb") as fh:
+        head = fh.read(24)
+    assert head[:8] == b"\x89PNG\r\n\x1a\n"
+    w, h = int.from_bytes(head[16:20], "big"), int.from_bytes(head[20:24], "big")
+    assert w > 300 and h > 300
 
 
-def test_fig5_uses_the_data(tmp_path, data):
-    """Two datasets of the same model (default and stiff knee: the same titles, different
-    outcomes) must give two different images: the figure draws the file's data."""
-    a, b = tmp_path / "a.png", tmp_path / "b.png"
-    assert (load(data["segmented"]).outcome.values != load(data["seg-stiff"]).outcome.values).any()
-    make_figure("fig5", [data["segmented"]], str(a))
-    make_figure("fig5", [data["seg-stiff"]], str(b))
-    assert not np.array_equal(plt.imread(a), plt.imread(b))
+def test_fig5_draws_the_steady_states_and_the_outcomes(tmp_path, data):
+    out = tmp_path / "fig5.png"
+    fig = make_figure("fig5", [data["slip"], data["segmented"], data["muscle"]], str(out),
+                      keep=True)
+    _png(out)
+    axes = [a for a in fig.axes if a.get_title()]
+    assert len(axes) == 6
+    for row, model in enumerate(("slip", "segmented", "muscle")):
+        ds = load(data[model])
+        st = periodic(ds).T  # the mesh is (phi0, v0)
+        for col, var in enumerate(("delta_td_deg", "v_td")):
+            ax = axes[2 * row + col]
+            cats, values = _meshes(ax)
+            drawn = values.get_array().reshape(st.shape)
+            assert np.array_equal(np.ma.getmaskarray(drawn), ~st)  # drawn exactly where stable
+            np.testing.assert_array_equal(drawn[st], ds[var].values.T[st])
+            # every other point is drawn in its outcome's colour class
+            assert np.array_equal(~np.ma.getmaskarray(cats.get_array().reshape(st.shape)), ~st)
+            assert f"[{int(st.sum())}/{st.size} stable]" in ax.get_title()
+
+
+def test_fig3_is_the_virtual_work_of_the_knee_spring(tmp_path):
+    # independent of eq. (6): F = -dE/dr for the knee spring energy E = c (psi0 - psi)^2 / 2
+    # and the law of cosines; a central difference (h = 1e-7 m) is accurate to ~1e-8 relative
+    from bipedmj.params import SegmentedParams
+
+    fig = make_figure("fig3", [], str(tmp_path / "f3.png"), keep=True)
+    b = fig.axes[1]
+    comp, f_kn = b.lines[0].get_data()
+    p = SegmentedParams()
+    s, c, psi0, r0 = p.segment_length, p.knee_stiffness, p.knee_rest_angle, p.touchdown_length
+
+    def energy(r):
+        return 0.5 * c * (psi0 - math.acos(1 - r * r / (2 * s * s))) ** 2
+
+    for i in (40, 160, 400):
+        r, h = r0 * (1 - comp[i] / 100), 1e-7
+        force = -(energy(r + h) - energy(r - h)) / (2 * h)
+        assert f_kn[i] * 1e3 == pytest.approx(force, rel=1e-6)
+    # and the SLIP line is k (r0 - r)
+    comp_s, f_s = b.lines[1].get_data()
+    np.testing.assert_allclose(f_s * 1e3, 20000.0 * comp_s / 100, rtol=1e-12)
+
+
+def test_fig4_has_the_papers_limits(tmp_path):
+    # Fig. 4: no force at v = -v_max, 1 at v = 0, asymptote N + (N - 1)/(7.56 K) ~ 1.513
+    fig = make_figure("fig4", [], str(tmp_path / "f4.png"), keep=True)
+    ax = fig.axes[0]
+    x, f = ax.lines[0].get_data()
+    assert f[np.argmin(np.abs(x + 1.0))] == pytest.approx(0.0, abs=1e-12)
+    assert f[np.argmin(np.abs(x))] == pytest.approx(1.0, abs=1e-12)
+    assert ax.lines[2].get_ydata()[0] == pytest.approx(1.5 + 0.5 / (7.56 * 5.0), rel=1e-12)
+    assert f.max() < ax.lines[2].get_ydata()[0] and np.all(np.diff(f) > 0)
+
+
+def test_multiplier_map_draws_the_stable_multipliers(tmp_path, data):
+    fig = make_figure("multipliers", [data["fp"]], str(tmp_path / "m.png"), keep=True)
+    lam = stable_multiplier(load(data["fp"])).T
+    drawn = _meshes(fig.axes[0])[1].get_array().reshape(lam.shape)
+    assert np.isfinite(lam).sum() >= 2
+    np.testing.assert_array_equal(np.ma.filled(drawn, np.nan), lam)
+
+
+def test_sensitivity_and_mass_plot_the_stable_areas(tmp_path, data):
+    fig = make_figure("sensitivity", [data["slip"], data["segmented"], data["seg-stiff"]],
+                      str(tmp_path / "s.png"), keep=True)
+    xs, ys = fig.axes[0].lines[0].get_data()
+    a0 = stable_area(load(data["slip"]))
+    expect = [stable_area(load(data[k])) / a0 for k in ("segmented", "seg-stiff")]
+    np.testing.assert_array_equal(xs, [705.0, 1000.0])
+    np.testing.assert_allclose(ys, expect, rtol=1e-12)
+    fig = make_figure("mass", [data["mass"]], str(tmp_path / "mass.png"), keep=True)
+    ds = load(data["mass"])
+    xs, ys = fig.axes[0].lines[0].get_data()
+    counts = periodic(ds).sum(axis=(0, 1))
+    np.testing.assert_allclose(ys, counts * 2.0 * 6.0)  # cells of 2 m/s x 6 deg
+    np.testing.assert_array_equal(xs, [70.0, 90.0])
 
 
 def test_cli_figure_and_errors(tmp_path, data, capsys):
     out = tmp_path / "f.png"
     assert main(["figure", "fig5", "--data", data["slip"], "--data", data["segmented"],
                  "--out", str(out)]) == 0
-    _not_blank(out)
+    _png(out)
     assert main(["figure", "nope", "--out", str(tmp_path / "x.png")]) == 2
     assert main(["figure", "multipliers", "--data", data["slip"],
                  "--out", str(tmp_path / "y.png")]) == 2  # no fixed points in that file
@@ -77,13 +141,14 @@ def test_cli_figure_and_errors(tmp_path, data, capsys):
 
 def test_stable_area_counts_cells(data):
     ds = load(data["slip"])
-    n = int((ds.outcome == 1).sum())
+    n = int(periodic(ds).sum())
+    assert n >= 2
     assert stable_area(ds) == pytest.approx(n * 2.0 * 6.0)  # cells of 2 m/s x 6 deg
 
 
 @pytest.mark.slow
 def test_quick_reproduction_writes_report(tmp_path):
-    """The whole quick reproduction: every claim judged, every figure written (~20-60 s)."""
+    """The whole quick reproduction: every claim judged, every figure written (~40 s)."""
     from bipedmj.reproduce import reproduce
 
     path = reproduce(str(tmp_path), quick=True, workers=2).path
@@ -101,5 +166,5 @@ def test_quick_reproduction_writes_report(tmp_path):
                            text))
     assert float(vmin["segmented"]) < float(vmin["slip"])
     for f in ("fig3", "fig4", "fig5", "multipliers", "sensitivity", "mass"):
-        _not_blank(tmp_path / f"{f}.png")
+        _png(tmp_path / f"{f}.png")
     assert len(list((tmp_path / "data").glob("*.nc"))) >= 10

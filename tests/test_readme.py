@@ -1,4 +1,5 @@
-"""The README's parameter table tells the truth about the defaults."""
+"""The README tells the truth: its parameter table is the dataclasses', its Python examples
+run, and its two set-up commands are the ones CI and newcomers use."""
 
 import math
 import re
@@ -9,9 +10,9 @@ import pytest
 from bipedmj.params import MODELS
 
 README = Path(__file__).resolve().parents[1] / "README.md"
+pytestmark = pytest.mark.skipif(not README.exists(), reason="README not shipped")
 
 
-@pytest.mark.skipif(not README.exists(), reason="README not shipped")
 @pytest.mark.parametrize("model", sorted(MODELS))
 def test_parameter_table_matches_the_dataclasses(model):
     text = README.read_text()
@@ -27,3 +28,23 @@ def test_parameter_table_matches_the_dataclasses(model):
         value, unit = rows[r["name"]]
         assert math.isclose(value, r["default"], rel_tol=1e-5), r["name"]
         assert unit == r["unit"], r["name"]
+
+
+def test_python_examples_run(tmp_path, monkeypatch):
+    """Every ```python block of the README, in order, in one namespace (they build on each
+    other), in an empty working directory; the blocks' own asserts check the physics."""
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+    assert len(blocks) >= 3
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    for block in blocks:
+        exec(compile(block, str(README), "exec"), namespace)  # noqa: S102
+    assert (tmp_path / "slip.gif").stat().st_size > 1000
+
+
+def test_two_setup_commands():
+    text = README.read_text()
+    for marker in ("<!-- main-command -->", "<!-- test-command -->"):
+        assert text.count(marker) == 1
+        block = text.split(marker, 1)[1].split("```", 2)[1]
+        assert block.startswith("sh\n") and len(block.strip().splitlines()) == 2

@@ -199,3 +199,20 @@ def test_muscle_stance_never_fails_numerically(v0, phi_deg):
         r = s.liftoff.rho * params.touchdown_length
         g = R.liftoff_event(R.MUSCLE, rmap.p, r, rows[-1, 6] * params.ce_opt_length)
         assert abs(g) < 1e-9  # lift-off exactly on the event
+
+
+def test_a_delay_shorter_than_the_step_limit_reads_only_the_past():
+    # eq. (11) reads the MTC force tau_delay ago. With tau_delay = 0.5 ms below the 1 ms step
+    # limit, a 1 ms step's stages would ask for times after the last accepted step, which the
+    # delay line does not hold (it returned the last stored force: measured 6.5e-7 relative
+    # error in the hop speed). The step is bounded by the delay, so the stride must agree with
+    # one taken at 1/16 of it to the Hermite interpolant's error: measured 8e-10; 1e-8 allowed.
+    from bipedmj.laws import packed as R
+
+    params = MuscleParams(delay=5e-4, **STRONG_MUSCLE)
+    rmap = ReferenceMap(params, 0.0, v_scale=1.8, rtol=1e-11)
+    coarse = rmap(1.8, math.pi / 2)
+    rmap.p[R.P_MAXSTEP] = params.delay / 16
+    fine = rmap(1.8, math.pi / 2)
+    assert coarse[0] == fine[0] == 0
+    assert coarse[1] == pytest.approx(fine[1], rel=1e-8)

@@ -77,27 +77,37 @@ def test_flight_is_ballistic_and_touchdown_at_its_height(slip_traj):
     np.testing.assert_allclose(d2x, 0.0, atol=1e-12)
 
 
-def test_foot_stays_put_in_stance_and_advances_a_constant_stride(slip_traj):
+@pytest.mark.parametrize("params, delta_deg", [(SlipParams(), 6.687),
+                                               (SegmentedParams(), 16.82)])
+def test_stance_samples_follow_an_independent_solution(params, delta_deg):
+    """The sampled body positions in stance agree with a Cartesian solve_ivp solution (rtol
+    1e-12) at the sample times. The error is the cubic Hermite interpolation between the
+    reference's DOP853 steps (~20 ms apart): h^4/384 |d4x/dt4| ~ 4e-6 m, measured 3.7e-6 /
+    6.8e-6 m (x / z, SLIP) and 1.8e-6 / 2.1e-6 m (segmented); 2e-5 m allowed (a pixel of a
+    640 px video spans ~5 mm)."""
+    from bipedmj.baseline import baseline_stance
+
+    d = math.radians(delta_deg)
+    tr = sample_reference(params, 5.0, PHI0, delta0=d, dt=1 / 400, strides=1)
+    st = tr.stance
+    assert st.sum() > 50 and tr.foot_x[0] == 0.0
+    xz = baseline_stance(params, PHI0, 5.0, d, tr.t[st])
+    np.testing.assert_allclose(tr.x[st], xz[:, 0], rtol=0, atol=2e-5)
+    np.testing.assert_allclose(tr.z[st], xz[:, 1], rtol=0, atol=2e-5)
+
+
+def test_the_foot_advances_a_constant_stride_on_the_orbit(slip_traj):
+    # on the periodic orbit every stride is the same length: delta0 is the fixed point to 4
+    # digits (6.687 deg, error < 5e-4 deg), which changes a 1.34 m stride by ~1e-5 m
+    # (measured ptp 6.4e-6 m over three strides); 1e-4 m allowed
     tr = slip_traj
     st = tr.stance
     starts = np.nonzero(st & ~np.r_[False, st[:-1]])[0]
-    feet = []
-    for a in starts:
-        b = a
-        while b + 1 < len(tr) and st[b + 1]:
-            b += 1
-        fx = tr.foot_x[a:b + 1]
-        # the Hermite interpolant of (rho, phi) keeps the foot fixed to its error: the
-        # integrator's rtol 1e-10 times the cubic-interpolation error over DOP853 steps
-        assert np.ptp(fx) < 2e-3
-        np.testing.assert_allclose(tr.foot_z[a:b + 1], 0.0, atol=2e-3)
-        feet.append(fx.mean())
+    feet = tr.foot_x[starts]
     assert len(feet) == 3
-    # on the periodic orbit every stride is the same length (delta0 is the fixed point to
-    # 4 digits, so successive strides agree to ~1e-4 of a 1.34 m stride)
     steps = np.diff(feet)
     assert steps.min() > 1.0
-    assert np.ptp(steps) < 1e-3
+    assert np.ptp(steps) < 1e-4
 
 
 def test_sampled_force_matches_the_stride_peak_and_the_stance_nodes():

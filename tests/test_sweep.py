@@ -110,10 +110,15 @@ def test_netcdf_opens_with_plain_xarray_and_documents_variables(tmp_path):
     assert ds.attrs["param_stiffness"] == 20000.0
     assert ds.attrs["command_line"] == "bipedmj sweep slip ..."
     assert ds.attrs["bipedmj_version"]
-    # the mass axis is really applied: the point at 70 kg differs from that at 90 kg
-    assert not np.array_equal(ds["strides"].sel(mass=70.0).values,
-                              ds["strides"].sel(mass=90.0).values) or \
-        not np.array_equal(ds["v_last"].sel(mass=70.0).values, ds["v_last"].sel(mass=90.0).values)
+    # the mass axis is really applied: every point equals a simulation at its own mass
+    # (same code, same arguments: identical numbers), and the two masses differ
+    for m in (70.0, 90.0):
+        for phi in (22.0, 30.0):
+            r = simulate(params_for("slip", mass=m), 5.0, math.radians(phi), time=5.0)
+            pt = ds.sel(mass=m, phi0_deg=phi).isel(v0=0)
+            assert int(pt.strides) == r.strides and float(pt.v_last) == r.touchdowns[-1, 1]
+    assert ds.v_last.sel(mass=70.0, phi0_deg=22.0).item() != \
+        ds.v_last.sel(mass=90.0, phi0_deg=22.0).item()
 
 
 def test_fixed_points_recorded(tmp_path):

@@ -6,7 +6,7 @@ import argparse
 import shlex
 import sys
 
-from .common import add_engine, add_model, add_set, add_workers, check_workers, params_from
+from .common import UsageError, add_engine, add_model, add_set, add_workers, check_workers, params_from
 
 HELP = "parameter study over v0 x phi0 [x mass] (paper Fig. 5), resumable, parallel"
 
@@ -30,6 +30,9 @@ def register(sub) -> None:
     add_workers(p)
     p.add_argument("--out", default=None, help="output netCDF file (default MODEL-sweep.nc)")
     p.add_argument("--force", action="store_true", help="overwrite a finished output")
+    p.add_argument("--chunk-size", type=int, default=None, metavar="N",
+                   help="grid points per task and checkpoint (default: ~8 tasks per worker, "
+                        "4-256 points each)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -38,6 +41,8 @@ def run(args: argparse.Namespace) -> int:
     from ..sweep.spec import spec_from_args
 
     check_workers(args.workers)
+    if args.chunk_size is not None and args.chunk_size < 1:
+        raise UsageError(f"--chunk-size must be >= 1, got {args.chunk_size}")
     params = params_from(args.model, args.sets)
     spec = spec_from_args(args.model, params, v0=args.v0, phi0=args.phi0, mass=args.mass,
                           delta0_deg=args.delta0, time=args.time, engine=args.engine,
@@ -45,6 +50,7 @@ def run(args: argparse.Namespace) -> int:
     out = args.out or f"{args.model}-sweep.nc"
     command = shlex.join(["bipedmj"] + sys.argv[1:]) if sys.argv else None
     run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler, force=args.force,
-              progress=not (args.no_progress or args.quiet), command=command)
+              progress=not (args.no_progress or args.quiet), command=command,
+              chunk_size=args.chunk_size)
     print(out)
     return 0

@@ -22,8 +22,11 @@ FIGURES = {"fig3": fig3, "fig4": fig4, "fig5": fig5, "multipliers": multipliers,
            "sensitivity": sensitivity, "mass": mass}
 
 
-def make_figure(name: str, data: Sequence[str], out: str) -> str:
-    """Render figure ``name`` from the sweep files ``data`` into ``out`` (.png, .pdf, .svg)."""
+def make_figure(name: str, data: Sequence[str], out: str, *, keep: bool = False):
+    """Render figure ``name`` from the sweep files ``data`` into ``out`` (.png, .pdf, .svg).
+
+    Returns ``out``, or with ``keep`` the matplotlib Figure (for tests and notebooks).
+    """
     import matplotlib
 
     from .common import STYLE
@@ -34,5 +37,5 @@ def make_figure(name: str, data: Sequence[str], out: str) -> str:
     if not os.path.isdir(parent):
         raise InputError(f"output directory {parent} does not exist")
     with matplotlib.rc_context(STYLE):
-        FIGURES[name](out, list(data))
-    return out
+        fig = FIGURES[name](out, list(data))
+    return fig if keep else out

@@ -3,13 +3,17 @@
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from .common import new_figure
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
-def fig3(out: str, data=()) -> None:
+
+def fig3(out: str, data=()) -> Figure:
     """Leg force against compression of the passive segmented leg, with the SLIP line."""
     from ..laws.legs import segmented_force, spring_force
     from ..params import SegmentedParams, SlipParams
@@ -40,9 +44,10 @@ def fig3(out: str, data=()) -> None:
     for ax in (a, b):
         ax.grid(alpha=0.3)
     fig.savefig(out)
+    return fig
 
 
-def fig4(out: str, data=()) -> None:
+def fig4(out: str, data=()) -> Figure:
     """CE force-velocity relation with its asymptotes 0 (fast shortening) and ~1.5."""
     from ..laws.muscle import force_velocity, fv_asymptote
     from ..params import MuscleParams
@@ -67,3 +72,4 @@ def fig4(out: str, data=()) -> None:
     ax.legend(loc="lower right")
     ax.grid(alpha=0.3)
     fig.savefig(out)
+    return fig

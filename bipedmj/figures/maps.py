@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -18,6 +19,9 @@ from .common import (
     outcome_layer,
     value_layer,
 )
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 
 def one_per_model(paths: Sequence[str]) -> dict:
@@ -37,7 +41,7 @@ def one_per_model(paths: Sequence[str]) -> dict:
     return found
 
 
-def fig5(out: str, data: Sequence[str]) -> None:
+def fig5(out: str, data: Sequence[str]) -> Figure:
     """The paper's six panels: steady touchdown direction (left) and speed (right)."""
     from matplotlib.patches import Patch
 
@@ -80,9 +84,10 @@ def fig5(out: str, data: Sequence[str]) -> None:
     fig.legend(handles=list(handles.values()), loc="outside lower center", ncol=3, frameon=False,
                title="no stable period-1 orbit (value set to 0 in the paper):")
     fig.savefig(out)
+    return fig
 
 
-def multipliers(out: str, data: Sequence[str]) -> None:
+def multipliers(out: str, data: Sequence[str]) -> Figure:
     """How stable: the largest Floquet multiplier magnitude of the stable fixed points."""
     from matplotlib.colors import ListedColormap
     from matplotlib.patches import Patch
@@ -115,3 +120,4 @@ def multipliers(out: str, data: Sequence[str]) -> None:
     fig.legend(handles=[Patch(facecolor="#bfbfbf", label="no stable fixed point")],
                loc="outside lower center", frameon=False)
     fig.savefig(out)
+    return fig

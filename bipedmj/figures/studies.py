@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -10,8 +11,11 @@ from ..analysis.metrics import stable_area, stable_area_per_mass
 from ..errors import InputError
 from .common import MODEL_TITLES, new_figure, open_all
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
-def sensitivity(out: str, data: Sequence[str]) -> None:
+
+def sensitivity(out: str, data: Sequence[str]) -> Figure:
     """Stable-area ratio segmented/SLIP against knee stiffness (one SLIP sweep on the same grid)."""
     sets = open_all(data)
     slip = [s for s in sets if s.attrs["model"] == "slip"]
@@ -35,9 +39,10 @@ def sensitivity(out: str, data: Sequence[str]) -> None:
     ax.legend()
     ax.grid(alpha=0.3)
     fig.savefig(out)
+    return fig
 
 
-def mass(out: str, data: Sequence[str]) -> None:
+def mass(out: str, data: Sequence[str]) -> Figure:
     """Stable area against body mass, from sweeps with a mass dimension."""
     sets = [s for s in open_all(data) if "mass" in s.dims]
     if not sets:
@@ -52,3 +57,4 @@ def mass(out: str, data: Sequence[str]) -> None:
     ax.legend()
     ax.grid(alpha=0.3)
     fig.savefig(out)
+    return fig

@@ -142,9 +142,8 @@ def load(path: str):
     try:
         with xr.open_dataset(path) as ds:
             ds = ds.load()
-    except Exception as e:  # noqa: BLE001 - any reader failure means: not a netCDF sweep
-        raise InputError(f"cannot read {path}: not a netCDF sweep file "
-                         f"({' '.join(str(e).split())[:120]})") from None
+    except Exception:  # noqa: BLE001 - any reader failure means: not a netCDF sweep
+        raise InputError(f"cannot read {path}: not a netCDF sweep file") from None
     missing = [k for k in ("outcome",) if k not in ds] + \
         [k for k in ("model", "outcome_names") if k not in ds.attrs]
     if missing:

@@ -9,6 +9,7 @@ then the checkpoint is removed.
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
 import sys
 import tempfile
@@ -22,6 +23,7 @@ from .dataset import assemble, write
 from .executors import check_scheduler, chunks_of, default_chunk_size, executor
 from .spec import SweepSpec
 
+log = logging.getLogger(__name__)
 
 def output_exists_error(out: str) -> str:
     return f"{out} exists (a finished sweep); pass --force to overwrite it"
@@ -63,6 +65,9 @@ def run_sweep(spec: SweepSpec, out: str, *, workers: int | None = None,
     chunks_done = ckpt.load()
     done = ckpt.done_mask(chunks_done)
     todo = np.flatnonzero(~done)
+    if done.any():
+        log.info("resuming %s: %d of %d points done (checkpoint %s)", out, int(done.sum()),
+                 spec.size, ckpt.path)
     chunks = chunks_of(todo, chunk_size or default_chunk_size(len(todo), workers))
     if stop_after_chunks is not None:
         chunks = chunks[:stop_after_chunks]

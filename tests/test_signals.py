@@ -1,0 +1,90 @@
+"""A sweep stopped by SIGTERM or SIGKILL leaves no worker process behind and resumes.
+
+The sweep runs as a real `bipedmj sweep` command on a pool of two workers. Its first chunk
+is computed at once; every later chunk is held up in the worker (a test hook, inherited by
+the forked workers), so when the signal comes the workers are in the middle of a task --
+the case in which a worker that merely waits for its next task would survive its parent.
+The workers are found as the command's child processes in /proc (Linux).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import xarray as xr
+
+pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc")
+
+ARGS = ["sweep", "slip", "--v0", "4:6:4", "--phi0", "20:26:4", "--time", "5", "--workers", "2",
+        "--chunk-size", "2", "--no-progress"]
+#: runs the command with every chunk but the first held up for a minute in the workers
+HELD = """
+import sys, time
+import bipedmj.sweep.executors as ex
+real = ex.run_chunk
+def held(spec, idx):
+    if idx[0] > 0:
+        time.sleep(60)
+    return real(spec, idx)
+ex.run_chunk = held
+from bipedmj.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+def _children(pid: int) -> list[int]:
+    kids = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                with open(f"/proc/{entry}/stat") as fh:
+                    ppid = int(fh.read().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            if ppid == pid:
+                kids.append(int(entry))
+    return kids
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+def test_a_stopped_sweep_leaves_no_worker_and_resumes(tmp_path, sig):
+    out = tmp_path / "s.nc"
+    proc = subprocess.Popen([sys.executable, "-c", HELD, *ARGS, "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 180  # a fresh machine compiles the kernels first
+    while not list(tmp_path.glob("s.nc.partial-*/chunk-*.npz")):
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no chunk saved in time"
+        time.sleep(0.02)
+    time.sleep(0.2)  # the workers take up their next (held) chunks
+    workers = _children(proc.pid)
+    assert len(workers) == 2, workers
+    proc.send_signal(sig)
+    rc = proc.wait(timeout=30)
+    assert rc == (143 if sig == signal.SIGTERM else -signal.SIGKILL), proc.communicate()
+    # held workers would live on for a minute; they must be gone within 3 s
+    t0 = time.monotonic()
+    while any(_alive(w) for w in workers) and time.monotonic() - t0 < 3:
+        time.sleep(0.02)
+    assert not [w for w in workers if _alive(w)], "a worker outlived its sweep"
+    assert not out.exists()
+    # the rerun (nothing held) starts from the checkpoint and finishes the sweep
+    rerun = subprocess.run([sys.executable, "-m", "bipedmj", "-v", *ARGS, "--out", str(out)],
+                           capture_output=True, text=True, timeout=300)
+    assert rerun.returncode == 0, rerun.stderr
+    assert "resuming" in rerun.stderr and "2 of 16 points done" in rerun.stderr
+    assert not list(tmp_path.glob("s.nc.partial-*"))
+    assert (xr.open_dataset(out)["outcome"].values >= 0).all()
