@@ -28,7 +28,9 @@ from bipedmj.trajectory import gait_from_results, sample_reference  # noqa: E402
 
 W, H = 96, 64
 PHI0 = math.radians(22.0)
-#: stable SLIP orbit at v0 = 5 m/s, phi0 = 22 deg (fixed point of the return map)
+#: touchdown direction of the stable SLIP orbit at v0 = 5 m/s, phi0 = 22 deg: a regression
+#: value (bipedmj's fixed point, 6.6868 deg, rounded), used only as a start near the orbit;
+#: the orbit itself is checked against independent facts in test_analysis/test_reference
 SLIP_DELTA = math.radians(6.687)
 
 
