@@ -3,8 +3,8 @@
 numba keys a cached function on its own file only: a kernel in ``reference/stance.py`` that
 inlines a force law from ``laws/legs.py`` would keep running the old law after that law is
 edited. The locators below add a stamp of every source file kernels can depend on
-(:data:`KERNEL_SOURCES`) to the key, so a change to any of them recompiles every kernel on
-next use. They apply only to functions defined in
+(:data:`KERNEL_SOURCES`) and the installed MuJoCo version to the key, so a change to any of
+them recompiles every kernel on next use. They apply only to functions defined in
 this package and must be registered before its first ``@njit(cache=True)`` is decorated:
 every module that defines kernels imports this one first (through ``bipedmj.laws`` or
 directly).
@@ -34,7 +34,18 @@ def package_stamp() -> tuple:
     for p in files:
         st = p.stat()
         rows.append((p.relative_to(_PACKAGE).as_posix(), st.st_mtime_ns, st.st_size))
+    # the engine's kernels embed struct offsets of the installed MuJoCo build
+    rows.append(("mujoco", _version("mujoco")))
     return tuple(rows)
+
+
+def _version(dist: str) -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(dist)
+    except PackageNotFoundError:
+        return ""
 
 
 def _inside(py_file: str) -> bool:

@@ -61,9 +61,12 @@ def baseline_stance(params: ModelParams, phi0: float, v: float, delta: float, ti
 
 
 def baseline_stride(params: ModelParams, phi0: float, v: float, delta: float, *,
-                    rtol: float = 1e-10, atol: float = 1e-12,
-                    method: str = "DOP853") -> BaselineStride:
-    """One touchdown-to-touchdown stride from speed v (m/s) and direction delta (rad)."""
+                    rtol: float = 1e-10, atol: float = 1e-12, method: str = "DOP853",
+                    max_step: float = math.inf) -> BaselineStride:
+    """One touchdown-to-touchdown stride from speed v (m/s) and direction delta (rad).
+
+    ``max_step`` (s) bounds the stance steps: solve_ivp checks events at step ends only, so a
+    lift-off that grazes the rest length between two steps needs it."""
     force = _force(params)
     r0 = params.touchdown_length
     m, g = params.mass, params.gravity
@@ -86,7 +89,7 @@ def baseline_stride(params: ModelParams, phi0: float, v: float, delta: float, *,
     s0 = [-r0 * math.sin(phi0), r0 * math.cos(phi0), v * math.cos(delta), -v * math.sin(delta)]
     # at t = 0 the event is 0 and then decreasing, so direction=+1 never fires at touchdown
     sol = solve_ivp(stance, (0.0, 10.0), s0, method=method, rtol=rtol, atol=atol,
-                    events=(liftoff, ground))
+                    events=(liftoff, ground), max_step=max_step)
     if sol.t_events[0].size == 0:
         return BaselineStride(False, math.nan, math.nan, math.nan, math.nan, np.full(4, np.nan))
     t_st = float(sol.t_events[0][0])

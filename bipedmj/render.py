@@ -101,7 +101,7 @@ def _adopt_backend(backend: str) -> None:
 
 def scene_path(model: str) -> Path:
     """The packaged visual scene of a model."""
-    ref = resources.files("bipedmj") / "models" / f"visual_{model}.xml"
+    ref = resources.files("bipedmj.models") / f"visual_{model}.xml"
     with resources.as_file(ref) as p:
         return Path(p)
 

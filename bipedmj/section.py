@@ -27,7 +27,7 @@ OK, PERIODIC, RUNNING, STUMBLED, BACKDROPPED, NUMERICAL = range(6)
 # Reason codes: why a stride or a run ended the way it did
 (R_NONE, R_GROUND, R_COLLAPSE, R_NO_APEX, R_ZERO_STRIDE, R_MOVED_BACK, R_BACKWARD_TOUCHDOWN,
  R_BACKWARD_LIFTOFF, R_STEP_UNDERFLOW, R_STEP_LIMIT, R_STRIDE_CAP, R_CONVERGED, R_CYCLE,
- R_TIME_SPAN, R_STRIDE_COUNT) = range(15)
+ R_TIME_SPAN, R_STRIDE_COUNT, R_NONFINITE) = range(16)
 
 
 class Outcome(enum.IntEnum):
@@ -59,6 +59,7 @@ class Reason(enum.IntEnum):
     CYCLE = R_CYCLE                            #: RUNNING: a period-k cycle was detected
     TIME_SPAN = R_TIME_SPAN                    #: RUNNING: the time span was reached
     STRIDE_COUNT = R_STRIDE_COUNT              #: RUNNING: the requested strides were run
+    NONFINITE = R_NONFINITE                    #: NUMERICAL: the state became non-finite
 
 
 #: outcome name by code, the table every dataset stores in its attributes

@@ -28,7 +28,7 @@ from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
 
 from .errors import InputError
 from .laws.packed import axial_force, pack_params
-from .params import ModelParams, MuscleParams, SegmentedParams, SlipParams, check_gait
+from .params import ModelParams, MuscleParams, SegmentedParams, check_gait
 from .reference.map import ReferenceMap
 from .section import Outcome
 
@@ -217,59 +217,47 @@ def sample_reference(params: ModelParams, v0: float, phi0: float, *, delta0: flo
     return _record(params, chunks, t_end, time, outcome)
 
 
-def from_samples(model: str, engine: str, time: np.ndarray, x: np.ndarray, z: np.ndarray,
-                 leg_angle: np.ndarray, leg_length: np.ndarray, knee_angle: np.ndarray,
-                 stance: np.ndarray, leg_force: np.ndarray, *, dt: float,
-                 t_end: float | None = None, outcome: str = "RUNNING") -> GaitTrajectory:
-    """Resample densely sampled engine output (e.g. every physics step) onto t = k dt.
-
-    Continuous quantities are interpolated linearly (the input spacing is a physics step,
-    far below a frame); the stance flag is taken from the last sample at or before t.
-    """
-    time = np.asarray(time, dtype=float)
-    t_end = float(time[-1]) if t_end is None else min(float(t_end), float(time[-1]))
-    t = np.arange(int(math.floor(t_end / dt + 1e-9)) + 1) * dt
-    j = np.clip(np.searchsorted(time, t, side="right") - 1, 0, len(time) - 1)
-
-    def lin(a):
-        return np.interp(t, time, np.asarray(a, dtype=float))
-
-    return GaitTrajectory(model=model, engine=engine, t=t, x=lin(x), z=lin(z),
-                          leg_angle=lin(leg_angle), leg_length=lin(leg_length),
-                          knee_angle=lin(knee_angle), stance=np.asarray(stance, bool)[j],
-                          leg_force=np.maximum(lin(leg_force), 0.0), outcome=outcome)
-
-
 def sample_mujoco(params: ModelParams, v0: float, phi0: float, *, delta0: float = 0.0,
                   dt: float, strides: int | None = None, time: float | None = None,
                   **engine_options) -> GaitTrajectory:
-    """The MuJoCo engine's gait (``bipedmj.engine``) on the same record and time grid."""
+    """The MuJoCo engine's gait (``bipedmj.engine``) on the same record and time grid.
+
+    The engine records the body's state at every step (and at every event); the body's
+    position is interpolated by cubic Hermite polynomials of position and velocity (exact for
+    the ballistic flight), the leg follows from the body and the foot's pin.
+    """
     from .engine.map import MujocoMap  # mujoco is heavy: imported on use
 
     check_gait(v0, phi0, delta0)
-    if (strides is None) == (time is None):
-        raise InputError("give exactly one of strides or time")
+    _check_span(dt, strides, time)
     rmap = MujocoMap(params, phi0, v_scale=v0, **engine_options)
-    every = max(1, int(min(dt, 1e-3) / rmap.timestep))  # about 1 ms between samples
     if time is not None:  # enough strides for the span, from the first one's duration
         first = rmap.step(v0, delta0)
         period = first.t_stance + first.t_flight
         strides = int(math.ceil(time / period)) + 1 if period > 0 else 1
-    tr = rmap.trajectory(v0, delta0, strides=strides, sample_every=every)
-    failed = [s.outcome for s in tr.strides if s.outcome is not Outcome.OK]
-    # the engine's leg angle is positive with the foot ahead: the opposite of phi here
-    knee = np.full(len(tr.time), np.nan) if isinstance(params, SlipParams) else tr.knee_angle
-    # its first sample follows the first step; prepend the touchdown state itself (t = 0)
+    rec = rmap.record(v0, delta0, strides=strides)
+    rows = rec.rows
+    keep = np.r_[np.diff(rows[:, 0]) > 0, True]  # an event row and the next stride's first
+    rows = rows[keep]
+    failed = [s.outcome for s in rec.strides if s.outcome is not Outcome.OK]
+    t_end = float(rows[-1, 0]) if time is None else min(time, float(rows[-1, 0]))
+    t = np.arange(int(math.floor(t_end / dt + 1e-9)) + 1) * dt
+    x = CubicHermiteSpline(rows[:, 0], rows[:, 1], rows[:, 3])(t)
+    z = CubicHermiteSpline(rows[:, 0], rows[:, 2], rows[:, 4])(t)
+    j = np.clip(np.searchsorted(rows[:, 0], t, side="right") - 1, 0, len(rows) - 1)
+    stance = rows[j, 5] > 0.5
     r0 = params.touchdown_length
+    ex, ez = x - rows[j, 7], z - rows[j, 8]
+    leg_length = np.where(stance, np.hypot(ex, ez), r0)
+    leg_angle = np.where(stance, np.arctan2(ex, ez), -phi0)
+    force = np.where(stance, np.maximum(np.interp(t, rows[:, 0], rows[:, 6]), 0.0), 0.0)
     s_len = _segment(params)
-    knee_td = math.nan if s_len is None else math.acos(1.0 - r0 * r0 / (2.0 * s_len * s_len))
-    x_td = tr.x[0] - (tr.x[1] - tr.x[0]) / (tr.time[1] - tr.time[0]) * tr.time[0] \
-        if len(tr.time) > 1 else tr.x[0]
-    return from_samples(params.model, "mujoco", np.r_[0.0, tr.time], np.r_[x_td, tr.x],
-                        np.r_[r0 * math.cos(phi0), tr.z], np.r_[-phi0, -tr.leg_angle],
-                        np.r_[r0, tr.leg_length], np.r_[knee_td, knee],
-                        np.r_[True, tr.phase > 0.5], np.r_[0.0, tr.leg_force], dt=dt,
-                        t_end=time, outcome=failed[0].name if failed else "RUNNING")
+    knee = (np.full(len(t), np.nan) if s_len is None else
+            np.arccos(np.clip(1.0 - leg_length ** 2 / (2.0 * s_len * s_len), -1.0, 1.0)))
+    return GaitTrajectory(model=params.model, engine="mujoco", t=t, x=x, z=z,
+                          leg_angle=leg_angle, leg_length=leg_length, knee_angle=knee,
+                          stance=stance, leg_force=force,
+                          outcome=failed[0].name if failed else "RUNNING")
 
 
 #: trajectory samplers by engine, all with the signature of :func:`sample_reference`; an

@@ -1,105 +1,126 @@
 """The MuJoCo engine against the reference engine and against physics it must respect.
 
-Every tolerance is tied to the engine's timestep: MuJoCo's semi-implicit Euler and the
-step-resolution lift-off make the engine first order, so its error at the default timestep
-dt = 1e-5 s is ~dt * (rate of the stance dynamics) and the tests state the budget they use.
-The reference runs at rtol 1e-12 and serves as the exact solution.
+The reference runs at rtol 1e-12 and serves as the exact solution for the passive legs (its
+own one-stride error there is ~1e-11 deg, far below every tolerance here). Every tolerance
+is a stated margin over the error measured at the engine's default settings, which were
+chosen by the convergence study these tests repeat.
 """
 
 from __future__ import annotations
 
-import contextlib
-import io
-import json
 import math
+import threading
 
 import mujoco
 import numpy as np
 import pytest
-from scipy.optimize import brentq
 
-from bipedmj import Outcome, ReferenceMap, engine, fixed_points, simulate
-from bipedmj.cli import main as cli_main
-from bipedmj.engine.callback import control_callback
+from bipedmj import ReferenceMap, fixed_points
+from bipedmj.baseline import baseline_stride
+from bipedmj.engine import MujocoMap, Settings
+from bipedmj.engine.callback import installed
+from bipedmj.engine.model import FILES, build_model, model_file
 from bipedmj.laws.legs import segmented_energy, spring_energy
 from bipedmj.params import MuscleParams, SegmentedParams, SlipParams
+from bipedmj.section import Outcome
 
 DEG = math.pi / 180.0
 
-# Representative gaits (reference engine, default parameters): SLIP v0 = 5 m/s, phi0 = 22 deg
-# (delta* = 6.687 deg); segmented v0 = 5, phi0 = 22 (delta* = 16.82 deg); muscle: vertical
-# hopping (phi0 = 0, delta = 90 deg) near its periodic hop v = 1.78 m/s.
+#: representative gaits: SLIP and segmented at 5 m/s, phi0 = 22 deg, started near their
+#: stable orbits (the touchdown directions are regression values of bipedmj's fixed points,
+#: 6.6868 and 16.8186 deg, rounded; each test compares with the reference at the same start)
 GAITS = {
     "slip": (SlipParams(), 22.0 * DEG, 5.0, 6.687 * DEG),
     "segmented": (SegmentedParams(), 22.0 * DEG, 5.0, 16.82 * DEG),
-    "muscle": (MuscleParams(), 0.0, 1.78, 90.0 * DEG),
 }
-#: one-stride tolerances (delta in deg, relative v); the measured errors at dt = 1e-5 s
-#: are ~1e-3 deg and ~1e-9 (passive: energy is conserved) and 1e-3 (muscle)
-STRIDE_TOL = {"slip": (0.02, 5e-4), "segmented": (0.02, 5e-4), "muscle": (0.1, 3e-3)}
+#: a pre-activated muscle (CE at l_opt at touchdown) running near its stable orbit
+MUSCLE_RUN = (MuscleParams(stim0=0.3, feedback_gain=1.0, knee_ref_angle=math.radians(163.78)),
+              7.5 * DEG, 6.304, 6.97 * DEG)
 
 
 @pytest.fixture(autouse=True)
-def _no_callback():
-    """Every test starts and ends with no control callback installed."""
+def _no_callbacks():
+    """Every test starts and ends with no MuJoCo callback installed."""
     mujoco.set_mjcb_control(None)
+    mujoco.set_mjcb_act_dyn(None)
     yield
-    assert mujoco.get_mjcb_control() is None, "a test leaked the control callback"
-    mujoco.set_mjcb_control(None)
+    assert mujoco.get_mjcb_control() is None and mujoco.get_mjcb_act_dyn() is None, \
+        "a test leaked a callback"
 
 
-_MAPS: dict = {}
+def _maps(model: str, **kw):
+    params, phi0, v, d = GAITS[model]
+    return (MujocoMap(params, phi0, v_scale=v, **kw),
+            ReferenceMap(params, phi0, v_scale=v, rtol=1e-12), v, d)
 
 
-def mj_map(model: str, dt: float = engine.DEFAULT_TIMESTEP) -> engine.MujocoMap:
-    key = (model, dt)
-    if key not in _MAPS:
-        params, phi0, _, _ = GAITS[model]
-        _MAPS[key] = engine.MujocoMap(params, phi0, timestep=dt)
-    return _MAPS[key]
-
-
-def ref_map(model: str) -> ReferenceMap:
-    params, phi0, v, _ = GAITS[model]
-    return ReferenceMap(params, phi0, v_scale=v, rtol=1e-12)
-
-
-def off_orbit(model: str):
-    """The gait's touchdown state and two off-orbit ones."""
-    _, _, v, d = GAITS[model]
-    if model == "muscle":  # vertical hopping: vary the speed, the direction stays vertical
-        return [(v, d), (0.9 * v, d), (1.1 * v, d)]
-    return [(v, d), (v, d - 1.5 * DEG), (1.05 * v, d + 1.5 * DEG)]
+def _off_orbit(v, d):
+    return [(v, d), (v, d - 1.5 * DEG), (1.05 * v, d + 1.5 * DEG), (0.8 * v, d + 4 * DEG)]
 
 
 # ---------------------------------------------------------------------------------------
-# Models and the callback
+# the model files
 
-@pytest.mark.parametrize("model", sorted(GAITS))
-def test_model_loads_and_steps_without_warnings(model):
-    params = GAITS[model][0]
-    m = engine.build_model(params)
+
+@pytest.mark.parametrize("model", sorted(FILES))
+def test_packaged_model_opens_and_steps_in_plain_mujoco(model):
+    """Each file is a physical model MuJoCo's viewer can open: from its touchdown keyframe the
+    foot is on the floor (distance 0) and the hip at the body, and 3 s of plain stepping (no
+    bipedmj callbacks) raise no warning and stay bounded."""
+    with model_file(FILES[model]) as path:
+        m = mujoco.MjModel.from_xml_path(str(path))
     d = mujoco.MjData(m)
-    mujoco.mj_step(m, d, nstep=2000)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("touchdown").id)
+    mujoco.mj_forward(m, d)
+    assert mujoco.mj_geomDistance(m, d, m.geom("foot").id, m.geom("floor").id, 1.0, None) == \
+        pytest.approx(0.0, abs=1e-9)
+    assert np.allclose(d.site("hip").xpos, d.site("body_hip").xpos, atol=1e-9)
+    for _ in range(3000):
+        mujoco.mj_step(m, d)
+        assert np.all(np.isfinite(d.qpos)) and abs(d.qpos[1]) < 3.0
     assert sum(w.number for w in d.warning) == 0
-    # geometry from the parameters, not from the file
-    assert m.body("body").mass + engine.LEG_BODY_MASS == pytest.approx(params.mass, rel=1e-12)
-    assert m.opt.gravity[2] == -params.gravity
-    rmap = mj_map(model)
-    s = rmap.step(*GAITS[model][2:])
-    assert s.outcome is Outcome.OK and rmap.warnings == 0
 
 
-def test_callback_is_restored_even_on_error():
+def test_engine_model_has_no_contact_constraint_or_spring():
+    """The engine compiles the paper's model: nothing but the callback's leg force acts on
+    the body (no contact, constraint, joint spring; the leg subtree is separate)."""
+    m = build_model(SlipParams())
+    assert m.neq == 0 and np.all(m.jnt_stiffness == 0)
+    assert np.all(m.geom_contype == 0) and np.all(m.geom_conaffinity == 0)
+    body = m.body("body").id
+    leg = [m.body(n).id for n in ("foot", "leg", "leg_upper")]
+    assert all(m.body_rootid[b] != m.body_rootid[body] for b in leg)
+    assert m.body("body").mass[0] == SlipParams().mass
+
+
+def test_callbacks_leave_other_models_and_blank_data_alone():
+    """The process-global callbacks act only on data marked by the engine: a foreign model
+    stepped while they are installed keeps its own qfrc_applied, and a blank mjData of an
+    engine model (no parameter block yet) is not written to."""
+    foreign = mujoco.MjModel.from_xml_string(
+        '<mujoco><option integrator="RK4"/><worldbody><body><joint type="slide" axis="0 0 1"/>'
+        '<geom size=".1"/></body></worldbody></mujoco>')
+    fd = mujoco.MjData(foreign)
+    fd.qfrc_applied[0] = 1.25
+    m = build_model(SlipParams())
+    blank = mujoco.MjData(m)
+    with installed():
+        mujoco.mj_step(foreign, fd)
+        mujoco.mj_step(m, blank)
+    assert fd.qfrc_applied[0] == 1.25
+    assert np.all(blank.qfrc_applied == 0) and np.all(blank.userdata == 0)
+
+
+def test_callbacks_are_restored_even_on_error():
     def sentinel(m, d):
         pass
 
     mujoco.set_mjcb_control(sentinel)
-    rmap = mj_map("slip")
-    rmap.step(5.0, 6.687 * DEG)
+    mm, _, v, d = _maps("slip")
+    mm.step(v, d)
     assert mujoco.get_mjcb_control() is sentinel
     with pytest.raises(RuntimeError):
-        with control_callback(rmap._callback):
+        with installed():
             assert mujoco.get_mjcb_control() is not sentinel
             raise RuntimeError("boom")
     assert mujoco.get_mjcb_control() is sentinel
@@ -107,206 +128,179 @@ def test_callback_is_restored_even_on_error():
 
 
 # ---------------------------------------------------------------------------------------
-# Against the reference
+# against the reference
+
 
 @pytest.mark.parametrize("model", sorted(GAITS))
-def test_one_stride_matches_reference(model):
-    tol_d, tol_v = STRIDE_TOL[model]
-    rm, mm = ref_map(model), mj_map(model)
-    for v, d in off_orbit(model):
-        r, s = rm.step(v, d), mm.step(v, d)
-        assert r.outcome is Outcome.OK and s.outcome is Outcome.OK
-        assert abs(s.delta - r.delta) / DEG <= tol_d, (v, d)
-        assert abs(s.v - r.v) / r.v <= tol_v, (v, d)
-        # phase durations: passive legs within a few steps (events resolved to a step); the
-        # muscle's first-order state error moves its lift-off by ~60 steps (measured 63)
-        k = 100 if model == "muscle" else 5
-        assert abs(s.t_stance - r.t_stance) <= k * mm.timestep
-        assert abs(s.t_flight - r.t_flight) <= k * mm.timestep
+def test_one_stride_matches_the_reference(model):
+    """delta to 1e-6 deg (measured <= 6e-8), v to 1e-9 relative (energy is conserved;
+    measured <= 4.4e-11), and the events: stance time to 1e-9 s (measured <= 6.7e-11 s),
+    flight time -- the next touchdown -- to 1e-9 s (measured <= 8.2e-10 s: it inherits the
+    lift-off velocity's error), the lift-off state to 1e-9 (polar, units r0 and r0/v;
+    measured <= 5.1e-10). Also the stance's shortest leg: both engines sample it at their
+    steps (the reference's DOP853 steps are ~20 ms), so only to 1e-3 m (measured 7e-4)."""
+    mm, rm, v0, d0 = _maps(model)
+    for v, d in _off_orbit(v0, d0):
+        s, r = mm.step(v, d), rm.step(v, d)
+        assert s.outcome is r.outcome is Outcome.OK
+        assert abs(s.delta - r.delta) / DEG <= 1e-6, (v, d)
+        assert abs(s.v - r.v) / r.v <= 1e-9
+        assert abs(s.t_stance - r.t_stance) <= 1e-9 and abs(s.t_flight - r.t_flight) <= 1e-9
+        for a, b in zip((s.liftoff.rho, s.liftoff.phi, s.liftoff.drho, s.liftoff.dphi),
+                        (r.liftoff.rho, r.liftoff.phi, r.liftoff.drho, r.liftoff.dphi)):
+            assert a == pytest.approx(b, abs=1e-9)
+        assert s.min_leg_length == pytest.approx(r.min_leg_length, abs=1e-3)
 
 
-@pytest.mark.parametrize("model", ["slip", "segmented", "muscle"])
-def test_error_converges_at_first_order(model):
-    """Halving dt halves the error: semi-implicit Euler with events at step resolution."""
-    rm = ref_map(model)
-    v, d = off_orbit(model)[1]
-    r = rm.step(v, d)
-    dts = (4e-5, 2e-5, 1e-5)
-    if model == "muscle":
-        errs = [abs(mj_map(model, dt).step(v, d).v - r.v) / r.v for dt in dts]
-    else:
-        errs = [abs(mj_map(model, dt).step(v, d).delta - r.delta) for dt in dts]
+def test_error_converges_at_fourth_order():
+    """Halving the SLIP's stance step divides the one-stride delta error by 16 (classical
+    RK4; the events are located to 1e-15 and add nothing): orders within 3.8-4.2."""
+    params, phi0, v, d = GAITS["slip"]
+    exact = ReferenceMap(params, phi0, v_scale=v, rtol=1e-13).step(v, d - 1.5 * DEG).delta
+    errs = []
+    for dt in (4e-3, 2e-3, 1e-3):
+        mm = MujocoMap(params, phi0, v_scale=v, settings=Settings(dt, 0.05))
+        errs.append(abs(mm.step(v, d - 1.5 * DEG).delta - exact))
     orders = [math.log2(a / b) for a, b in zip(errs[:-1], errs[1:])]
-    # order 1 expected; +-0.3 allows the step-resolution jitter of the lift-off event
-    assert all(0.7 <= q <= 1.3 for q in orders), (errs, orders)
+    assert all(3.8 <= q <= 4.2 for q in orders), (errs, orders)
 
 
-def _fixed_point_1d(fun, lo, hi):
-    return brentq(fun, lo, hi, xtol=1e-12)
-
-
-@pytest.mark.parametrize("model", ["slip", "segmented"])
-def test_fixed_point_and_multiplier_match_reference(model):
-    params, phi0, v0, d_star = GAITS[model]
-    rm, mm = ref_map(model), mj_map(model)
-
-    def g(rmap):
-        return lambda d: rmap.step(v0, d).delta - d
-
-    lo, hi = d_star - 0.5 * DEG, d_star + 0.5 * DEG
-    dr = _fixed_point_1d(g(rm), lo, hi)
-    dm = _fixed_point_1d(g(mm), lo, hi)
-    assert abs(dm - dr) / DEG <= 0.05
-    assert abs(mm.step(v0, dm).v - v0) / v0 <= 1e-3  # v* = v0: energy conservation
-    # multiplier: the same central difference on both maps (h = 0.2 deg: far above the
-    # engine's step jitter, ~1e-7 rad, and the same truncation error in both)
-    h = 0.2 * DEG
-    lam_r = (rm.step(v0, dr + h).delta - rm.step(v0, dr - h).delta) / (2 * h)
-    lam_m = (mm.step(v0, dm + h).delta - mm.step(v0, dm - h).delta) / (2 * h)
-    assert abs(lam_m - lam_r) <= 0.02, (lam_m, lam_r)
-
-
-def test_muscle_vertical_hop_fixed_point_matches_reference():
-    """Vertical hopping stays vertical: a 1-D map of the touchdown speed."""
-    rm, mm = ref_map("muscle"), mj_map("muscle")
-    d = 90.0 * DEG
-
-    def g(rmap):
-        return lambda v: rmap.step(v, d).v - v
-
-    vr = _fixed_point_1d(g(rm), 1.5, 2.1)
-    vm = _fixed_point_1d(g(mm), 1.5, 2.1)
-    assert abs(vm - vr) / vr <= 5e-3
-    h = 0.02
-    lam_r = (rm.step(vr + h, d).v - rm.step(vr - h, d).v) / (2 * h)
-    lam_m = (mm.step(vm + h, d).v - mm.step(vm - h, d).v) / (2 * h)
-    assert abs(lam_m - lam_r) <= 0.05, (lam_m, lam_r)
-
-
-# ---------------------------------------------------------------------------------------
-# Physics the engine must respect
-
-@pytest.mark.parametrize("model", ["slip", "segmented"])
-def test_energy_is_conserved(model):
-    """Conservative legs: relative energy change per stride <= 1e-4 (touchdown to touchdown)
-    and, within stance, the symplectic integrator's O(dt) energy oscillation <= 1e-4."""
-    params, phi0, v0, d = GAITS[model]
-    mm = mj_map(model)
-    tr = mm.trajectory(v0, d, strides=3, sample_every=20)
-    g, m, r0 = params.gravity, params.mass, params.touchdown_length
-    e_td = [0.5 * v0 ** 2 + g * r0 * math.cos(phi0)]
-    for s in tr.strides:
-        assert s.outcome is Outcome.OK
-        e_td.append(0.5 * s.v ** 2 + g * r0 * math.cos(phi0))
-    assert np.max(np.abs(np.diff(e_td))) / e_td[0] <= 1e-4
-    # within stance: body kinetic + potential + leg spring along the samples. Velocities by
-    # central differences of the sampled positions (spacing 2e-4 s: error ~ h^2 |x'''| / 6
-    # ~ 1e-5 m/s, i.e. ~1e-6 of the kinetic energy), away from the phase switches
-    if model == "slip":
-        spring = np.array([spring_energy(r, r0, params.stiffness, params.exponent)
-                           for r in tr.leg_length])
-    else:
-        spring = np.array([segmented_energy(r, params.segment_length, params.knee_stiffness,
-                                            params.knee_rest_angle) for r in tr.leg_length])
-    assert np.all(spring[tr.phase == 0] == 0.0)
-    vx = np.gradient(tr.x, tr.time)
-    vz = np.gradient(tr.z, tr.time)
-    energy = m * (0.5 * (vx ** 2 + vz ** 2) + g * tr.z) + spring
-    stance = tr.phase == 1
-    interior = stance & np.roll(stance, 2) & np.roll(stance, -2)
-    assert interior.sum() > 100
-    e = energy[interior]
-    print(f"{model}: stance energy variation {np.ptp(e) / e.mean():.2e}")
-    assert np.ptp(e) / e.mean() <= 1e-4
+def test_segmented_leg_converges_at_fourth_order_in_theta():
+    """The stiffness-scaled step h = min(dt, theta/omega) is a smooth function of the state,
+    so the scheme stays fourth order in theta (the knee is ~80x stiffer near the straight
+    leg than in mid-stance): orders within 3.5-4.5 (measured ~3.9)."""
+    params, phi0, v, d = GAITS["segmented"]
+    exact = ReferenceMap(params, phi0, v_scale=v, rtol=1e-13).step(v, d).delta
+    errs = []
+    for theta in (0.032, 0.016, 0.008):
+        mm = MujocoMap(params, phi0, v_scale=v, settings=Settings(0.1, 0.05, theta))
+        errs.append(abs(mm.step(v, d).delta - exact))
+    orders = [math.log2(a / b) for a, b in zip(errs[:-1], errs[1:])]
+    assert all(3.5 <= q <= 4.5 for q in orders), (errs, orders)
 
 
 @pytest.mark.parametrize("model", sorted(GAITS))
-def test_foot_is_a_fixed_pivot(model):
-    """Pitfalls (a), (c): the stance pin holds the foot; slip <= 0.1 mm, sinking <= 0.5 mm."""
-    mm = mj_map(model)
-    for v, d in off_orbit(model):
-        assert mm.step(v, d).outcome is Outcome.OK
-        assert mm.last_slip <= 1e-4
-        assert mm.last_penetration <= 5e-4
+def test_fixed_points_and_multipliers_match_the_reference(model):
+    """The public search on the engine (what `fixed-points --engine mujoco` runs) finds the
+    reference's orbits: delta* to 1e-6 deg, multipliers to 1e-5 (both maps at the same
+    central difference, step 1e-4 rad: the engine's ~1e-9 deg jitter gives ~2e-7)."""
+    params, phi0, v, _ = GAITS[model]
+    ref = fixed_points(params, v, phi0, n_delta=46)
+    eng = fixed_points(params, v, phi0, engine="mujoco", n_delta=46)
+    assert len(eng) == len(ref) >= 1
+    for a, b in zip(eng, ref):
+        assert a.delta_deg == pytest.approx(b.delta_deg, abs=1e-6)
+        assert a.multipliers[0].real == pytest.approx(b.multipliers[0].real, abs=1e-5)
+        assert a.stable is b.stable
 
 
-def test_contact_is_frictionless_and_torque_free():
-    """A frictional foot contact torques the leg through the sphere radius (pitfall seen when
-    prototyping: 3e-4 energy loss per stride); both geoms must be condim 1."""
-    m = mj_map("slip").model
-    assert m.geom("foot").condim == 1 and m.geom("floor").condim == 1
+def test_a_grazing_liftoff_is_found_by_both_engines():
+    """SLIP at v0 = 1 m/s, phi0 = 17.25 deg, delta0 = 0: the leg passes its rest length by
+    ~1e-5 m for a few ms between two integrator steps. scipy's DOP853 with its steps capped
+    at 1 ms (rtol 1e-13) lifts off at t = 0.76349 s; both engines must find that lift-off
+    (the reference on its dense output, the engine at the Hermite extremum), to 1e-8 s."""
+    p, phi0 = SlipParams(), 17.25 * DEG
+    ref = baseline_stride(p, phi0, 1.0, 0.0, rtol=1e-13, atol=1e-14, max_step=1e-3)
+    assert ref.ok and ref.t_stance == pytest.approx(0.76349, abs=1e-5)
+    r = ReferenceMap(p, phi0, v_scale=1.0).step(1.0, 0.0)
+    s = MujocoMap(p, phi0, v_scale=1.0).step(1.0, 0.0)
+    assert r.outcome is s.outcome is Outcome.OK
+    assert r.t_stance == pytest.approx(ref.t_stance, abs=1e-8)
+    assert s.t_stance == pytest.approx(ref.t_stance, abs=1e-8)
 
 
-def test_touchdown_detector_rearms_only_after_foot_leaves_ground():
-    """Pitfall (b): right after lift-off the foot (placed at phi0) still touches the ground,
-    yet the touchdown is the later, descending crossing of the touchdown height."""
-    params, phi0, v0, d = GAITS["slip"]
-    mm = mj_map("slip")
-    tr = mm.trajectory(v0, d, sample_every=1)
-    s = tr.strides[0]
-    flight = tr.phase == 0
-    first = np.argmax(flight)
-    # the pitfall is real: at lift-off the foot is in MuJoCo's contact list
-    assert tr.foot_contact[first - 1] > 0 or tr.foot_contact[first] > 0
-    r = ref_map("slip").step(v0, d)
-    assert abs(s.t_flight - r.t_flight) <= 5 * mm.timestep
-    assert s.t_flight > 100 * mm.timestep
-
-
-def test_leg_exchanges_no_momentum_with_body_in_flight():
-    """Pitfall (d): in flight the body is ballistic to rounding: x linear, z parabolic at g."""
-    params, phi0, v0, d = GAITS["segmented"]
-    mm = mj_map("segmented")
-    tr = mm.trajectory(v0, d, sample_every=5)
-    f = (tr.phase == 0) & (tr.time > tr.time[np.argmax(tr.phase == 0)] + 1e-3)
-    t, x, z = tr.time[f], tr.x[f], tr.z[f]
-    px = np.polyfit(t, x, 1)
-    pz = np.polyfit(t, z, 2)
-    assert np.max(np.abs(np.polyval(px, t) - x)) <= 1e-9
-    # semi-implicit Euler integrates constant gravity exactly up to an O(dt) offset
-    assert pz[0] == pytest.approx(-0.5 * params.gravity, rel=1e-6)
-    # leg at the touchdown pose throughout the flight
-    assert np.allclose(tr.leg_angle[f], phi0, atol=1e-12)
-    assert np.allclose(tr.knee_angle[f], params.knee_rest_angle, atol=1e-12)
-
-
-def test_reruns_are_bit_identical():
-    mm = mj_map("muscle")
-    v, d = off_orbit("muscle")[1]
-    a = mm.step(v, d)
-    b = mm.step(v, d)
-    c = engine.MujocoMap(*GAITS["muscle"][:2]).step(v, d)
-    assert a == b == c
+def test_muscle_stride_matches_the_reference():
+    """The pre-activated muscle leg: activation and CE length integrated by MuJoCo's RK4 as
+    actuator states, the delayed feedback read from the delay line in userdata. delta to
+    1e-4 deg and v to 1e-6 relative (measured 4.5e-7 deg and 6e-9 against the reference at
+    rtol 1e-13, whose own error at rtol 1e-12 is 5e-7 deg)."""
+    params, phi0, v, d = MUSCLE_RUN
+    r = ReferenceMap(params, phi0, v_scale=v, rtol=1e-13).step(v, d)
+    s = MujocoMap(params, phi0, v_scale=v).step(v, d)
+    assert s.outcome is r.outcome is Outcome.OK
+    assert abs(s.delta - r.delta) / DEG <= 1e-4
+    assert abs(s.v - r.v) / r.v <= 1e-6
+    assert abs(s.t_stance - r.t_stance) <= 1e-7
 
 
 # ---------------------------------------------------------------------------------------
-# Through the library and the CLI
-
-def test_simulate_and_cli_with_mujoco_engine():
-    params, phi0, v0, d = GAITS["slip"]
-    res = simulate(params, v0, phi0, delta0=d, strides=3, engine="mujoco")
-    assert res.engine == "mujoco" and res.strides == 3
-    ref = simulate(params, v0, phi0, delta0=d, strides=3)
-    assert np.allclose(res.touchdowns[:, 2], ref.touchdowns[:, 2], atol=0.02 * DEG)
-    buf = io.StringIO()
-    with contextlib.redirect_stdout(buf):
-        rc = cli_main(["simulate", "slip", "--v0", "5", "--phi0", "22", "--strides", "2",
-                       "--engine", "mujoco", "--json"])
-    assert rc == 0
-    doc = json.loads(buf.getvalue())
-    assert doc["engine"] == "mujoco" and doc["model"] == "slip"
+# physics the engine must respect
 
 
-def test_public_fixed_point_search_runs_on_the_engine():
-    """`fixed_points(..., engine="mujoco")` (what the CLI calls) finds the SLIP's stable and
-    unstable orbits where the reference does: delta* within 0.05 deg, multiplier within 0.02
-    (the validation tolerances; the engine's first-order error at dt = 1e-5 s is ~6e-4 deg).
-    A 10-point bracketing grid keeps this to ~50 engine strides."""
-    params, phi0, v0, _ = GAITS["slip"]
-    ref = fixed_points(params, v0, phi0, n_delta=10)
-    eng = fixed_points(params, v0, phi0, engine="mujoco", n_delta=10)
-    assert len(eng) == len(ref) == 2
-    for a, b in zip(eng, ref):
-        assert a.delta_deg == pytest.approx(b.delta_deg, abs=0.05)
-        assert a.multipliers[0].real == pytest.approx(b.multipliers[0].real, abs=0.02)
-        assert a.stable == b.stable
+@pytest.mark.parametrize("model", sorted(GAITS))
+def test_energy_is_conserved_along_the_stance(model):
+    """Conservative legs: kinetic + potential + elastic energy along the recorded steps
+    varies by <= 1e-9 of its value (RK4's energy error at these steps, measured <= 2e-10)."""
+    mm, _, v, d = _maps(model)
+    params = mm.params
+    rec = mm.record(v, d)
+    rows = rec.rows[rec.rows[:, 5] == 1]
+    r = np.hypot(rows[:, 1] - rows[:, 7], rows[:, 2] - rows[:, 8])
+    if model == "slip":
+        el = [spring_energy(x, params.leg_length, params.stiffness, params.exponent) for x in r]
+    else:
+        el = [segmented_energy(x, params.segment_length, params.knee_stiffness,
+                               params.knee_rest_angle) for x in r]
+    e = (0.5 * params.mass * (rows[:, 3] ** 2 + rows[:, 4] ** 2)
+         + params.mass * params.gravity * rows[:, 2] + np.array(el))
+    assert len(e) > 50 and np.ptp(e) / e.mean() <= 1e-9
+
+
+def test_flight_is_ballistic_and_the_leg_never_touches_the_body():
+    """In flight the body is a free point mass: RK4 integrates constant gravity exactly, so
+    the recorded positions lie on x = x0 + vx t, z = z0 + vz t - g t^2/2 to rounding
+    (1e-12 m), the foot is held at the touchdown pose, and no contact ever forms."""
+    mm, _, v, d = _maps("segmented")
+    rec = mm.record(v, d)
+    rows = rec.rows
+    fl = rows[(rows[:, 5] == 0)]
+    t0, x0, z0, vx0, vz0 = fl[0, :5]
+    t = fl[:, 0] - t0
+    g = mm.params.gravity
+    np.testing.assert_allclose(fl[:, 1], x0 + vx0 * t, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fl[:, 2], z0 + vz0 * t - 0.5 * g * t * t, rtol=0, atol=1e-12)
+    assert mm.data.ncon == 0 and mm.data.nefc == 0 and mm.warnings == 0
+
+
+def test_the_foot_stays_at_its_pin_in_stance():
+    """The kinematic leg: after every stance step the foot lies at the touchdown point to
+    rounding and the hip at the body (the leg's own masses never move the body)."""
+    mm, _, v, d = _maps("slip")
+    m, data = mm.model, mm.data
+    rows = []
+    with installed():
+        for _ in range(3):
+            mm.step(v, d)
+            mujoco.mj_kinematics(m, data)
+            rows.append(np.linalg.norm(data.site("hip").xpos - data.site("body_hip").xpos))
+    assert max(rows) <= 1e-12
+
+
+def test_reruns_are_bit_identical_and_threads_do_not_interfere():
+    """Two engines with different parameters iterating their maps in two threads at once
+    (the kernel releases the GIL; the one process-global callback reads each mjData's own
+    parameter block) give bit-identical results to running them one after the other."""
+    cases = [(SlipParams(stiffness=21000.0), 22 * DEG, 5.0, 6.7 * DEG),
+             (SegmentedParams(), 22 * DEG, 5.0, 16.82 * DEG)]
+
+    def iterate(mm, v, d, out):
+        for i in range(40):
+            s = mm.step(v, d)
+            out.append((s.v, s.delta, s.t_stance, s.t_flight))
+            v, d = s.v, s.delta
+
+    seq = []
+    for P, phi, v, d in cases:
+        out: list = []
+        iterate(MujocoMap(P, phi, v_scale=v), v, d, out)
+        seq.append(out)
+    par = [[], []]
+    maps = [MujocoMap(P, phi, v_scale=v) for P, phi, v, _ in cases]
+    threads = [threading.Thread(target=iterate, args=(mm, c[2], c[3], o))
+               for mm, c, o in zip(maps, cases, par)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert par == seq
+    assert all(mm.warnings == 0 for mm in maps)

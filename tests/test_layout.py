@@ -6,6 +6,8 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
+import pytest
+
 PACKAGE = Path(__file__).resolve().parents[1] / "bipedmj"
 #: layer of each module or subpackage, bottom up
 LAYERS = {
@@ -104,3 +106,14 @@ def test_no_import_cycle():
     for n in graph:
         if n not in state:
             visit(n)
+
+
+def test_every_package_is_installed():
+    """pyproject.toml lists the packages explicitly (for the models/ mapping): none missing."""
+    tomllib = pytest.importorskip("tomllib")  # Python >= 3.11
+
+    listed = set(tomllib.loads((PACKAGE.parent / "pyproject.toml").read_text())
+                 ["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(PACKAGE.parent).parts)
+             for p in PACKAGE.rglob("__init__.py")} | {"bipedmj.models"}
+    assert listed == found

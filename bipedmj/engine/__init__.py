@@ -1,9 +1,14 @@
 """The MuJoCo engine: the three legs as MuJoCo models with the same return map.
 
-* :mod:`.callback` -- the compiled control callback and its restoring context manager;
-* :mod:`.map` -- model building, stepping, :class:`MujocoMap`.
+* :mod:`.ffi` -- libmujoco from compiled code (function pointers, struct offsets);
+* :mod:`.layout` -- the userdata block and the kernel's arrays;
+* :mod:`.callback` -- the leg force (mjcb_control) and the muscle states (mjcb_act_dyn);
+* :mod:`.model` -- the packaged MJCF files compiled as the paper's model;
+* :mod:`.kernel` -- the compiled stride: RK4, events re-taken at their root;
+* :mod:`.map` -- :class:`MujocoMap`, the ReturnMap of this engine.
 """
 
-from .map import DEFAULT_TIMESTEP, LEG_BODY_MASS, MujocoMap, Trajectory, build_model
+from .map import DEFAULT_SETTINGS, MujocoMap, Settings
+from .model import Box, build_model
 
-__all__ = ["DEFAULT_TIMESTEP", "LEG_BODY_MASS", "MujocoMap", "Trajectory", "build_model"]
+__all__ = ["DEFAULT_SETTINGS", "Box", "MujocoMap", "Settings", "build_model"]

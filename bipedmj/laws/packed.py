@@ -17,7 +17,14 @@ import numba as nb
 import numpy as np
 
 from ..params import ModelParams, MuscleParams, SegmentedParams, SlipParams
-from .legs import knee_angle, knee_lever, segmented_force, spring_force
+from .legs import (
+    knee_angle,
+    knee_lever,
+    segmented_force,
+    segmented_force_continued,
+    spring_force,
+    spring_force_continued,
+)
 from .muscle import mtc_length, se_force
 
 # Model codes
@@ -109,6 +116,18 @@ def axial_force(model, p, r, l_ce):
         return spring_force(r, p[P_R0], p[P_K], p[P_NU])
     if model == SEGMENTED:
         return segmented_force(r, p[P_S], p[P_C], p[P_PSI0])
+    return muscle_leg_force(p, r, l_ce)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def stance_force(model, p, r, l_ce):
+    """The leg force (N) an integrator applies in stance: :func:`axial_force` with the
+    passive laws continued smoothly past rest length (a smooth right-hand side for steps
+    that straddle lift-off, which is located exactly by :func:`liftoff_event`)."""
+    if model == SLIP:
+        return spring_force_continued(r, p[P_R0], p[P_K], p[P_NU])
+    if model == SEGMENTED:
+        return segmented_force_continued(r, p[P_S], p[P_C], p[P_PSI0])
     return muscle_leg_force(p, r, l_ce)
 
 

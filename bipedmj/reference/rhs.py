@@ -85,10 +85,11 @@ def rhs(model, p, vs, t, y, dy, ht, hf, hdf, nh):
                                     p[P_REG], p[P_AFLOOR])
         tscale = r0 / vs  # seconds per unit of dimensionless time
         dy[Y_LAM] = v_ce / l_opt * tscale
-        tq = t - p[P_DELAY] / tscale
+        # the caller shows the delay line (nh > 0) only in steps that start at or after the
+        # feedback's switch-on t = delay, so a step ending there integrates stim0 throughout
         f_del = 0.0
-        if tq >= 0.0 and nh > 0:
-            f_del = history_value(ht, hf, hdf, nh, tq)
+        if nh > 0:
+            f_del = history_value(ht, hf, hdf, nh, max(t - p[P_DELAY] / tscale, 0.0))
         stim = stimulation(f_del, p[P_STIM0], p[P_GAIN])
         dy[Y_ACT] = (stim - act) / (p[P_TACT] / tscale)
     gam = p[P_G] * r0 / (vs * vs)

@@ -133,11 +133,11 @@ def _limit(t, h, h_max, t_break):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _event_fraction(model, p, y, F7, n, tmp, g, gnew):
-    """Fraction of the last step where the lift-off event function crosses zero, by Illinois
-    iteration on the dense output; the result lies on the unloaded side of the event."""
+def _event_fraction(model, p, y, F7, n, tmp, g, xb, gb):
+    """Fraction of the last step in (0, xb] where the lift-off event function crosses zero
+    (g > 0 at 0, gb <= 0 at xb), by Illinois iteration on the dense output; the result lies
+    on the unloaded side of the event."""
     xa, ga = 0.0, g
-    xb, gb = 1.0, gnew
     side = 0
     for _ in range(100):
         xc = xb - gb * (xb - xa) / (gb - ga) if gb != ga else 0.5 * (xa + xb)
@@ -158,6 +158,50 @@ def _event_fraction(model, p, y, F7, n, tmp, g, gnew):
         if gc == 0.0 or xb - xa <= 1e-15:
             break
     return xb
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _turns(model, p, y, ynew, dfm0, dfm1):
+    """Can the lift-off event function have a minimum inside the step? The leg's length
+    reaching a maximum (rho' from + to -: the passive legs' compression, the knee lock), or
+    the muscle's force a minimum (its rate from - to +: the SE strain)."""
+    if y[Y_DRHO] > 0.0 and ynew[Y_DRHO] < 0.0:
+        return True
+    return model == MUSCLE and dfm0 < 0.0 and dfm1 > 0.0
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _grazing(model, p, y, F7, n, tmp):
+    """A grazing lift-off inside an accepted step whose ends are loaded: the fraction x in
+    (0, 1) where the dense output's event function is <= 0 near its minimum, or -1.
+
+    The minimum is bracketed by a scan of 16 points and refined by golden section."""
+    best_x, best_g = -1.0, 1e300
+    for k in range(1, 16):
+        x = k / 16.0
+        interp(y, F7, x, n, tmp)
+        gx = liftoff_g(model, p, tmp)
+        if gx < best_g:
+            best_x, best_g = x, gx
+    a, b = max(best_x - 1.0 / 16.0, 0.0), min(best_x + 1.0 / 16.0, 1.0)
+    r = 0.5 * (math.sqrt(5.0) - 1.0)
+    for _ in range(40):
+        if best_g <= 0.0:
+            return best_x
+        c, d = b - r * (b - a), a + r * (b - a)
+        interp(y, F7, c, n, tmp)
+        gc = liftoff_g(model, p, tmp)
+        interp(y, F7, d, n, tmp)
+        gd = liftoff_g(model, p, tmp)
+        if gc < gd:
+            b = d
+            if gc < best_g:
+                best_x, best_g = c, gc
+        else:
+            a = c
+            if gd < best_g:
+                best_x, best_g = d, gd
+    return best_x if best_g <= 0.0 else -1.0
 
 
 @nb.njit(cache=True)
@@ -231,17 +275,32 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
         t, h, land = _limit(t, h, h_max, t_break)
         if h < 1e-14 * max(1.0, t):
             return _finish(out, steps, NUMERICAL, R_STEP_UNDERFLOW), t
-        err, F_new = step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nh, rtol, atol)
+        # the delayed feedback acts from t = delay on: a step that starts before it (and
+        # ends at it, the breakpoint) sees no delay line
+        nv = nh if t >= t_break else 0
+        err, F_new = step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nv, rtol, atol)
         if not err <= 1.0:  # also catches NaN
             h *= 0.2 if not err == err else max(0.2, 0.9 * err ** (-1.0 / ORDER_EXP))
             rejected = True
             continue
         gnew = liftoff_g(model, p, ynew)
-        if gnew <= 0.0:
+        fm, dfm = 0.0, 0.0
+        if model == MUSCLE:
+            fm, dfm = muscle_force_rate(p, vs, ynew, K[NS])
+        xb, gb = 1.0, gnew
+        if gnew > 0.0 and _turns(model, p, y, ynew, hdf[nh - 1] if nh > 0 else 0.0, dfm):
+            # both ends loaded, but the event function may dip below zero in between
+            dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hf, hdf, nv)
+            xb = _grazing(model, p, y, F7, n, tmp)
+            if xb > 0.0:
+                interp(y, F7, xb, n, tmp)
+                gb = liftoff_g(model, p, tmp)
+        if gb <= 0.0:
             # lift-off inside this accepted step: root of g on the step's dense output
             # (3 extra stages), so the event costs no re-stepping
-            dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hf, hdf, nh)
-            x = _event_fraction(model, p, y, F7, n, tmp, g, gnew)
+            if xb == 1.0:
+                dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hf, hdf, nv)
+            x = _event_fraction(model, p, y, F7, n, tmp, g, xb, gb)
             interp(y, F7, x, n, tmp)
             t += x * h
             for i in range(n):
@@ -253,8 +312,9 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
             y[i] = ynew[i]
             f0[i] = K[NS, i]
         if model == MUSCLE:
-            fm, dfm = muscle_force_rate(p, vs, y, f0)
             ht, hf, hdf, nh = _append(ht, hf, hdf, nh, t, fm, dfm)
+            if land:  # the feedback switches on: the derivative from the right, not the FSAL
+                rhs(model, p, vs, t, y, f0, ht, hf, hdf, nh)
         F = F_new  # before lift-off the continued passive laws equal the unilateral ones
         g = gnew
         itraj = _record(traj, itraj, t, y)

@@ -1,0 +1,48 @@
+"""Array layouts the MuJoCo engine's compiled code shares with its Python wrapper.
+
+``mjData.userdata`` (float64) holds everything the callbacks need, so that they read only the
+mjData they are given (thread safe: one block per simulation):
+
+* U_MAGIC marks a block written by this engine (a blank mjData, or another model in the
+  process, is left alone);
+* model code, phase (stance/flight), the foot's pin, the body's qpos/dof addresses, the
+  muscle's activation address, the last force, the delay line's length, and whether the
+  current step lies after the feedback's switch-on (steps before it see no feedback);
+* the packed parameters of :mod:`bipedmj.laws.packed` at U_P;
+* the muscle's delay line (times, forces, rates) at U_H, HISTORY entries each.
+"""
+
+from __future__ import annotations
+
+from ..laws.packed import N_PARAMS
+
+(U_MAGIC, U_MODEL, U_PHASE, U_PINX, U_PINZ, U_QX, U_QZ, U_DX, U_DZ, U_ACT, U_FORCE,
+ U_NH, U_FEEDBACK) = range(13)
+U_P = 16                      #: packed parameters (laws.packed layout)
+U_H = U_P + N_PARAMS          #: delay line: times at U_H, forces at U_H + HISTORY, rates after
+HISTORY = 4096                #: delay-line entries (compacted to the last delay when full)
+NUD_PASSIVE = U_H
+NUD_MUSCLE = U_H + 3 * HISTORY
+#: marks a userdata block written by this engine
+MAGIC = 918273.6455463728
+FLIGHT, STANCE = 0.0, 1.0
+
+# index table of the stride kernel (int64): joint addresses, geoms, sizes
+(I_QX, I_QZ, I_VX, I_VZ, I_QFX, I_QFZ, I_QA, I_QL, I_VFX, I_VFZ, I_VA, I_VL, I_GFOOT,
+ I_NQ, I_NV, I_ACT, I_NGROUND, I_GROUND) = range(18)
+MAX_GROUND = 8                #: terrain geoms a foot can touch down on
+N_IA = I_GROUND + MAX_GROUND
+
+# settings of the stride kernel (float64)
+(S_PHI0, S_DT_STANCE, S_DT_FLIGHT, S_THETA) = range(4)
+N_SET = 4
+
+# stride output (SI; times from the stride's touchdown)
+(O_VX, O_VZ, O_T_STANCE, O_T_FLIGHT, O_LO_X, O_LO_Z, O_LO_VX, O_LO_VZ, O_F_PEAK, O_R_MIN,
+ O_APEX, O_STRIDE_X, O_NSTEP_ST, O_NSTEP_FL, O_NEVAL, O_GRAZE, O_REASON, O_NTRAJ) = range(18)
+N_OUT = 18
+
+# trajectory rows recorded at every accepted step (optional): time from touchdown, body
+# position and velocity, phase, leg force, pin, muscle activation and l_ce / l_opt
+(T_T, T_X, T_Z, T_VX, T_VZ, T_PHASE, T_F, T_PINX, T_PINZ, T_ACT, T_LAM) = range(11)
+N_TRAJ = 11

@@ -1,0 +1,130 @@
+"""The engine's MuJoCo models: the packaged MJCF files, compiled as the paper's model.
+
+The files in ``models/`` (the package ``bipedmj.models``) are physical models a MuJoCo user
+can open and step (read ``models/slip.xml``). :func:`build_model` compiles one of them for
+the engine: geometry, masses, gravity and springs from a parameter set, and the paper's
+massless leg, by switching off what the leg's own dynamics would add:
+
+* the `hip` connect constraint is deleted and contacts, constraints, joint springs and
+  dampers are disabled: the leg chain and the body share no joint, constraint or contact,
+  so the body's only forces are gravity and the leg force the control callback applies;
+* the leg is placed kinematically by the stride kernel after every step; its small masses
+  never act on the body (the mass matrix is block diagonal);
+* MuJoCo's automatic reset on a bad acceleration is disabled: it would wipe the parameter
+  block in ``userdata``;
+* the muscle model gets the userdata room of its delay line.
+
+Terrain for touchdown is a list of geoms (the floor plane, and e.g. boxes for a step); the
+foot's distance to the nearest one is the touchdown event function.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.resources
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import mujoco
+
+from ..errors import InputError
+from ..params import ModelParams, MuscleParams, SegmentedParams, SlipParams
+from .layout import MAX_GROUND, NUD_MUSCLE, NUD_PASSIVE
+
+FILES = {"slip": "slip.xml", "segmented": "segmented.xml", "muscle": "muscle.xml"}
+#: radius of the foot sphere (m); the floor plane lies this much below z = 0 so the foot
+#: point touches down at z = 0, the reference's ground
+FOOT_RADIUS = 0.02
+
+
+@contextlib.contextmanager
+def model_file(name: str):
+    """Filesystem path of a packaged model file (found with importlib.resources)."""
+    ref = importlib.resources.files("bipedmj.models") / name
+    with importlib.resources.as_file(ref) as path:
+        yield path
+
+
+@dataclass(frozen=True)
+class Box:
+    """A terrain box: its top face from x0 to x1 (m) at height ``top`` (m), 1 m deep."""
+
+    x0: float
+    x1: float
+    top: float
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.x0) and math.isfinite(self.x1) and self.x1 > self.x0
+                and math.isfinite(self.top)):
+            raise InputError(f"a terrain box needs x0 < x1 and a finite top, got {self}")
+
+
+def touchdown_knee_angle(params: ModelParams) -> float:
+    if isinstance(params, SegmentedParams):
+        return params.knee_rest_angle
+    if isinstance(params, MuscleParams):
+        return params.touchdown_knee_angle
+    return math.pi
+
+
+def load_spec(params: ModelParams) -> mujoco.MjSpec:
+    """The packaged file of this model with its geometry set from ``params`` (plain MuJoCo:
+    the physical model of the file, springs included)."""
+    with model_file(FILES[params.model]) as path:
+        spec = mujoco.MjSpec.from_file(str(path))
+    spec.option.gravity = [0.0, 0.0, -params.gravity]
+    spec.body("body").mass = params.mass
+    if isinstance(params, SlipParams):
+        r0 = params.leg_length
+        spec.body("leg_upper").pos = [0.0, 0.0, r0]
+        spec.joint("leg_length").ref = r0
+        spec.joint("leg_length").springref = r0
+        spec.joint("leg_length").stiffness = [params.stiffness, 0.0, 0.0]
+    else:
+        s = params.segment_length
+        spec.body("thigh").pos = [0.0, 0.0, s]
+        spec.site("hip").pos = [0.0, 0.0, s]
+        for g in ("shank_geom", "thigh_geom"):
+            spec.geom(g).fromto = [0.0, 0.0, 0.0, 0.0, 0.0, s]
+        spec.joint("knee").springref = touchdown_knee_angle(params)
+    return spec
+
+
+def build_model(params: ModelParams, *, terrain: Sequence[Box] = ()) -> mujoco.MjModel:
+    """The engine's model of ``params``: the paper's point mass on a massless leg (module
+    doc), touching down on the floor and on the ``terrain`` boxes."""
+    if len(terrain) + 1 > MAX_GROUND:
+        raise InputError(f"at most {MAX_GROUND - 1} terrain boxes, got {len(terrain)}")
+    spec = load_spec(params)
+    off = mujoco.mjtDisableBit
+    spec.option.disableflags |= (off.mjDSBL_CONSTRAINT | off.mjDSBL_CONTACT | off.mjDSBL_SPRING
+                                 | off.mjDSBL_DAMPER | off.mjDSBL_AUTORESET)
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_RK4
+    spec.delete(spec.equality("hip"))
+    for j in spec.joints:
+        j.stiffness = [0.0, 0.0, 0.0]
+    for g in spec.geoms:  # nothing collides: touchdown is mj_geomDistance, no contact force
+        g.contype = 0
+        g.conaffinity = 0
+    spec.nuserdata = NUD_MUSCLE if isinstance(params, MuscleParams) else NUD_PASSIVE
+    for k, box in enumerate(terrain):
+        half = 0.5 * (box.x1 - box.x0)
+        spec.worldbody.add_geom(name=f"terrain{k}", type=mujoco.mjtGeom.mjGEOM_BOX,
+                                size=[half, 0.5, 0.5], rgba=[0.6, 0.6, 0.55, 1.0],
+                                pos=[box.x0 + half, 0.0, box.top - FOOT_RADIUS - 0.5],
+                                contype=0, conaffinity=0)
+    from .callback import compiling  # (the callbacks module imports this one's layout)
+
+    with compiling():
+        return spec.compile()
+
+
+def ground_geoms(m: mujoco.MjModel) -> list[int]:
+    """Geom ids the foot can touch down on: the floor and every terrain box."""
+    ids = [m.geom("floor").id]
+    for i in range(m.ngeom):
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, i) or ""
+        if name.startswith("terrain"):
+            ids.append(i)
+    return ids
