@@ -128,6 +128,9 @@ class SimulationResult:
     touchdowns: np.ndarray = field(repr=False)  #: rows (t [s], v [m/s], delta [rad])
     period: int                           #: 1 for PERIODIC, k for a detected period-k cycle, else 0
     reason: Reason = Reason.NONE          #: why the run ended (a failure's cause, CONVERGED, ...)
+    #: one row per attempted stride, the failing one included: (t_touchdown [s], t_liftoff
+    #: [s], nan if none, stance time [s], flight time [s], nan if none, outcome code)
+    events: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def steady(self) -> tuple[float, float] | None:

@@ -73,10 +73,23 @@ def test_regularised_inverse_is_c1_monotone_and_finite():
     assert ce_velocity(0.0, VMAX, K, N, reg) == -VMAX
 
 
-def test_isometric_touchdown_state_balances_forces():
-    l_ce = isometric_ce_length(P)
-    f_se = se_force(P.touchdown_mtc_length - l_ce, P.se_slack_length, P.se_ref_strain)
-    f_ce = P.stim0 * force_length(l_ce, P.ce_opt_length, P.fl_width, C)
+@pytest.mark.parametrize("stim0", [0.01, 0.3])
+def test_touchdown_state_is_a_rest_state_of_the_integrated_ce(stim0):
+    # the muscle state at touchdown is where the CE, as integrated (act * f_l floored at
+    # activation_floor), does not move: v_ce = 0 there to rounding (~1e-12 m/s). With
+    # Geyer's geometry at stim0 = 0.01 the floor is active (act f_l = 7.7e-4 < 1e-3); a
+    # balance without it left the CE moving at -0.057 m/s at touchdown.
+    from bipedmj.laws.muscle import ce_velocity_of_state
+
+    p = MuscleParams(stim0=stim0)
+    l_ce = isometric_ce_length(p)
+    l_mtc = p.touchdown_mtc_length
+    v = ce_velocity_of_state(l_mtc, l_ce, p.stim0, p.se_slack_length, p.se_ref_strain,
+                             p.ce_opt_length, p.fl_width, C, VMAX, K, N, p.fv_regularization,
+                             p.activation_floor)
+    assert abs(v) < 1e-12
+    f_se = se_force(l_mtc - l_ce, P.se_slack_length, P.se_ref_strain)
+    f_ce = max(p.stim0 * force_length(l_ce, P.ce_opt_length, P.fl_width, C), p.activation_floor)
     assert f_se == pytest.approx(f_ce, rel=1e-9) and f_se > 0
 
 

@@ -83,14 +83,44 @@ def fixed_points(params: ModelParams, v0: float, phi0: float, **options) -> list
     return search(params, v0, phi0, **options).points
 
 
+class _Progress:
+    """A return map that advances a progress bar at every stride of the coarse grid."""
+
+    def __init__(self, rmap: ReturnMap, bar) -> None:
+        self._rmap, self._bar = rmap, bar
+        self.params, self.phi0, self.engine = rmap.params, rmap.phi0, rmap.engine
+
+    def step(self, v: float, delta: float):
+        return self._rmap.step(v, delta)
+
+    def __call__(self, v: float, delta: float):
+        self._bar.update(1)
+        return self._rmap(v, delta)
+
+
 def search(params: ModelParams, v0: float, phi0: float, *, engine: str = "reference",
            n_delta: int = 181, v_range: tuple[float, float] | None = None, n_v: int = 40,
-           **engine_options) -> FixedPointSearch:
+           progress: bool = False, **engine_options) -> FixedPointSearch:
     """Search the fixed points of P at leg angle phi0 (rad).
 
     ``n_delta`` directions in [0, 89.5 deg] bracket the roots; the muscle's 2-D search traces
-    them over ``n_v`` speeds in ``v_range`` (default [0.3 v0, 2.5 v0], m/s).
+    them over ``n_v`` speeds in ``v_range`` (default [0.3 v0, 2.5 v0], m/s). ``progress``
+    shows a bar (stderr) over the coarse search's strides.
     """
+    if not progress:
+        return _search(params, v0, phi0, engine, n_delta, v_range, n_v, None, engine_options)
+    import sys
+
+    from tqdm import tqdm
+
+    total = n_delta * (1 if is_conservative(params) else n_v)
+    with tqdm(total=total, unit="stride", desc=f"{params.model} fixed points ({engine})",
+              file=sys.stderr, dynamic_ncols=True) as bar:
+        return _search(params, v0, phi0, engine, n_delta, v_range, n_v, bar, engine_options)
+
+
+def _search(params, v0, phi0, engine, n_delta, v_range, n_v, bar, engine_options
+            ) -> FixedPointSearch:
     check_gait(v0, phi0)
     if n_delta < 3:
         raise InputError(f"n_delta must be >= 3, got {n_delta!r}")
@@ -102,6 +132,8 @@ def search(params: ModelParams, v0: float, phi0: float, *, engine: str = "refere
         fine = make_map(params, phi0, v_scale=v0, rtol=FD_RTOL)
     else:
         coarse = fine = make_map(params, phi0, engine=engine, v_scale=v0, **engine_options)
+    if bar is not None:
+        coarse = _Progress(coarse, bar)
     rec = FixedPointSearch()
     hops: list[FixedPoint] = []
     if phi0 == 0.0:  # vertical hopping: delta = 90 deg is invariant

@@ -7,6 +7,8 @@ compiled loop offers it as ``rmap.iterate(...)`` and is used through it.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..convergence import CONVERGED, CONVERGENCE_TOL, CYCLE, MAX_PERIOD, is_zero_stride, verdict
@@ -51,14 +53,19 @@ def simulate_map(rmap: ReturnMap, v0: float, delta0: float, *, time: float = 100
     prev = -1.0
     time_unit = rmap.params.touchdown_length / v0
     outcome, reason, period = Outcome.RUNNING, Reason.STRIDE_COUNT, 0
+    events = []
     for _ in range(strides):
         s = rmap.step(v, d)
+        lifted = s.liftoff is not None
+        events.append((t, t + s.t_stance if lifted else math.nan, s.t_stance,
+                       s.t_flight if s.outcome is Outcome.OK else math.nan, int(s.outcome)))
         if s.outcome is not Outcome.OK:
             outcome, reason = s.outcome, s.reason
             break
         duration = s.t_stance + s.t_flight
         if is_zero_stride(duration, time_unit):
             outcome, reason = Outcome.STUMBLED, Reason.ZERO_STRIDE
+            events[-1] = (*events[-1][:4], int(Outcome.STUMBLED))
             break
         t += duration
         v, d = s.v, s.delta
@@ -78,4 +85,4 @@ def simulate_map(rmap: ReturnMap, v0: float, delta0: float, *, time: float = 100
             break
     rows = rows[:n + 1].copy()
     return SimulationResult(rmap.params.model, rmap.engine, outcome, n, float(rows[-1, 0]),
-                            rows, period, reason)
+                            rows, period, reason, np.array(events, dtype=float).reshape(-1, 5))

@@ -46,7 +46,9 @@ def run(args: argparse.Namespace) -> int:
     phi0 = math.radians(args.phi0)
     check_gait(args.v0, phi0)
     v_range = _v_range(args.v_range, args.model)
-    rec = search(params, args.v0, phi0, engine=args.engine, v_range=v_range)
+    slow = args.engine == "mujoco" or args.model == "muscle"
+    rec = search(params, args.v0, phi0, engine=args.engine, v_range=v_range,
+                 progress=slow and not args.quiet)
     fps = rec.points
     doc = {
         "model": args.model, "engine": args.engine, "v0": args.v0, "phi0_deg": args.phi0,

@@ -20,6 +20,18 @@ def register(sub) -> None:
     g.add_argument("--strides", type=int, default=None, help="number of strides")
 
 
+def stride_events(res) -> list[dict]:
+    """One record per attempted stride, the failing one included."""
+    from ..section import Outcome
+
+    rows = []
+    for t_td, t_lo, stance, flight, code in res.events:
+        rows.append({"t_touchdown": float(t_td), "t_liftoff": jsonable(float(t_lo)),
+                     "stance_time": float(stance), "flight_time": jsonable(float(flight)),
+                     "outcome": Outcome(int(code)).name})
+    return rows
+
+
 def document(args, params, res) -> dict:
     """The JSON record of a run: its inputs, parameters and result."""
     steady = res.steady
@@ -34,6 +46,7 @@ def document(args, params, res) -> dict:
         "steady": None if steady is None else {"v": steady[0],
                                                "delta_deg": math.degrees(steady[1])},
         "period": res.period,
+        "stride_events": stride_events(res),
     }
 
 
@@ -61,6 +74,12 @@ def _table(args, res) -> None:
     print(f"{args.model} ({res.engine}): {res.outcome.name} ({res.reason.name}) after "
           f"{res.strides} strides, {res.time:.3f} s"
           + (f", period {res.period}" if res.period > 1 else ""))
+    ev = res.events
+    if len(ev) and int(ev[-1, 4]) not in (0,):  # the failing stride: when it failed
+        t_td, t_lo, stance = ev[-1, :3]
+        where = (f"in flight after lifting off at t = {t_lo:.4f} s" if math.isfinite(t_lo)
+                 else f"in stance, {stance:.4f} s after touching down at t = {t_td:.4f} s")
+        print(f"stride {len(ev)} failed {where}")
     if steady is not None:
         print(f"steady touchdown: v = {steady[0]:.9g} m/s, delta = "
               f"{math.degrees(steady[1]):.9g} deg")

@@ -120,6 +120,7 @@ from .layout import (
     O_APEX,
     O_F_PEAK,
     O_GRAZE,
+    O_LIFTED,
     O_LO_VX,
     O_LO_VZ,
     O_LO_X,
@@ -445,8 +446,35 @@ def _history_append(full, t, f, df, keep_from):
     return True
 
 
+#: the CE's stiffness bound: h <= CE_RATE theta / |dv_ce/dl_ce| (RK4 is stable to
+#: |h lambda| = 2.8; CE_RATE theta = 0.4 at the default theta)
+CE_RATE = 50.0
+#: the SE's bound: a stretching elastic element's elongation may grow by at most SE_STEP
+#: theta of itself in a step (a nearly slack tendon's force changes fastest relative to
+#: itself: right after touchdown, with the CE near the activation floor)
+SE_STEP = 2.5
+
+
 @nb.njit(cache=True, error_model="numpy")
-def _stance_step(ia, model, p, u, qpos, act, t, dt, theta):
+def _se_step(ia, p, u, qpos, qvel, act, r, theta):
+    """Step bound from the SE's relative elongation rate: h <= SE_STEP theta / (d ln x/dt) with
+    x = l_se - l_slack while x grows (a smooth function of the state there)."""
+    a = ia[I_ACT]
+    ex = qpos[ia[I_QX]] - u[U_PINX]
+    ez = qpos[ia[I_QZ]] - u[U_PINZ]
+    rdot = (ex * qvel[ia[I_VX]] + ez * qvel[ia[I_VZ]]) / r
+    lever = knee_lever(r, p[P_S])
+    psidot = rdot / lever if lever > 1e-12 else 0.0
+    l_mtc = mtc_length(knee_angle(r, p[P_S]), p[P_LREF], p[P_D], p[P_PSIREF])
+    x = l_mtc - act[a + 1] * p[P_LOPT] - p[P_LSLACK]
+    rate = -p[P_D] * psidot - _ce_velocity(p, r, act[a + 1], act[a])  # dx/dt
+    if x <= 0.0 or rate <= 0.0:  # a slackening tendon is the lift-off event's business
+        return 1e300
+    return SE_STEP * theta * x / rate
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _stance_step(ia, model, p, u, qpos, qvel, act, t, dt, theta):
     """Length of the next stance step: dt, with theta > 0 at most theta / omega (omega^2 the
     leg's local stiffness |dF/dr| over the body mass, a smooth function of the state, so the
     scheme stays 4th order in theta); for the muscle also at most theta / |dv_ce/dl_ce| and
@@ -469,8 +497,9 @@ def _stance_step(ia, model, p, u, qpos, act, t, dt, theta):
             dl = 1e-6
             rate = abs(_ce_velocity(p, r, lam + dl, a) - _ce_velocity(p, r, lam - dl, a)) / (
                 2.0 * dl * p[P_LOPT])
-            if rate > 0.0 and 50.0 * theta / rate < h:
-                h = 50.0 * theta / rate
+            if rate > 0.0 and CE_RATE * theta / rate < h:
+                h = CE_RATE * theta / rate
+            h = min(h, _se_step(ia, p, u, qpos, qvel, act, r, theta))
     if model == MUSCLE:
         delay = p[P_DELAY]
         if h > delay:
@@ -558,9 +587,10 @@ def _stance(fn, m, d, ia, st, model, p, u, full, qpos, qvel, act, save, out, tra
     while gd0 >= 0.0 or nst > 0:  # a touchdown with the leg lengthening lifts off at once
         if nst >= MAX_STEPS:
             out[O_NSTEP_ST] = nst
+            out[O_T_STANCE] = _time(d)
             return NUMERICAL, R_STEP_LIMIT
         t = _time(d)
-        h = _stance_step(ia, model, p, u, qpos, act, t, st[S_DT_STANCE], st[S_THETA])
+        h = _stance_step(ia, model, p, u, qpos, qvel, act, t, st[S_DT_STANCE], st[S_THETA])
         if model == MUSCLE:
             u[U_FEEDBACK] = 1.0 if t >= p[P_DELAY] * (1.0 - 1e-12) else 0.0
         _advance(fn, m, d, save, h)
@@ -568,6 +598,7 @@ def _stance(fn, m, d, ia, st, model, p, u, full, qpos, qvel, act, save, out, tra
         g1, gd1 = _g_stance(ia, model, p, u, qpos, qvel, act)
         if not (math.isfinite(g1) and math.isfinite(gd1)):
             out[O_NSTEP_ST] = nst
+            out[O_T_STANCE] = _time(d)
             return NUMERICAL, R_NONFINITE
         if _crossing(fn, m, d, ia, model, p, u, qpos, qvel, act, save, h, g0, gd0, g1, gd1,
                      st[S_PHI0], False, out):
@@ -576,6 +607,7 @@ def _stance(fn, m, d, ia, st, model, p, u, full, qpos, qvel, act, save, out, tra
             f, df = _muscle_force_rate(ia, p, u, qpos, qvel, act)
             if not _history_append(full, _time(d), f, df, _time(d) - p[P_DELAY] - 2.0 * h):
                 out[O_NSTEP_ST] = nst
+                out[O_T_STANCE] = _time(d)
                 return NUMERICAL, R_STEP_LIMIT
         r, F = _leg(ia, p, u, qpos, act, model)
         r_min, f_peak = min(r_min, r), max(f_peak, F)
@@ -584,6 +616,7 @@ def _stance(fn, m, d, ia, st, model, p, u, full, qpos, qvel, act, save, out, tra
         code, reason = _stance_checks(ia, u, qpos, qvel, _time(d))
         if code != OK:
             out[O_NSTEP_ST] = nst
+            out[O_T_STANCE] = _time(d)
             out[O_R_MIN], out[O_F_PEAK] = r_min, f_peak
             return code, reason
         g0, gd0 = g1, gd1
@@ -595,6 +628,7 @@ def _stance(fn, m, d, ia, st, model, p, u, full, qpos, qvel, act, save, out, tra
     ex = qpos[ia[I_QX]] - u[U_PINX]
     ez = qpos[ia[I_QZ]] - u[U_PINZ]
     out[O_T_STANCE] = _time(d)
+    out[O_LIFTED] = 1.0
     out[O_LO_X], out[O_LO_Z] = ex, ez
     out[O_LO_VX], out[O_LO_VZ] = qvel[ia[I_VX]], qvel[ia[I_VZ]]
     if qvel[ia[I_VX]] * ez - qvel[ia[I_VZ]] * ex < 0.0:

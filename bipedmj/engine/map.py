@@ -55,6 +55,7 @@ from .layout import (
     N_TRAJ,
     O_APEX,
     O_F_PEAK,
+    O_LIFTED,
     O_LO_VX,
     O_LO_VZ,
     O_LO_X,
@@ -107,7 +108,7 @@ class Settings:
 DEFAULT_SETTINGS = {
     "slip": Settings(stance_step=1e-3, flight_step=0.05),
     "segmented": Settings(stance_step=2e-3, flight_step=0.05, theta=0.005),
-    "muscle": Settings(stance_step=1e-3, flight_step=0.05, theta=0.008),
+    "muscle": Settings(stance_step=1e-3, flight_step=0.05, theta=0.016),
 }
 
 
@@ -204,12 +205,11 @@ class MujocoMap:
         ok = code == OK
         lo = None
         ex, ez = o[O_LO_X], o[O_LO_Z]
-        if o[O_T_STANCE] > 0 or ok:
+        if o[O_LIFTED]:
             r = math.hypot(ex, ez)
-            if r > 0:
-                rdot = (ex * o[O_LO_VX] + ez * o[O_LO_VZ]) / r
-                phidot = (o[O_LO_VX] * ez - o[O_LO_VZ] * ex) / (r * r)
-                lo = LiftoffState(r / r0, math.atan2(ex, ez), rdot / vs, phidot * r0 / vs)
+            rdot = (ex * o[O_LO_VX] + ez * o[O_LO_VZ]) / r
+            phidot = (o[O_LO_VX] * ez - o[O_LO_VZ] * ex) / (r * r)
+            lo = LiftoffState(r / r0, math.atan2(ex, ez), rdot / vs, phidot * r0 / vs)
         vx, vz, phi = v * math.cos(delta), -v * math.sin(delta), -self.phi0
         return Stride(
             outcome=Outcome(code),

@@ -120,20 +120,21 @@ def isometric_ce_length(p, act: float | None = None) -> float:
     """CE length (m) of the muscle held at its touchdown length with v_ce = 0 at activation act.
 
     This is the state the muscle relaxes to in flight with the leg held at its touchdown
-    configuration and stim = stim0 (default act), and hence the muscle state at touchdown.
+    configuration and stim = stim0 (default act), and hence the muscle state at touchdown:
+    the rest state of the CE dynamics as integrated, f_se = max(act f_l, activation_floor)
+    (q = 1 in :func:`ce_velocity`), so the CE starts stance at rest.
     """
     from scipy.optimize import brentq
 
     act = p.stim0 if act is None else act
     l_mtc = p.touchdown_mtc_length
     c = math.log(p.fl_residual)
+    floor = p.activation_floor
 
     def residual(l_ce: float) -> float:
         return (se_force(l_mtc - l_ce, p.se_slack_length, p.se_ref_strain)
-                - act * force_length(l_ce, p.ce_opt_length, p.fl_width, c))
+                - max(act * force_length(l_ce, p.ce_opt_length, p.fl_width, c), floor))
 
-    hi = l_mtc - p.se_slack_length  # SE slack: residual = -act f_l <= 0
-    if act <= 0.0:
-        return hi
+    hi = l_mtc - p.se_slack_length  # SE slack: residual < 0
     lo = hi - p.se_slack_length * p.se_ref_strain * 1.0001  # SE at F_max: residual >= 1 - act
     return brentq(residual, lo, hi, xtol=1e-15, rtol=1e-15)

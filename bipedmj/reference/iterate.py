@@ -25,7 +25,7 @@ from ..section import (
     STUMBLED,
 )
 from .dop853 import new_work
-from .layout import N_OUT, O_REASON, O_T_FLIGHT, O_T_STANCE, O_VX, O_VY
+from .layout import N_OUT, O_LIFTED, O_REASON, O_T_FLIGHT, O_T_STANCE, O_VX, O_VY
 from .stride import stride
 
 
@@ -36,8 +36,10 @@ def simulate(model, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, 
 
     Stops at a converged period-1 orbit (PERIODIC), a period-k cycle with 2 <= k <= max_period
     (RUNNING, period k), a failure, or when the dimensionless time t_max or max_strides is
-    reached (RUNNING, period 0). ``td`` (max_strides+1 x 3) receives (t, v, delta) of every
-    touchdown (v in units of v_s). Returns (outcome, reason, strides, period).
+    reached (RUNNING, period 0). ``td`` (max_strides+1 x 5) receives (t, v, delta) of every
+    touchdown (v in units of v_s) and the stance and flight times of the stride that ended
+    there. Returns (outcome, reason, strides, period, the failing stride's stance time,
+    whether it lifted off).
     """
     out = np.zeros(N_OUT)
     traj = np.zeros((0, 7))
@@ -50,22 +52,23 @@ def simulate(model, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, 
     for k in range(max_strides):
         code = stride(model, p, vs, vx, vy, phi0, rtol, atol, out, traj, work)
         if code != OK:
-            return code, int(out[O_REASON]), k, 0
+            return code, int(out[O_REASON]), k, 0, out[O_T_STANCE], out[O_LIFTED]
         duration = out[O_T_STANCE] + out[O_T_FLIGHT]
         if is_zero_stride(duration, 1.0):
-            return STUMBLED, R_ZERO_STRIDE, k, 0
+            return STUMBLED, R_ZERO_STRIDE, k, 0, out[O_T_STANCE], out[O_LIFTED]
         t += duration
         vx, vy = out[O_VX], out[O_VY]
         td[k + 1, 0] = t
         td[k + 1, 1], td[k + 1, 2] = speed_direction(vx, vy)
+        td[k + 1, 3], td[k + 1, 4] = out[O_T_STANCE], out[O_T_FLIGHT]
         v, period, prev_step = verdict(td, k + 1, tol, max_period, prev_step)
         if v == CONVERGED:
-            return PERIODIC, R_CONVERGED, k + 1, 1
+            return PERIODIC, R_CONVERGED, k + 1, 1, 0.0, 0.0
         if v == CYCLE:
-            return RUNNING, R_CYCLE, k + 1, period
+            return RUNNING, R_CYCLE, k + 1, period, 0.0, 0.0
         if t >= t_max:
-            return RUNNING, R_TIME_SPAN, k + 1, 0
-    return RUNNING, R_STRIDE_COUNT, max_strides, 0
+            return RUNNING, R_TIME_SPAN, k + 1, 0, 0.0, 0.0
+    return RUNNING, R_STRIDE_COUNT, max_strides, 0, 0.0, 0.0
 
 
 @nb.njit(cache=True)

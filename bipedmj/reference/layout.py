@@ -11,8 +11,9 @@ Y_RHO, Y_PHI, Y_DRHO, Y_DPHI, Y_ACT, Y_LAM = range(6)
 
 # Stride output
 (O_VX, O_VY, O_T_STANCE, O_T_FLIGHT, O_RHO_LO, O_PHI_LO, O_DRHO_LO, O_DPHI_LO, O_DRHO_TD,
- O_DPHI_TD, O_RHO_MIN, O_F_PEAK, O_STEPS, O_APEX, O_ACT_LO, O_LAM_LO, O_REASON) = range(17)
-N_OUT = 17
+ O_DPHI_TD, O_RHO_MIN, O_F_PEAK, O_STEPS, O_APEX, O_ACT_LO, O_LAM_LO, O_REASON,
+ O_LIFTED) = range(18)
+N_OUT = 18
 
 # Scratch rows of the (W_ROWS x 6) work array: stages, dense output, states
 W_K, W_F7, W_Y, W_YNEW, W_TMP, W_F0, W_Y0 = 0, 16, 23, 24, 25, 26, 27

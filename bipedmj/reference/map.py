@@ -12,6 +12,7 @@ from ..params import ModelParams, check_gait
 from ..section import (
     NUMERICAL,
     OK,
+    PERIODIC,
     R_STRIDE_CAP,
     RUNNING,
     LiftoffState,
@@ -30,6 +31,7 @@ from .layout import (
     O_DRHO_LO,
     O_DRHO_TD,
     O_F_PEAK,
+    O_LIFTED,
     O_PHI_LO,
     O_REASON,
     O_RHO_LO,
@@ -104,7 +106,7 @@ class ReferenceMap:
         r0 = self.p[P_R0]
         ok = code == OK
         lo = None
-        if o[O_T_STANCE] > 0 and (ok or o[O_RHO_LO] > 0):
+        if o[O_LIFTED]:
             lo = LiftoffState(o[O_RHO_LO], o[O_PHI_LO], o[O_DRHO_LO], o[O_DPHI_LO])
         return Stride(
             outcome=Outcome(code),
@@ -131,16 +133,23 @@ class ReferenceMap:
             raise ValueError(f"iterate needs v0 == v_scale ({self.v_scale}), got {v0}")
         t_max = time / self.time_unit
         cap = min(strides, stride_cap(self.params, v0, time))
-        td = np.zeros((cap + 1, 3))
-        code, reason, k, period = SIMULATE[self.code](
+        td = np.zeros((cap + 1, 5))
+        code, reason, k, period, t_fail, lifted = SIMULATE[self.code](
             self.p, v0, math.cos(delta0), -math.sin(delta0), self.phi0, t_max, cap, tol,
             max_period, self.rtol, self.atol, td)
         td = td[:k + 1]
-        rows = np.column_stack([td[:, 0] * self.time_unit, td[:, 1] * v0, td[:, 2]])
+        tu = self.time_unit
+        rows = np.column_stack([td[:, 0] * tu, td[:, 1] * v0, td[:, 2]])
+        events = [(rows[j, 0], rows[j, 0] + td[j + 1, 3] * tu, td[j + 1, 3] * tu,
+                   td[j + 1, 4] * tu, OK) for j in range(k)]
+        if code not in (RUNNING, PERIODIC):  # the failing stride
+            events.append((rows[-1, 0], rows[-1, 0] + t_fail * tu if lifted else math.nan,
+                           t_fail * tu, math.nan, code))
         if code == RUNNING and period == 0 and k >= cap and cap < strides and rows[-1, 0] < time:
             code, reason = NUMERICAL, R_STRIDE_CAP  # strides shorter than the cap allows
         return SimulationResult(self.params.model, self.engine, Outcome(code), k,
-                                float(rows[-1, 0]), rows, period, Reason(reason))
+                                float(rows[-1, 0]), rows, period, Reason(reason),
+                                np.array(events, dtype=float).reshape(-1, 5))
 
 
 def stride_cap(params: ModelParams, v0: float, time: float) -> int:

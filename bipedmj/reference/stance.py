@@ -40,6 +40,7 @@ from .layout import (
     O_DRHO_LO,
     O_F_PEAK,
     O_LAM_LO,
+    O_LIFTED,
     O_PHI_LO,
     O_REASON,
     O_RHO_LO,
@@ -216,6 +217,7 @@ def _liftoff(out, y, traj, itraj, t, steps):
     out[O_DPHI_LO] = y[Y_DPHI]
     out[O_ACT_LO] = y[Y_ACT]
     out[O_LAM_LO] = y[Y_LAM]
+    out[O_LIFTED] = 1.0
     if y[Y_DPHI] < 0.0:
         return _finish(out, steps, BACKDROPPED, R_MOVED_BACK)
     return _finish(out, steps, OK, R_NONE)

@@ -53,8 +53,7 @@ def check_scheduler(scheduler: str | None) -> None:
 
 def warm_up(spec: SweepSpec) -> None:
     """Load the cached compiled kernels in this process (inherited by forked workers)."""
-    if spec.engine == "reference":
-        evaluate_point(spec.params, 5.0, 20.0, delta0=0.0, time=0.05, engine="reference")
+    evaluate_point(spec.params, 5.0, 20.0, delta0=0.0, time=0.05, engine=spec.engine)
 
 
 def die_with_parent(parent: int) -> None:
