@@ -168,3 +168,24 @@ def test_quick_reproduction_writes_report(tmp_path):
     for f in ("fig3", "fig4", "fig5", "multipliers", "sensitivity", "mass"):
         _png(tmp_path / f"{f}.png")
     assert len(list((tmp_path / "data").glob("*.nc"))) >= 10
+
+
+def test_engines_figure_marks_the_disagreements(tmp_path, data):
+    """The two-engine Fig. 5: a disagreement is drawn at its grid point, labelled by the pair
+    of outcomes. Here the 'MuJoCo' dataset is the reference one with one outcome changed."""
+    import json
+
+    ref = load(data["slip"])
+    eng = ref.copy(deep=True)
+    eng.attrs["engine"] = "mujoco"
+    names = {v: int(k) for k, v in json.loads(ref.attrs["outcome_names"]).items()}
+    i, j = np.argwhere(periodic(ref))[0]
+    eng["outcome"][i, j] = names["STUMBLED"]
+    eng.to_netcdf(tmp_path / "eng.nc")
+    fig = make_figure("engines", [data["slip"], str(tmp_path / "eng.nc")],
+                      str(tmp_path / "e.png"), keep=True)
+    ax = fig.axes[0]
+    (line,) = ax.lines
+    assert line.get_label() == "PERIODIC -> STUMBLED (1)"
+    assert line.get_xdata()[0] == float(ref.v0[i]) and line.get_ydata()[0] == float(ref.phi0_deg[j])
+    assert f"{ref['outcome'].size - 1}/{ref['outcome'].size}" in ax.get_title()

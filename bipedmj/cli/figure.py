@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-NAMES = ("fig3", "fig4", "fig5", "multipliers", "sensitivity", "mass")
+NAMES = ("fig3", "fig4", "fig5", "multipliers", "sensitivity", "mass", "engines")
 HELP = "render a figure from saved sweep data"
 
 

@@ -1,7 +1,7 @@
 """Figures of the paper (Fig. 3, 4, 5) and beyond, rendered from saved sweep files.
 
 * :mod:`.laws` -- Fig. 3 and 4, pure functions of the default parameters;
-* :mod:`.maps` -- Fig. 5 and the multiplier map, from sweep files;
+* :mod:`.maps` -- Fig. 5, the multiplier map and Fig. 5 by both engines, from sweep files;
 * :mod:`.studies` -- the knee-stiffness sensitivity and the mass study;
 * :mod:`.common` -- style, outcome colours, data loading.
 
@@ -15,11 +15,11 @@ from collections.abc import Sequence
 
 from ..errors import InputError
 from .laws import fig3, fig4
-from .maps import fig5, multipliers
+from .maps import engines, fig5, multipliers
 from .studies import mass, sensitivity
 
 FIGURES = {"fig3": fig3, "fig4": fig4, "fig5": fig5, "multipliers": multipliers,
-           "sensitivity": sensitivity, "mass": mass}
+           "sensitivity": sensitivity, "mass": mass, "engines": engines}
 
 
 def make_figure(name: str, data: Sequence[str], out: str, *, keep: bool = False):

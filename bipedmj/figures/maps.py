@@ -121,3 +121,52 @@ def multipliers(out: str, data: Sequence[str]) -> Figure:
                loc="outside lower center", frameon=False)
     fig.savefig(out)
     return fig
+
+
+def engines(out: str, data: Sequence[str]) -> Figure:
+    """Fig. 5 by both engines: where the MuJoCo engine's outcome differs from the reference's
+    (marked by the pair of outcomes), and how far the steady touchdown directions of the
+    points both call stable lie apart."""
+    from matplotlib.colors import LogNorm
+
+    from ..analysis.metrics import outcome_names
+
+    sets = open_all(data)
+    pairs: dict = {}
+    for ds in sets:
+        pairs.setdefault(ds.attrs["model"], {})[ds.attrs["engine"]] = single_grid(ds)
+    models = [m for m in MODEL_TITLES if {"reference", "mujoco"} <= set(pairs.get(m, {}))]
+    if not models:
+        raise InputError("the engines figure needs a reference and a mujoco sweep of one model "
+                         "on the same grid (--data)")
+    fig = new_figure(figsize=(3.4 * len(models) + 0.8, 3.3), layout="constrained")
+    axes = fig.subplots(1, len(models), sharey=True, squeeze=False)[0]
+    mesh = None
+    for ax, m in zip(axes, models):
+        ref, eng = pairs[m]["reference"], pairs[m]["mujoco"]
+        both = (periodic(ref) & periodic(eng)).T
+        dd = np.abs(ref.delta_td_deg.values - eng.delta_td_deg.values).T
+        mesh = ax.pcolormesh(edges(ref.v0.values), edges(ref.phi0_deg.values),
+                             np.ma.masked_array(np.maximum(dd, 1e-12), ~both), cmap="viridis",
+                             norm=LogNorm(1e-10, 1e-4), shading="flat", rasterized=True)
+        names = outcome_names(ref)
+        diff = np.argwhere(ref["outcome"].values != eng["outcome"].values)
+        kinds: dict = {}
+        for i, j in diff:
+            key = f"{names[int(ref.outcome[i, j])]} -> {names[int(eng.outcome[i, j])]}"
+            kinds.setdefault(key, []).append((float(ref.v0[i]), float(ref.phi0_deg[j])))
+        for k, (key, pts) in enumerate(sorted(kinds.items())):
+            xs, ys = zip(*pts)
+            ax.plot(xs, ys, "x", color=f"C{k + 3}", ms=5, mew=1.2,
+                    label=f"{key} ({len(pts)})")
+        if kinds:
+            ax.legend(loc="upper right", fontsize=6.5, title="reference -> MuJoCo",
+                      title_fontsize=6.5)
+        n = ref["outcome"].size
+        ax.set_title(f"{MODEL_TITLES[m]}\n{n - len(diff)}/{n} points with the same outcome")
+        ax.set_xlabel(r"initial speed $v_0$ (m/s)")
+    axes[0].set_ylabel(r"leg angle $\varphi_0$ (deg)")
+    fig.colorbar(mesh, ax=list(axes), shrink=0.9).set_label(
+        r"$|\bar\delta_{TD}$ MuJoCo $-$ reference$|$ (deg), points both call stable")
+    fig.savefig(out)
+    return fig

@@ -325,3 +325,56 @@ def default_ce_state(params) -> tuple[float, float]:
     fl = force_length(lam * params.ce_opt_length, params.ce_opt_length, params.fl_width,
                       math.log(params.fl_residual))
     return lam, float(fl)
+
+
+#: beyond the paper: the MuJoCo engine reproduces the reference's Fig. 5 if at least this
+#: share of the grid points end with the same outcome
+ENGINE_AGREEMENT = 0.995
+
+
+@dataclass(frozen=True)
+class EngineComparison:
+    """Fig. 5 computed by both engines on one grid: outcomes, steady states, disagreements."""
+
+    rows: tuple[tuple, ...]  #: model, points, same outcome, max |dv| (m/s), max |d delta| (deg)
+    #: per disagreeing point: model, v0, phi0, (reference outcome, reason), (engine ditto)
+    disagreements: tuple[tuple, ...]
+    wall: tuple[tuple[str, float, float], ...]  #: model, reference s, engine s
+    ok: bool
+
+    @property
+    def share(self) -> float:
+        n = sum(r[1] for r in self.rows)
+        return sum(r[2] for r in self.rows) / n if n else math.nan
+
+
+def judge_engines(pairs: dict) -> EngineComparison:
+    """``pairs``: model -> (reference dataset, MuJoCo dataset) on the same grid."""
+    from ..analysis.metrics import outcome_names
+
+    rows, dis, wall = [], [], []
+    for m, (ref, eng) in pairs.items():
+        same = ref["outcome"].values == eng["outcome"].values
+        both = periodic(ref) & periodic(eng)
+        dv = np.abs(ref.v_td.values - eng.v_td.values)[both]
+        dd = np.abs(ref.delta_td_deg.values - eng.delta_td_deg.values)[both]
+        rows.append((m, int(same.size), int(same.sum()),
+                     float(dv.max()) if dv.size else math.nan,
+                     float(dd.max()) if dd.size else math.nan))
+        on, rn = outcome_names(ref), _reason_names(ref)
+        for i, j in np.argwhere(~same):
+            dis.append((m, float(ref.v0[i]), float(ref.phi0_deg[j]),
+                        (on[int(ref.outcome[i, j])], rn.get(int(ref.reason[i, j]), "")),
+                        (on[int(eng.outcome[i, j])], rn.get(int(eng.reason[i, j]), ""))))
+        wall.append((m, float(ref.attrs.get("wall_time_s", math.nan)),
+                     float(eng.attrs.get("wall_time_s", math.nan))))
+    n = sum(r[1] for r in rows)
+    ok = n > 0 and sum(r[2] for r in rows) / n >= ENGINE_AGREEMENT and all(
+        r[2] / r[1] >= ENGINE_AGREEMENT for r in rows)
+    return EngineComparison(tuple(rows), tuple(dis), tuple(wall), ok)
+
+
+def _reason_names(ds) -> dict[int, str]:
+    import json
+
+    return {int(k): v for k, v in json.loads(ds.attrs.get("reason_names", "{}")).items()}

@@ -59,6 +59,9 @@ class Plan:
     act_sets: tuple[tuple[float, float], ...] = tuple(
         (s0, a) for s0 in PREACT_STIM for a in PREACT_GAIN)
     act_phi: tuple[float, float, int] = (5.0, 14.0, 19)
+    #: the Fig. 5 grid run in the MuJoCo engine (v0 and phi0 points); equal to n_main it is
+    #: compared with the reference's Fig. 5 itself, else with a reference sweep of its own
+    n_engine: int = 61
 
 
 def make_plan(quick: bool) -> Plan:
@@ -66,7 +69,7 @@ def make_plan(quick: bool) -> Plan:
         return Plan(quick=True, n_main=23, time=100.0, time_muscle=20.0, n_fp=12,
                     n_fp_muscle=0, n_coarse=14, n_band=451, preact_phi=(5.0, 10.0, 11),
                     preact_phi_fp=(6.0, 8.0, 5), act_sets=((0.2, 1.25), (0.3, 1.0)),
-                    act_phi=(7.5, 11.0, 3))
+                    act_phi=(7.5, 11.0, 3), n_engine=8)
     return Plan(quick=False, n_main=61, time=100.0, time_muscle=100.0, n_fp=41, n_fp_muscle=5,
                 n_coarse=31, n_band=901, rest_angles=(160.0, 170.0, 175.0),
                 masses=(60.0, 70.0, 80.0, 90.0, 100.0))
@@ -86,6 +89,12 @@ def _spec(model: str, v, phi, time: float, **kw) -> SweepSpec:
     return SweepSpec(params=_params(model, **values), v0=v, phi0_deg=phi, time=time, **kw)
 
 
+def engine_pairs(plan: Plan) -> dict[str, tuple[str, str]]:
+    """Per model: the names of the (reference, MuJoCo) sweeps on the engine grid."""
+    ref = "fig5-{m}" if plan.n_engine == plan.n_main else "fig5-{m}-reference-engine-grid"
+    return {m: (ref.format(m=m), f"fig5-{m}-mujoco") for m in MODELS_3}
+
+
 def studies(plan: Plan) -> dict[str, SweepSpec]:
     """Every sweep of the reproduction by dataset name, in the order they run."""
     V, P = lin(*plan.v_range, plan.n_main), lin(*plan.phi_range, plan.n_main)
@@ -94,6 +103,11 @@ def studies(plan: Plan) -> dict[str, SweepSpec]:
     out: dict[str, SweepSpec] = {}
     for m in MODELS_3:                                          # 1. Fig. 5
         out[f"fig5-{m}"] = _spec(m, V, P, t_of[m])
+    Ve, Pe = lin(*plan.v_range, plan.n_engine), lin(*plan.phi_range, plan.n_engine)
+    for m in MODELS_3:                                          # 1b. Fig. 5 in MuJoCo
+        out[f"fig5-{m}-mujoco"] = _spec(m, Ve, Pe, t_of[m], engine="mujoco")
+        if plan.n_engine != plan.n_main:
+            out[f"fig5-{m}-reference-engine-grid"] = _spec(m, Ve, Pe, t_of[m])
     Vf, Pf = lin(2.0, 12.0, plan.n_fp), lin(2.0, 40.0, plan.n_fp)
     for m in ("slip", "segmented"):                             # 2. multipliers
         out[f"fp-{m}"] = _spec(m, Vf, Pf, plan.time, fixed_points=True)

@@ -29,6 +29,7 @@ class Findings:
     preactivated: object
     activation: object | None
     mass: object
+    engines: object
     knee: tuple[float, float, float]  #: default segmented leg: c (N m/rad), psi0 (deg), s (m)
     slip_stiffness: float             #: N/m
 
@@ -69,6 +70,11 @@ def summary_rows(f: Findings) -> list[tuple[str, str, str]]:
     rows.append(("4. body mass has no particular impact",
                  f"stable area varies over {ms.masses[0]:g}-{ms.masses[-1]:g} kg by "
                  f"{ranges or 'n/a'}", verdict(ms.ok)))
+    en = f.engines
+    rows.append(("Beyond the paper: Fig. 5 in MuJoCo equals the reference's",
+                 f"{100 * en.share:.2f} % of {sum(r[1] for r in en.rows)} points with the same "
+                 f"outcome; max |d delta| {fmt(max(r[4] for r in en.rows), '.1e')} deg at the "
+                 "points both call stable", "AGREES" if en.ok else "DISAGREES"))
     return rows
 
 
@@ -92,6 +98,7 @@ def write(f: Findings, figs: dict, log: list, wall: float, *, workers, scheduler
     if f.activation is not None:
         _activation(w, f.activation)
     _mass(w, f.mass, figs)
+    _engines(w, f, figs)
     _closing(w, figs, log)
     return "\n".join(L)
 
@@ -357,12 +364,44 @@ def _mass(w, ms, figs) -> None:
       "mass (k/m, c/m constant) kappa and the results would not change at all.\n")
 
 
+def _engines(w, f: Findings, figs) -> None:
+    en, plan = f.engines, f.plan
+    n = plan.n_engine
+    w("## Fig. 5 in MuJoCo\n")
+    w(f"The three Fig. 5 grids ({n} x {n}, the same time spans) computed by the MuJoCo engine "
+      "(RK4, events re-taken at their root; README: MuJoCo engine) beside the reference "
+      f"{'(the grids above)' if n == plan.n_main else 'on the same grid'}. Criterion: at "
+      f"least {100 * 0.995:g} % of the points of each model end with the same outcome.\n")
+    w(f"![engines]({figs['engines']})\n")
+    w("| model | points | same outcome | share | max abs(dv) at stable points (m/s) "
+      "| max abs(d delta) (deg) | wall time reference / MuJoCo (s) |")
+    w("|---|---|---|---|---|---|---|")
+    walls = {m: (a, b) for m, a, b in en.wall}
+    for m, pts, same, dv, dd in en.rows:
+        a, b = walls[m]
+        w(f"| {m} | {pts} | {same} | {100 * same / pts:.2f} % | {fmt(dv, '.1e')} | "
+          f"{fmt(dd, '.1e')} | {fmt(a, '.1f')} / {fmt(b, '.1f')} |")
+    w("")
+    if en.disagreements:
+        w("Points with different outcomes (reference -> MuJoCo, with the reasons):\n")
+        for m, v0, phi, (ro, rr), (eo, er) in en.disagreements[:40]:
+            w(f"- {m} at v0 = {v0:.4g} m/s, phi0 = {phi:.4g} deg: {ro} ({rr}) -> {eo} ({er})")
+        if len(en.disagreements) > 40:
+            w(f"- ... and {len(en.disagreements) - 40} more (see the figure)")
+        w("")
+    else:
+        w("No point ends with a different outcome.\n")
+    w(f"**{'AGREES' if en.ok else 'DISAGREES'}**: {100 * en.share:.2f} % of the points end with "
+      "the same outcome in both engines.\n")
+
+
 def _closing(w, figs, log) -> None:
     w("## Figures\n")
     w(f"- [Fig. 3]({figs['fig3']}): leg force against compression, passive segmented leg and SLIP")
     w(f"- [Fig. 4]({figs['fig4']}): CE force-velocity relation with its asymptotes")
     w(f"- [Fig. 5]({figs['fig5']}), [multipliers]({figs['multipliers']}), "
-      f"[sensitivity]({figs['sensitivity']}), [mass]({figs['mass']})\n")
+      f"[sensitivity]({figs['sensitivity']}), [mass]({figs['mass']}), "
+      f"[Fig. 5 in both engines]({figs['engines']})\n")
     w("## Runs\n")
     w("| dataset | points | wall time (s) | reused |")
     w("|---|---|---|---|")

@@ -19,7 +19,16 @@ from ..sweep.checkpoint import atomic_write_text
 from ..sweep.dataset import load
 from ..sweep.run import run_sweep
 from . import claims as C
-from .plan import ACT_V0, MODELS_3, PREACT_V0, STIM_SETS, make_plan, preactivated_values, studies
+from .plan import (
+    ACT_V0,
+    MODELS_3,
+    PREACT_V0,
+    STIM_SETS,
+    engine_pairs,
+    make_plan,
+    preactivated_values,
+    studies,
+)
 from .report import Findings, summary_rows, write
 
 log = logging.getLogger(__name__)
@@ -99,7 +108,7 @@ def _reproduce(out, report, quick, workers, scheduler, label, progress) -> Repro
     plan = make_plan(quick)
     run = _Runner(out, workers=workers, scheduler=scheduler, progress=progress)
     data = {name: run(name, spec) for name, spec in studies(plan).items()}
-    figs = _figures(out, run.paths)
+    figs = _figures(out, plan, run.paths)
     findings = judge(plan, data)
     wall = _time.perf_counter() - t_start
     atomic_write_text(report, write(findings, figs, run.log, wall, workers=workers,
@@ -107,10 +116,11 @@ def _reproduce(out, report, quick, workers, scheduler, label, progress) -> Repro
     return Reproduction(report, summary_rows(findings), wall)
 
 
-def _figures(out: str, paths: dict[str, str]) -> dict[str, str]:
+def _figures(out: str, plan, paths: dict[str, str]) -> dict[str, str]:
     from ..figures import make_figure
 
     groups = {"fig3": [], "fig4": [], "fig5": [paths[f"fig5-{m}"] for m in MODELS_3],
+              "engines": [paths[n] for pair in engine_pairs(plan).values() for n in pair],
               "multipliers": [p for n, p in paths.items() if n in ("fp-slip", "fp-segmented",
                                                                     "fp-muscle")],
               "sensitivity": [p for n, p in paths.items() if n.startswith("sens-")],
@@ -143,5 +153,7 @@ def judge(plan, data: dict) -> Findings:
                                           (0.3 * PREACT_V0, 2.5 * PREACT_V0)),
         activation=C.judge_activation(runs, (0.3 * ACT_V0, 2.5 * ACT_V0)),
         mass=C.judge_mass({m: data[f"mass-{m}"] for m in MODELS_3}),
+        engines=C.judge_engines({m: (data[r], data[e]) for m, (r, e) in
+                                 engine_pairs(plan).items()}),
         knee=(seg.knee_stiffness, math.degrees(seg.knee_rest_angle), seg.segment_length),
         slip_stiffness=MODELS["slip"]().stiffness)
