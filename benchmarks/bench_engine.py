@@ -1,72 +1,98 @@
-"""Engine cost per stride and control-callback overhead (printed medians, not a test).
+"""Cost per stride of the MuJoCo engine, side by side in one process with the reference and
+with the first-generation engine (printed medians, not a test).
 
-Usage: python benchmarks/bench_engine.py
+The first-generation engine (semi-implicit Euler at 1e-5 s, a Python step loop) is taken
+from the git history (revision LEGACY, the last one that had it), copied to a temporary
+package ``bipedmj_legacy`` and imported next to the current one.
+
+Usage: python benchmarks/bench_engine.py [--repeat 7] [--legacy REV | --no-legacy]
 """
 
 from __future__ import annotations
 
+import argparse
+import importlib
 import math
+import os
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 
-import mujoco
-
-from bipedmj import engine
-from bipedmj.engine.callback import S_PHASE, STANCE, control_callback, point_context, python_callback
+from bipedmj import ReferenceMap
+from bipedmj.engine import MujocoMap
 from bipedmj.params import MuscleParams, SegmentedParams, SlipParams
 
 DEG = math.pi / 180
-GAITS = {"slip": (SlipParams(), 22 * DEG, 5.0, 6.687 * DEG),
-         "segmented": (SegmentedParams(), 22 * DEG, 5.0, 16.82 * DEG),
-         "muscle": (MuscleParams(), 0.0, 1.78, 90 * DEG)}
+#: the last revision with the first-generation engine
+LEGACY = "c00fa94"
+PRE = dict(stim0=0.3, feedback_gain=1.0, knee_ref_angle=math.radians(163.78))
+CASES = {
+    "slip": (SlipParams(), 22 * DEG, 5.0, 6.687 * DEG),
+    "segmented": (SegmentedParams(), 22 * DEG, 5.0, 16.82 * DEG),
+    "muscle hop (Geyer 2003)": (MuscleParams(), 0.0, 1.78, 90 * DEG),
+    "muscle run (pre-activated)": (MuscleParams(**PRE), 7.5 * DEG, 6.304, 6.97 * DEG),
+}
 
 
-def median_time(fn, repeat=7):
+def median_time(fn, n: int, repeat: int) -> float:
+    fn()
     ts = []
     for _ in range(repeat):
         t = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t)
+        for _ in range(n):
+            fn()
+        ts.append((time.perf_counter() - t) / n)
     return statistics.median(ts)
 
 
+def legacy_engine(rev: str):
+    """The first-generation engine of revision ``rev`` as the module bipedmj_legacy.engine."""
+    root = subprocess.run(["git", "rev-parse", "--show-toplevel"], capture_output=True,
+                          text=True, check=True).stdout.strip()
+    tmp = tempfile.mkdtemp(prefix="bipedmj-legacy-")
+    archive = subprocess.run(["git", "-C", root, "archive", rev, "bipedmj"], capture_output=True,
+                             check=True).stdout
+    subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
+    os.rename(os.path.join(tmp, "bipedmj"), os.path.join(tmp, "bipedmj_legacy"))
+    for dirpath, _, files in os.walk(os.path.join(tmp, "bipedmj_legacy")):
+        for f in files:
+            if f.endswith(".py"):
+                p = os.path.join(dirpath, f)
+                text = open(p).read().replace('files("bipedmj")', 'files("bipedmj_legacy")')
+                open(p, "w").write(text)
+    sys.path.insert(0, tmp)
+    return importlib.import_module("bipedmj_legacy.engine"), \
+        importlib.import_module("bipedmj_legacy.params")
+
+
 def main() -> None:
-    print(f"timestep {engine.DEFAULT_TIMESTEP:g} s (meets the tolerances of tests/test_engine.py)")
-    print(f"{'model':10s} {'s/stride':>9s} {'steps':>7s} {'us/step':>8s}")
-    for name, (params, phi0, v, d) in GAITS.items():
-        mm = engine.MujocoMap(params, phi0)
-        mm.step(v, d)  # compile
-        s = mm.step(v, d)
-        steps = round((s.t_stance + s.t_flight) / mm.timestep)
-        t = median_time(lambda: mm.step(v, d), repeat=5)
-        print(f"{name:10s} {t:9.3f} {steps:7d} {1e6 * t / steps:8.2f}")
-
-    print("\ncallback overhead: n mj_step in stance, median of 7 (ratio to bare mj_step)")
-    n = 20000
-    for name, (params, phi0, v, d) in GAITS.items():
-        mm = engine.MujocoMap(params, phi0)
-        m, dd = mm.model, mm.data
-
-        def run(cb):
-            mujoco.mj_resetData(m, dd)
-            dd.qpos[1] = 10.0  # high above the ground: no contact, the leg force law runs
-            dd.qpos[3] = 0.95 * params.touchdown_length if name == "slip" else 2.8
-            mm.st[S_PHASE] = STANCE
-            point_context(dd.qpos, dd.ctrl, mm.p, mm.st)
-            if cb is None:
-                mujoco.mj_step(m, dd, nstep=n)
-            else:
-                with control_callback(cb):
-                    mujoco.mj_step(m, dd, nstep=n)
-
-        py = python_callback(mm.p, mm.st, dd.qpos, dd.ctrl)
-        run(mm._callback), run(py)
-        bare = median_time(lambda: run(None))
-        cf = median_time(lambda: run(mm._callback))
-        pc = median_time(lambda: run(py))
-        print(f"{name:10s} bare {1e6 * bare / n:6.2f} us  cfunc {1e6 * cf / n:6.2f} us "
-              f"({cf / bare:4.2f}x)  python {1e6 * pc / n:6.2f} us ({pc / bare:4.2f}x)")
-    mujoco.set_mjcb_control(None)
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--legacy", default=LEGACY, help=f"revision of the old engine ({LEGACY})")
+    ap.add_argument("--no-legacy", action="store_true", help="skip the old engine (~2 min)")
+    a = ap.parse_args()
+    old = None if a.no_legacy else legacy_engine(a.legacy)
+    print(f"load average {os.getloadavg()[0]:.2f}; medians of {a.repeat} runs per stride")
+    print(f"{'case':<28} {'engine':>10} {'steps':>6} {'reference':>10} {'engine/ref':>10} "
+          f"{'old engine':>11} {'old/new':>8}")
+    for name, (params, phi0, v, d) in CASES.items():
+        mm = MujocoMap(params, phi0, v_scale=v)
+        rm = ReferenceMap(params, phi0, v_scale=v)
+        t_new = median_time(lambda: mm(v, d), 20, a.repeat)
+        steps = int(mm.out[12] + mm.out[13])  # stance + flight steps (layout O_NSTEP_*)
+        t_ref = median_time(lambda: rm(v, d), 200, a.repeat)
+        line = (f"{name:<28} {t_new * 1e3:8.2f}ms {steps:6d} {t_ref * 1e6:8.1f}us "
+                f"{t_new / t_ref:9.0f}x")
+        if old is not None:
+            eng, par = old
+            op = getattr(par, type(params).__name__)(**{k: getattr(params, k)
+                                                         for k in params.as_dict()})
+            om = eng.MujocoMap(op, phi0, v_scale=v)
+            t_old = median_time(lambda: om.step(v, d), 1, max(3, a.repeat // 2))
+            line += f" {t_old * 1e3:9.1f}ms {t_old / t_new:7.0f}x"
+        print(line)
 
 
 if __name__ == "__main__":

@@ -14,3 +14,11 @@ GAITS = {
 @pytest.fixture(params=sorted(GAITS))
 def conservative_gait(request):
     return GAITS[request.param]
+
+
+@pytest.fixture(autouse=True)
+def _run_outside_the_checkout(tmp_path_factory, monkeypatch):
+    """Every test runs in an empty working directory: subprocesses then import the installed
+    package, not the checkout's source folder (whose bipedmj/ lacks the models/ mapping), and
+    nothing is written into the checkout."""
+    monkeypatch.chdir(tmp_path_factory.mktemp("cwd"))
