@@ -189,3 +189,15 @@ def test_engines_figure_marks_the_disagreements(tmp_path, data):
     assert line.get_label() == "PERIODIC -> STUMBLED (1)"
     assert line.get_xdata()[0] == float(ref.v0[i]) and line.get_ydata()[0] == float(ref.phi0_deg[j])
     assert f"{ref['outcome'].size - 1}/{ref['outcome'].size}" in ax.get_title()
+
+
+@pytest.mark.slow
+def test_quick_reproduction_in_the_engine_has_the_reference_verdicts(tmp_path):
+    """Every study of the quick reproduction run in the MuJoCo engine (~6 min on 2 cores)
+    reaches the verdicts of the reference run."""
+    from bipedmj.reproduce import reproduce
+
+    ref = reproduce(str(tmp_path / "ref"), quick=True, workers=2)
+    eng = reproduce(str(tmp_path / "mj"), quick=True, workers=2, engine="mujoco")
+    assert [v for _, _, v in eng.verdicts] == [v for _, _, v in ref.verdicts]
+    assert "mujoco engine" in open(eng.path).read()

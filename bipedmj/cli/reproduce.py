@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from .common import add_workers, check_workers
+from .common import add_engine, add_workers, check_workers
 
 HELP = "run the paper's studies and write REPRODUCTION.md with every figure"
 DEFAULT_OUT = "reproduction"
@@ -16,6 +16,7 @@ def register(sub) -> None:
                    help="coarse grids and short muscle runs (about 30 s on 2 cores)")
     p.add_argument("--out", default=DEFAULT_OUT,
                    help=f"output directory (default ./{DEFAULT_OUT}/); datasets go to OUT/data")
+    add_engine(p)
     add_workers(p)
     p.add_argument("--force", action="store_true",
                    help="replace an existing report (datasets whose sweep key matches are reused)")
@@ -26,7 +27,8 @@ def run(args: argparse.Namespace) -> int:
 
     check_workers(args.workers)
     result = reproduce(args.out, quick=args.quick, workers=args.workers,
-                       scheduler=args.scheduler, force=args.force, progress=not args.quiet)
+                       scheduler=args.scheduler, force=args.force, progress=not args.quiet,
+                       engine=args.engine)
     width = max(len(c) for c, _, _ in result.verdicts)
     for claim, _, verdict in result.verdicts:
         print(f"{claim:<{width}}  {verdict}")

@@ -62,9 +62,17 @@ class Plan:
     #: the Fig. 5 grid run in the MuJoCo engine (v0 and phi0 points); equal to n_main it is
     #: compared with the reference's Fig. 5 itself, else with a reference sweep of its own
     n_engine: int = 61
+    #: the engine every study runs in (the engine comparison runs both)
+    engine: str = "reference"
 
 
-def make_plan(quick: bool) -> Plan:
+def make_plan(quick: bool, engine: str = "reference") -> Plan:
+    import dataclasses
+
+    return dataclasses.replace(_plan(quick), engine=engine)
+
+
+def _plan(quick: bool) -> Plan:
     if quick:
         return Plan(quick=True, n_main=23, time=100.0, time_muscle=20.0, n_fp=12,
                     n_fp_muscle=0, n_coarse=14, n_band=451, preact_phi=(5.0, 10.0, 11),
@@ -89,10 +97,27 @@ def _spec(model: str, v, phi, time: float, **kw) -> SweepSpec:
     return SweepSpec(params=_params(model, **values), v0=v, phi0_deg=phi, time=time, **kw)
 
 
+def _engine_comparison(plan: Plan, t_of: dict) -> dict[str, SweepSpec]:
+    """The Fig. 5 grid in the engine not used for the studies, and the other's on the same
+    grid where the main Fig. 5 can't serve (a different grid or engine)."""
+    Ve, Pe = lin(*plan.v_range, plan.n_engine), lin(*plan.phi_range, plan.n_engine)
+    out = {}
+    for m in MODELS_3:
+        for name, engine in zip(engine_pairs(plan)[m], ("reference", "mujoco")):
+            if name != f"fig5-{m}":
+                out[name] = _spec(m, Ve, Pe, t_of[m], engine=engine)
+    return out
+
+
+def _shares_main_grid(plan: Plan, engine: str) -> bool:
+    return plan.n_engine == plan.n_main and plan.engine == engine
+
+
 def engine_pairs(plan: Plan) -> dict[str, tuple[str, str]]:
     """Per model: the names of the (reference, MuJoCo) sweeps on the engine grid."""
-    ref = "fig5-{m}" if plan.n_engine == plan.n_main else "fig5-{m}-reference-engine-grid"
-    return {m: (ref.format(m=m), f"fig5-{m}-mujoco") for m in MODELS_3}
+    ref = "fig5-{m}" if _shares_main_grid(plan, "reference") else "fig5-{m}-reference-engine-grid"
+    eng = "fig5-{m}" if _shares_main_grid(plan, "mujoco") else "fig5-{m}-mujoco"
+    return {m: (ref.format(m=m), eng.format(m=m)) for m in MODELS_3}
 
 
 def studies(plan: Plan) -> dict[str, SweepSpec]:
@@ -103,11 +128,7 @@ def studies(plan: Plan) -> dict[str, SweepSpec]:
     out: dict[str, SweepSpec] = {}
     for m in MODELS_3:                                          # 1. Fig. 5
         out[f"fig5-{m}"] = _spec(m, V, P, t_of[m])
-    Ve, Pe = lin(*plan.v_range, plan.n_engine), lin(*plan.phi_range, plan.n_engine)
-    for m in MODELS_3:                                          # 1b. Fig. 5 in MuJoCo
-        out[f"fig5-{m}-mujoco"] = _spec(m, Ve, Pe, t_of[m], engine="mujoco")
-        if plan.n_engine != plan.n_main:
-            out[f"fig5-{m}-reference-engine-grid"] = _spec(m, Ve, Pe, t_of[m])
+    out.update(_engine_comparison(plan, t_of))                  # 1b. Fig. 5 in both engines
     Vf, Pf = lin(2.0, 12.0, plan.n_fp), lin(2.0, 40.0, plan.n_fp)
     for m in ("slip", "segmented"):                             # 2. multipliers
         out[f"fp-{m}"] = _spec(m, Vf, Pf, plan.time, fixed_points=True)
@@ -138,4 +159,9 @@ def studies(plan: Plan) -> dict[str, SweepSpec]:
         out[f"fp-muscle-preactivated-stim{s0:g}-a{a:g}"] = _spec(
             "muscle", (ACT_V0,), lin(*plan.act_phi), plan.time_muscle, fixed_points=True,
             fp_grid=PREACT_FP_GRID, values=dict(pre, stim0=s0, feedback_gain=a))
+    if plan.engine != "reference":  # every study in the chosen engine
+        import dataclasses
+
+        out = {k: v if k in _engine_comparison(plan, t_of) else
+               dataclasses.replace(v, engine=plan.engine) for k, v in out.items()}
     return out

@@ -88,24 +88,25 @@ class _Runner:
 
 
 def reproduce(out: str, *, quick: bool = False, workers: int | None = None,
-              scheduler: str | None = None, force: bool = False, progress: bool = True
-              ) -> Reproduction:
-    """Run everything into ``out``; returns the report's path and the verdicts."""
+              scheduler: str | None = None, force: bool = False, progress: bool = True,
+              engine: str = "reference") -> Reproduction:
+    """Run everything into ``out`` (every study in ``engine``); returns the report's path
+    and the verdicts."""
+    plan = make_plan(quick, engine)
     report = prepare_output(out, force=force)
     if scheduler != "local":
-        return _reproduce(out, report, quick, workers, scheduler, scheduler, progress)
+        return _reproduce(out, report, plan, workers, scheduler, scheduler, progress)
     # one LocalCluster for all sweeps instead of one per sweep (each start costs seconds)
     from dask.distributed import LocalCluster
 
     with LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1,
                       processes=True, dashboard_address=None, silence_logs=50) as cluster:
-        return _reproduce(out, report, quick, workers, cluster.scheduler_address, "local",
+        return _reproduce(out, report, plan, workers, cluster.scheduler_address, "local",
                           progress)
 
 
-def _reproduce(out, report, quick, workers, scheduler, label, progress) -> Reproduction:
+def _reproduce(out, report, plan, workers, scheduler, label, progress) -> Reproduction:
     t_start = _time.perf_counter()
-    plan = make_plan(quick)
     run = _Runner(out, workers=workers, scheduler=scheduler, progress=progress)
     data = {name: run(name, spec) for name, spec in studies(plan).items()}
     figs = _figures(out, plan, run.paths)
