@@ -18,7 +18,6 @@ import math
 
 import numba as nb
 
-from ..laws.delay import history_value
 from ..laws.legs import knee_angle, knee_lever, segmented_force_continued, spring_force_continued
 from ..laws.muscle import ce_velocity_of_state, mtc_length, se_force, stimulation
 from ..laws.packed import (
@@ -56,9 +55,52 @@ from ..laws.packed import (
 from .layout import Y_ACT, Y_DPHI, Y_DRHO, Y_LAM, Y_PHI, Y_RHO
 
 
+#: a delay-line row: the step's length, then for rho and for l_ce/l_opt the step's start value
+#: and the 7 coefficients of its DOP853 dense output
+HC_H, HC_RHO, HC_LAM = 0, 1, 9
+N_HC = 17
+
+
 @nb.njit(cache=True, error_model="numpy")
-def rhs(model, p, vs, t, y, dy, ht, hf, hdf, nh):
-    """Stance right-hand side in dimensionless time; returns the leg force in N."""
+def _dense_value(row, off, x):
+    """Value at the fraction x of a step from its stored dense output (dop853.interp)."""
+    acc = 0.0
+    for k in range(7):
+        acc += row[off + 7 - k]
+        acc *= x if k % 2 == 0 else 1.0 - x
+    return acc + row[off]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def delayed_force(p, ht, hc, nh, tq):
+    """The normalised MTC force at dimensionless time tq from the delay line: the DOP853
+    dense output (7th order) of leg length and CE length stored for every accepted step
+    (times of the steps' starts ``ht``, rows ``hc``), so the delayed force is as accurate as
+    the integration for any step up to the delay (read only in the past: tq <= t)."""
+    lo, hi = 0, nh - 1
+    if tq >= ht[hi]:
+        lo = hi
+    else:
+        while hi - lo > 1:
+            mid = (lo + hi) >> 1
+            if ht[mid] <= tq:
+                lo = mid
+            else:
+                hi = mid
+    row = hc[lo]
+    x = min(max((tq - ht[lo]) / row[HC_H], 0.0), 1.0)
+    r = _dense_value(row, HC_RHO, x) * p[P_R0]
+    l_mtc = mtc_length(knee_angle(r, p[P_S]), p[P_LREF], p[P_D], p[P_PSIREF])
+    return se_force(l_mtc - _dense_value(row, HC_LAM, x) * p[P_LOPT], p[P_LSLACK], p[P_EPSREF])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def rhs(model, p, vs, t, y, dy, ht, hc, nh):
+    """Stance right-hand side in dimensionless time; returns the leg force in N.
+
+    ``ht``, ``hc``, ``nh``: the muscle's delay line (:func:`delayed_force`), of which the
+    caller shows ``nh`` steps (none before the feedback's switch-on).
+    """
     r0 = p[P_R0]
     rho = y[Y_RHO]
     phi = y[Y_PHI]
@@ -89,7 +131,7 @@ def rhs(model, p, vs, t, y, dy, ht, hf, hdf, nh):
         # feedback's switch-on t = delay, so a step ending there integrates stim0 throughout
         f_del = 0.0
         if nh > 0:
-            f_del = history_value(ht, hf, hdf, nh, max(t - p[P_DELAY] / tscale, 0.0))
+            f_del = delayed_force(p, ht, hc, nh, max(t - p[P_DELAY] / tscale, 0.0))
         stim = stimulation(f_del, p[P_STIM0], p[P_GAIN])
         dy[Y_ACT] = (stim - act) / (p[P_TACT] / tscale)
     gam = p[P_G] * r0 / (vs * vs)

@@ -60,46 +60,39 @@ from .layout import (
     Y_PHI,
     Y_RHO,
 )
-from .rhs import liftoff_g, muscle_force_rate, rhs
+from .rhs import HC_H, HC_LAM, HC_RHO, N_HC, liftoff_g, muscle_force_rate, rhs
 
-#: initial delay-line capacity (entries); grown by doubling
-_HISTORY = 1024
+#: initial delay-line capacity (steps); grown by doubling
+_HISTORY = 256
 
 
 @nb.njit(cache=True)
-def _grow(a):
-    b = np.empty(2 * a.shape[0])
-    b[:a.shape[0]] = a
-    return b
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _new_history(model, p, vs, y, f0, scratch):
-    """The delay line (times, forces, rates, length) with the touchdown force; none for the
-    passive legs (a scratch row that is never read)."""
+def _new_history(model, work):
+    """The delay line (step start times, dense-output rows); a scratch row for the passive
+    legs (never read)."""
     if model != MUSCLE:
-        return scratch, scratch, scratch, 0
-    ht = np.empty(_HISTORY)
-    hf = np.empty(_HISTORY)
-    hdf = np.empty(_HISTORY)
-    fm, dfm = muscle_force_rate(p, vs, y, f0)
-    ht[0] = 0.0
-    hf[0] = fm
-    hdf[0] = dfm
-    return ht, hf, hdf, 1
+        return work[W_Y0], work[W_Y0:W_Y0 + 1], 0
+    return np.empty(_HISTORY), np.empty((_HISTORY, N_HC)), 0
 
 
 @nb.njit(cache=True)
-def _append(ht, hf, hdf, nh, t, fm, dfm):
-    """Store an accepted step's force and rate in the delay line."""
+def _append(ht, hc, nh, t, h, y, F7):
+    """Store an accepted step (start t, length h, start state y, dense output F7) in the
+    delay line: the dense output of leg length and CE length."""
     if nh == ht.shape[0]:
-        ht = _grow(ht)
-        hf = _grow(hf)
-        hdf = _grow(hdf)
+        ht2 = np.empty(2 * nh)
+        hc2 = np.empty((2 * nh, N_HC))
+        ht2[:nh] = ht
+        hc2[:nh] = hc
+        ht, hc = ht2, hc2
     ht[nh] = t
-    hf[nh] = fm
-    hdf[nh] = dfm
-    return ht, hf, hdf, nh + 1
+    hc[nh, HC_H] = h
+    hc[nh, HC_RHO] = y[Y_RHO]
+    hc[nh, HC_LAM] = y[Y_LAM]
+    for k in range(7):
+        hc[nh, HC_RHO + 1 + k] = F7[k, Y_RHO]
+        hc[nh, HC_LAM + 1 + k] = F7[k, Y_LAM]
+    return ht, hc, nh + 1
 
 
 @nb.njit(cache=True)
@@ -254,8 +247,9 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
         y[i] = y0[i]
     tscale = p[P_R0] / vs
     t_max = MAX_STANCE_TIME / tscale
-    F = rhs(model, p, vs, 0.0, y, f0, work[W_Y0], work[W_Y0], work[W_Y0], 0)
-    ht, hf, hdf, nh = _new_history(model, p, vs, y, f0, work[W_Y0])
+    ht, hc, nh = _new_history(model, work)
+    F = rhs(model, p, vs, 0.0, y, f0, ht, hc, 0)
+    dfm_prev = muscle_force_rate(p, vs, y, f0)[1] if model == MUSCLE else 0.0
     h_max, t_break = 1e300, 1e300
     if model == MUSCLE:  # delayed arguments must lie in the past: h <= delay
         h_max = min(p[P_MAXSTEP], p[P_DELAY]) / tscale
@@ -280,7 +274,7 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
         # the delayed feedback acts from t = delay on: a step that starts before it (and
         # ends at it, the breakpoint) sees no delay line
         nv = nh if t >= t_break else 0
-        err, F_new = step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hf, hdf, nv, rtol, atol)
+        err, F_new = step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hc, nv, rtol, atol)
         if not err <= 1.0:  # also catches NaN
             h *= 0.2 if not err == err else max(0.2, 0.9 * err ** (-1.0 / ORDER_EXP))
             rejected = True
@@ -290,9 +284,14 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
         if model == MUSCLE:
             fm, dfm = muscle_force_rate(p, vs, ynew, K[NS])
         xb, gb = 1.0, gnew
-        if gnew > 0.0 and _turns(model, p, y, ynew, hdf[nh - 1] if nh > 0 else 0.0, dfm):
+        have_dense = model == MUSCLE  # the delay line stores every step's dense output
+        if have_dense:
+            dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hc, nv)
+        if gnew > 0.0 and _turns(model, p, y, ynew, dfm_prev, dfm):
             # both ends loaded, but the event function may dip below zero in between
-            dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hf, hdf, nv)
+            if not have_dense:
+                dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hc, nv)
+                have_dense = True
             xb = _grazing(model, p, y, F7, n, tmp)
             if xb > 0.0:
                 interp(y, F7, xb, n, tmp)
@@ -300,8 +299,8 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
         if gb <= 0.0:
             # lift-off inside this accepted step: root of g on the step's dense output
             # (3 extra stages), so the event costs no re-stepping
-            if xb == 1.0:
-                dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hf, hdf, nv)
+            if not have_dense:
+                dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hc, nv)
             x = _event_fraction(model, p, y, F7, n, tmp, g, xb, gb)
             interp(y, F7, x, n, tmp)
             t += x * h
@@ -309,14 +308,15 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
                 y[i] = tmp[i]
             return _liftoff(out, y, traj, itraj, t, steps), t
         # accept
+        if model == MUSCLE:
+            ht, hc, nh = _append(ht, hc, nh, t, h, y, F7)
+            dfm_prev = dfm
         t = t_break if land else t + h
         for i in range(n):
             y[i] = ynew[i]
             f0[i] = K[NS, i]
-        if model == MUSCLE:
-            ht, hf, hdf, nh = _append(ht, hf, hdf, nh, t, fm, dfm)
-            if land:  # the feedback switches on: the derivative from the right, not the FSAL
-                rhs(model, p, vs, t, y, f0, ht, hf, hdf, nh)
+        if model == MUSCLE and land:  # the feedback switches on: f from the right, not FSAL
+            rhs(model, p, vs, t, y, f0, ht, hc, nh)
         F = F_new  # before lift-off the continued passive laws equal the unilateral ones
         g = gnew
         itraj = _record(traj, itraj, t, y)
