@@ -15,10 +15,9 @@ import importlib
 import math
 import os
 import statistics
-import subprocess
-import sys
-import tempfile
 import time
+
+from legacy import legacy_package
 
 from bipedmj import ReferenceMap
 from bipedmj.engine import MujocoMap
@@ -48,21 +47,8 @@ def median_time(fn, n: int, repeat: int) -> float:
 
 
 def legacy_engine(rev: str):
-    """The first-generation engine of revision ``rev`` as the module bipedmj_legacy.engine."""
-    root = subprocess.run(["git", "rev-parse", "--show-toplevel"], capture_output=True,
-                          text=True, check=True).stdout.strip()
-    tmp = tempfile.mkdtemp(prefix="bipedmj-legacy-")
-    archive = subprocess.run(["git", "-C", root, "archive", rev, "bipedmj"], capture_output=True,
-                             check=True).stdout
-    subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
-    os.rename(os.path.join(tmp, "bipedmj"), os.path.join(tmp, "bipedmj_legacy"))
-    for dirpath, _, files in os.walk(os.path.join(tmp, "bipedmj_legacy")):
-        for f in files:
-            if f.endswith(".py"):
-                p = os.path.join(dirpath, f)
-                text = open(p).read().replace('files("bipedmj")', 'files("bipedmj_legacy")')
-                open(p, "w").write(text)
-    sys.path.insert(0, tmp)
+    """The first-generation engine of revision ``rev`` (bipedmj_legacy.engine, .params)."""
+    legacy_package(rev)
     return importlib.import_module("bipedmj_legacy.engine"), \
         importlib.import_module("bipedmj_legacy.params")
 

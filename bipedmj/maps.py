@@ -14,10 +14,11 @@ ENGINES = ("reference", "mujoco")
 
 
 def make_map(params: ModelParams, phi0: float, *, engine: str = "reference",
-             v_scale: float = 5.0, rtol: float = 1e-10, **engine_options) -> ReturnMap:
+             v_scale: float = 5.0, rtol: float | None = None, **engine_options) -> ReturnMap:
     """The return map of the named engine at leg angle phi0 (rad).
 
-    ``rtol`` is the reference integrator's tolerance; ``engine_options`` go to the MuJoCo
+    ``rtol`` is the reference integrator's tolerance (None: the model's default,
+    reference.map.DEFAULT_RTOL); ``engine_options`` go to the MuJoCo
     engine (e.g. ``timestep``).
     """
     if engine == "reference":

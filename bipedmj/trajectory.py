@@ -178,7 +178,7 @@ def _record(params, chunks, t_end, time, outcome) -> GaitTrajectory:
 
 def sample_reference(params: ModelParams, v0: float, phi0: float, *, delta0: float = 0.0,
                      dt: float, strides: int | None = None, time: float | None = None,
-                     rtol: float = 1e-10) -> GaitTrajectory:
+                     rtol: float | None = None) -> GaitTrajectory:
     """Sample the reference gait every ``dt`` seconds from a touchdown at (v0, delta0).
 
     The span is ``strides`` whole strides or ``time`` seconds (exactly one of them). At

@@ -111,21 +111,49 @@ def test_stumbling_and_backdropping_are_classified():
     assert s.outcome is Outcome.BACKDROPPED
 
 
-def test_muscle_step_limit_keeps_the_delay_interpolant_accurate():
-    # the Hermite delay line is 4th order in the step; halving the max step twice must not
-    # move the stride by more than the integration tolerance allows
+#: a pre-activated muscle with its CE at the optimum at touchdown (the knee's reference angle
+#: at the touchdown angle): strong from the first instant of stance
+STRONG_MUSCLE = dict(stim0=0.3, feedback_gain=1.0, knee_ref_angle=math.radians(163.78))
+
+
+def test_muscle_delay_line_is_as_accurate_as_the_integration_for_any_step():
+    # the delay line stores each step's 7th-order dense output, so steps up to the delay
+    # (15 ms) read the delayed force to the integration tolerance: bounding them at a
+    # sixteenth of the delay must not move the stride beyond it (measured 3e-12 at rtol
+    # 1e-11; the cubic Hermite delay line it replaced moved it by ~1e-7 rad)
     from bipedmj.laws import packed as R
 
-    params = MuscleParams()
-    rmap = ReferenceMap(params, 0.0, v_scale=1.8, rtol=1e-11)
-    base = rmap(1.8, math.pi / 2)
-    try:
-        rmap.p[R.P_MAXSTEP] = R.MUSCLE_MAX_STEP / 4
-        fine = rmap(1.8, math.pi / 2)
-    finally:
-        rmap.p[R.P_MAXSTEP] = R.MUSCLE_MAX_STEP
+    params = MuscleParams(**STRONG_MUSCLE)
+    rmap = ReferenceMap(params, math.radians(7.5), v_scale=6.3, rtol=1e-11)
+    base = rmap(6.304, math.radians(6.97))
+    rmap.p[R.P_MAXSTEP] = params.delay / 16
+    fine = rmap(6.304, math.radians(6.97))
     assert base[0] == fine[0] == 0
-    assert base[1] == pytest.approx(fine[1], rel=1e-8)
+    assert base[1] == pytest.approx(fine[1], rel=1e-10)
+    assert base[2] == pytest.approx(fine[2], abs=1e-10)
+
+
+@pytest.mark.parametrize("case", ["hop", "run"])
+def test_muscle_stance_matches_an_independent_scipy_solution(case):
+    # scipy's DOP853 in Cartesian coordinates with the CE length as state, natural branches
+    # and the delay by the method of steps (tests/scipy_muscle.py), against the reference's
+    # SE-elongation state, frozen branches located as events and dense delay line. Measured
+    # at rtol 1e-12: 2e-12 s, 3e-11 m/s; at the default rtol 1e-9: 1.3e-9 s, 8e-9 m/s.
+    from scipy_muscle import muscle_stance
+
+    if case == "hop":
+        params, phi0, v, delta = MuscleParams(), 0.0, 1.7828, math.pi / 2
+    else:
+        params, phi0, v, delta = (MuscleParams(**STRONG_MUSCLE), math.radians(7.5), 6.304,
+                                  math.radians(6.97))
+    t_ref, v_ref = muscle_stance(params, v, delta, phi0)
+    for rtol, tol_t, tol_v in ((1e-12, 1e-10, 1e-9), (None, 1e-8, 5e-8)):
+        s, _ = ReferenceMap(params, phi0, v_scale=v, rtol=rtol).stance_trajectory(v, delta)
+        lo = s.liftoff
+        vx = (lo.drho * math.sin(lo.phi) + lo.rho * lo.dphi * math.cos(lo.phi)) * v
+        vy = (lo.drho * math.cos(lo.phi) - lo.rho * lo.dphi * math.sin(lo.phi)) * v
+        assert s.t_stance == pytest.approx(t_ref, abs=tol_t)
+        assert math.hypot(vx - v_ref[0], vy - v_ref[1]) < tol_v
 
 
 def test_muscle_feedback_starts_exactly_one_delay_after_touchdown():
@@ -178,9 +206,6 @@ def test_segmented_leg_is_a_linear_spring_for_small_compression():
     assert s.t_stance != pytest.approx(exact, rel=1e-4)  # and the nonlinearity is visible
 
 
-#: a pre-activated muscle with its CE at the optimum at touchdown (the knee's reference angle
-#: at the touchdown angle): strong from the first instant of stance
-STRONG_MUSCLE = dict(stim0=0.3, feedback_gain=1.0, knee_ref_angle=math.radians(163.78))
 
 
 @pytest.mark.parametrize("v0, phi_deg", [(1.0, 0.0), (1.0, 3.0), (3.0, 1.0), (5.5, 0.0)])

@@ -128,7 +128,7 @@ def _search(params, v0, phi0, engine, n_delta, v_range, n_v, bar, engine_options
     if not 0 < lo < hi:
         raise InputError(f"v_range must satisfy 0 < lo < hi, got {v_range!r}")
     if engine == "reference":
-        coarse = make_map(params, phi0, v_scale=v0, rtol=1e-10)
+        coarse = make_map(params, phi0, v_scale=v0)
         fine = make_map(params, phi0, v_scale=v0, rtol=FD_RTOL)
     else:
         coarse = fine = make_map(params, phi0, engine=engine, v_scale=v0, **engine_options)

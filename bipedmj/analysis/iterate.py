@@ -20,7 +20,7 @@ from ..section import Outcome, Reason, ReturnMap, SimulationResult
 
 def simulate(params: ModelParams, v0: float, phi0: float, *, delta0: float = 0.0,
              time: float = 100.0, strides: int | None = None, engine: str = "reference",
-             tol: float = CONVERGENCE_TOL, max_period: int = MAX_PERIOD, rtol: float = 1e-10,
+             tol: float = CONVERGENCE_TOL, max_period: int = MAX_PERIOD, rtol: float | None = None,
              stop_when_periodic: bool = True, **engine_options) -> SimulationResult:
     """Iterate the return map from the touchdown state (v0, delta0) for a time span or strides.
 

@@ -80,17 +80,44 @@ def _fv_inverse_exact(q: float, vmax: float, K: float, N: float) -> float:
     return vmax * (q - 1.0) / ((N - 1.0) + ECC_SHAPE * K * (N - q))
 
 
+#: branches of the CE velocity (the inverse of f_v): concentric (q <= 1), eccentric exact
+#: (1 < q <= q_lin), the tangent continuation (q > q_lin); FLOORED is added when act f_l is
+#: held at the activation floor. A mode is one branch (+ FLOORED): see :func:`ce_mode`.
+FV_CONCENTRIC, FV_ECCENTRIC, FV_LINEAR, FLOORED = 0, 1, 2, 3
+
+
+@nb.njit(cache=True, error_model="numpy")
+def fv_branch(q: float, K: float, N: float, reg: float) -> int:
+    """The branch of the CE velocity at force ratio q (module doc)."""
+    if q <= 1.0:
+        return FV_CONCENTRIC
+    if q <= reg * fv_asymptote(K, N):
+        return FV_ECCENTRIC
+    return FV_LINEAR
+
+
+@nb.njit(cache=True, error_model="numpy")
+def ce_velocity_on(branch: int, q: float, vmax: float, K: float, N: float,
+                   reg: float) -> float:
+    """CE velocity (m/s) at force ratio q by the formula of one branch, continued
+    analytically past its own interval: an integrator freezes the branch over a step and
+    finds the switch as an event, so its right-hand side stays smooth."""
+    if branch == FV_CONCENTRIC:
+        return vmax * (q - 1.0) / (1.0 + K * q)
+    if branch == FV_ECCENTRIC:
+        return vmax * (q - 1.0) / ((N - 1.0) + ECC_SHAPE * K * (N - q))
+    q_lin = reg * fv_asymptote(K, N)
+    d = (N - 1.0) + ECC_SHAPE * K * (N - q_lin)
+    slope = vmax * (N - 1.0) * (1.0 + ECC_SHAPE * K) / (d * d)
+    return _fv_inverse_exact(q_lin, vmax, K, N) + slope * (q - q_lin)
+
+
 @nb.njit(cache=True, error_model="numpy")
 def ce_velocity(q: float, vmax: float, K: float, N: float, reg: float) -> float:
     """CE velocity (m/s) at which f_v = q (q = f_se / (act f_l) >= 0), regularised (module doc)."""
     if q <= 0.0:
         return -vmax
-    q_lin = reg * fv_asymptote(K, N)
-    if q <= q_lin:
-        return _fv_inverse_exact(q, vmax, K, N)
-    d = (N - 1.0) + ECC_SHAPE * K * (N - q_lin)
-    slope = vmax * (N - 1.0) * (1.0 + ECC_SHAPE * K) / (d * d)
-    return _fv_inverse_exact(q_lin, vmax, K, N) + slope * (q - q_lin)
+    return ce_velocity_on(fv_branch(q, K, N, reg), q, vmax, K, N, reg)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -103,6 +130,25 @@ def ce_velocity_of_state(l_mtc: float, l_ce: float, act: float, l_slack: float, 
     if denom < act_floor:
         denom = act_floor
     return ce_velocity(f_se / denom, vmax, K, N, reg)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def ce_mode(f_se: float, act_fl: float, K: float, N: float, reg: float,
+            act_floor: float) -> int:
+    """The mode (branch + FLOORED) of the CE velocity at SE force f_se and act f_l."""
+    if act_fl < act_floor:
+        return FLOORED + fv_branch(f_se / act_floor, K, N, reg)
+    return fv_branch(f_se / act_fl, K, N, reg)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def ce_velocity_frozen(mode: int, f_se: float, act_fl: float, vmax: float, K: float,
+                       N: float, reg: float, act_floor: float) -> float:
+    """CE velocity (m/s) in a frozen mode (:func:`ce_mode`): equal to the natural one
+    (:func:`ce_velocity_of_state`) wherever ``mode`` is the natural mode, smooth across."""
+    if mode >= FLOORED:
+        return ce_velocity_on(mode - FLOORED, f_se / act_floor, vmax, K, N, reg)
+    return ce_velocity_on(mode, f_se / act_fl, vmax, K, N, reg)
 
 
 @nb.njit(cache=True, error_model="numpy")

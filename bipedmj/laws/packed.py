@@ -43,9 +43,9 @@ N_PARAMS = 24
 #: knee angle (rad) at which the muscle leg is straight and locks: contact ends there, just
 #: before the lever s cos(psi/2) of eq. (6) vanishes and the leg force diverges
 KNEE_LOCK_ANGLE = math.radians(179.0)
-#: default max step of the muscle stance (s): keeps the Hermite delay interpolant well below
-#: the integration tolerance (its error ~ h^4/384 |F''''|); see tests/test_reference.py
-MUSCLE_MAX_STEP = 1e-3
+#: max step of the reference's muscle stance (s) beyond the delay itself: none, since the
+#: delay line stores every step's 7th-order dense output (tests/test_reference.py)
+MUSCLE_MAX_STEP = math.inf
 
 MODEL_CODES = {"slip": SLIP, "segmented": SEGMENTED, "muscle": MUSCLE}
 

@@ -39,7 +39,7 @@ def new_work():
 
 # no nnan among the fastmath flags: a NaN error norm must stay detectable
 @nb.njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
-def step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hc, nh, rtol, atol):
+def step(model, p, vs, md, t, y, f0, h, n, K, ynew, tmp, ht, hc, nh, rtol, atol):
     """One DOP853 step; fills ynew and K[12] = f(t+h, ynew).
 
     Returns (error norm, leg force [N] at ynew) -- the force of the FSAL evaluation, so the
@@ -55,13 +55,13 @@ def step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hc, nh, rtol, atol):
             for j in range(s):
                 acc += _A[s, j] * K[j, i]
             tmp[i] = y[i] + h * acc
-        rhs(model, p, vs, t + _C[s] * h, tmp, K[s], ht, hc, nh)
+        rhs(model, p, vs, md, t + _C[s] * h, tmp, K[s], ht, hc, nh)
     for i in range(n):
         acc = 0.0
         for j in range(NS):
             acc += _B[j] * K[j, i]
         ynew[i] = y[i] + h * acc
-    F_end = rhs(model, p, vs, t + h, ynew, K[NS], ht, hc, nh)
+    F_end = rhs(model, p, vs, md, t + h, ynew, K[NS], ht, hc, nh)
     e5 = 0.0
     e3 = 0.0
     for i in range(n):
@@ -79,7 +79,7 @@ def step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hc, nh, rtol, atol):
 
 
 @nb.njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
-def dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hc, nh):
+def dense(model, p, vs, md, t, y, h, n, K, ynew, F7, tmp, ht, hc, nh):
     """Dense-output coefficients of the last step (scipy DOP853's interpolant, 7th order)."""
     for s in range(NS + 1, 16):
         for i in range(n):
@@ -87,7 +87,7 @@ def dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hc, nh):
             for j in range(s):
                 acc += _AX[s, j] * K[j, i]
             tmp[i] = y[i] + h * acc
-        rhs(model, p, vs, t + _CX[s] * h, tmp, K[s], ht, hc, nh)
+        rhs(model, p, vs, md, t + _CX[s] * h, tmp, K[s], ht, hc, nh)
     for i in range(n):
         dy = ynew[i] - y[i]
         F7[0, i] = dy

@@ -6,8 +6,9 @@ parameter vector's layout is :mod:`bipedmj.laws.packed`).
 
 from __future__ import annotations
 
-# Stance state (dimensionless polar coordinates about the foot; muscle: activation, l_ce/l_opt)
-Y_RHO, Y_PHI, Y_DRHO, Y_DPHI, Y_ACT, Y_LAM = range(6)
+# Stance state (dimensionless polar coordinates about the foot; muscle: activation and SE
+# elongation (l_se - l_slack)/l_opt). Trajectories and outputs report the CE length l_ce/l_opt.
+Y_RHO, Y_PHI, Y_DRHO, Y_DPHI, Y_ACT, Y_SIG = range(6)
 
 # Stride output
 (O_VX, O_VY, O_T_STANCE, O_T_FLIGHT, O_RHO_LO, O_PHI_LO, O_DRHO_LO, O_DPHI_LO, O_DRHO_TD,

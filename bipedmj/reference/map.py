@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ..errors import InputError
-from ..laws.packed import P_R0, pack_params
+from ..laws.packed import MUSCLE, P_R0, SEGMENTED, SLIP, pack_params
 from ..params import ModelParams, check_gait
 from ..section import (
     NUMERICAL,
@@ -42,6 +42,12 @@ from .layout import (
     O_VY,
 )
 
+#: the integrator's default relative (and absolute) tolerance per model code. The muscle's
+#: 1e-9 is chosen by accuracy, not speed alone: its one-stride errors against a converged
+#: solution (<= 7e-10 rad in delta, 3e-11 relative in v on a running stride, 2.5e-9 on the
+#: hop; benchmarks/bench_muscle.py) lie below the previous muscle kernel's at 1e-10.
+DEFAULT_RTOL = {SLIP: 1e-10, SEGMENTED: 1e-10, MUSCLE: 1e-9}
+
 
 class ReferenceMap:
     """The reference engine's return map (compiled stance, analytic flight)."""
@@ -49,8 +55,11 @@ class ReferenceMap:
     engine = "reference"
 
     def __init__(self, params: ModelParams, phi0: float, *, v_scale: float = 5.0,
-                 rtol: float = 1e-10, atol: float | None = None) -> None:
+                 rtol: float | None = None, atol: float | None = None) -> None:
         check_gait(v_scale, phi0)
+        self.code, self.p = pack_params(params)
+        if rtol is None:
+            rtol = DEFAULT_RTOL[self.code]
         if not 0.0 < rtol < 1e-2:
             raise InputError(f"rtol must lie in (0, 1e-2), got {rtol!r}")
         self.params = params
@@ -58,7 +67,6 @@ class ReferenceMap:
         self.v_scale = float(v_scale)
         self.rtol = float(rtol)
         self.atol = float(rtol if atol is None else atol)
-        self.code, self.p = pack_params(params)
         self._stride = STRIDE[self.code]
         self._out = np.zeros(N_OUT)
         self._traj = np.zeros((0, 7))

@@ -8,8 +8,12 @@ with length scale r0 (touchdown leg length), speed scale v_s and time scale r0/v
 the leg angle from the vertical, positive forwards (touchdown at -phi0). The leg force is one
 of the pure force laws of :mod:`bipedmj.laws` evaluated in SI, so
 ``kappa f_leg = F r0 / (m v_s^2)``. The muscle adds activation (eq. 10, with the delayed
-feedback of eq. 11 read from the delay line) and the CE length (from force equilibrium,
-eq. 12).
+feedback of eq. 11 read from the delay line) and the SE elongation sigma = (l_se -
+l_slack)/l_opt; the CE length l_ce = l_mtc - l_se follows from it exactly, and its rate from
+force equilibrium (eq. 12): sigma' = (l_mtc' - v_ce)/l_opt. The elongation is the state
+because the MTC force is a function of it alone: in it the stiff CE relaxation is a single
+slow-moving coordinate, and the DOP853 takes about half the steps it needs in l_ce (measured
+on a running stride).
 """
 
 from __future__ import annotations
@@ -19,7 +23,18 @@ import math
 import numba as nb
 
 from ..laws.legs import knee_angle, knee_lever, segmented_force_continued, spring_force_continued
-from ..laws.muscle import ce_velocity_of_state, mtc_length, se_force, stimulation
+from ..laws.muscle import (
+    FLOORED,
+    FV_CONCENTRIC,
+    FV_ECCENTRIC,
+    FV_LINEAR,
+    ce_mode,
+    ce_velocity_frozen,
+    force_length,
+    fv_asymptote,
+    mtc_length,
+    stimulation,
+)
 from ..laws.packed import (
     MUSCLE,
     P_AFLOOR,
@@ -52,13 +67,34 @@ from ..laws.packed import (
     SLIP,
     liftoff_event,
 )
-from .layout import Y_ACT, Y_DPHI, Y_DRHO, Y_LAM, Y_PHI, Y_RHO
+from .layout import Y_ACT, Y_DPHI, Y_DRHO, Y_PHI, Y_RHO, Y_SIG
+
+#: a delay-line row: the step's length, then the SE elongation's start value and the 7
+#: coefficients of its DOP853 dense output
+HC_H, HC_SIG = 0, 1
+N_HC = 9
 
 
-#: a delay-line row: the step's length, then for rho and for l_ce/l_opt the step's start value
-#: and the 7 coefficients of its DOP853 dense output
-HC_H, HC_RHO, HC_LAM = 0, 1, 9
-N_HC = 17
+@nb.njit(cache=True, error_model="numpy")
+def ce_length(p, rho, sig):
+    """CE length / l_opt at leg length rho (units of r0) and SE elongation sig."""
+    l_mtc = mtc_length(knee_angle(rho * p[P_R0], p[P_S]), p[P_LREF], p[P_D], p[P_PSIREF])
+    return (l_mtc - p[P_LSLACK]) / p[P_LOPT] - sig
+
+
+@nb.njit(cache=True, error_model="numpy")
+def se_elongation(p, rho, lam):
+    """SE elongation (l_se - l_slack)/l_opt at leg length rho and CE length lam * l_opt."""
+    return ce_length(p, rho, lam)  # the map is its own inverse: sig + lam = const(rho)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _se_force_of(p, sig):
+    """Normalised MTC force at SE elongation sig (eq. 8): zero when slack."""
+    if sig <= 0.0:
+        return 0.0
+    x = sig * p[P_LOPT] / (p[P_LSLACK] * p[P_EPSREF])
+    return x * x
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -74,9 +110,9 @@ def _dense_value(row, off, x):
 @nb.njit(cache=True, error_model="numpy")
 def delayed_force(p, ht, hc, nh, tq):
     """The normalised MTC force at dimensionless time tq from the delay line: the DOP853
-    dense output (7th order) of leg length and CE length stored for every accepted step
-    (times of the steps' starts ``ht``, rows ``hc``), so the delayed force is as accurate as
-    the integration for any step up to the delay (read only in the past: tq <= t)."""
+    dense output (7th order) of the SE elongation stored for every accepted step (times of
+    the steps' starts ``ht``, rows ``hc``), so the delayed force is as accurate as the
+    integration for any step up to the delay (read only in the past: tq <= t)."""
     lo, hi = 0, nh - 1
     if tq >= ht[hi]:
         lo = hi
@@ -89,15 +125,15 @@ def delayed_force(p, ht, hc, nh, tq):
                 hi = mid
     row = hc[lo]
     x = min(max((tq - ht[lo]) / row[HC_H], 0.0), 1.0)
-    r = _dense_value(row, HC_RHO, x) * p[P_R0]
-    l_mtc = mtc_length(knee_angle(r, p[P_S]), p[P_LREF], p[P_D], p[P_PSIREF])
-    return se_force(l_mtc - _dense_value(row, HC_LAM, x) * p[P_LOPT], p[P_LSLACK], p[P_EPSREF])
+    return _se_force_of(p, _dense_value(row, HC_SIG, x))
 
 
 @nb.njit(cache=True, error_model="numpy")
-def rhs(model, p, vs, t, y, dy, ht, hc, nh):
+def rhs(model, p, vs, md, t, y, dy, ht, hc, nh):
     """Stance right-hand side in dimensionless time; returns the leg force in N.
 
+    ``md``: the muscle's frozen CE mode (laws.muscle.ce_mode), so the right-hand side is
+    smooth over a step; the caller locates mode switches as events (:func:`switch_value`).
     ``ht``, ``hc``, ``nh``: the muscle's delay line (:func:`delayed_force`), of which the
     caller shows ``nh`` steps (none before the feedback's switch-on).
     """
@@ -116,17 +152,19 @@ def rhs(model, p, vs, t, y, dy, ht, hc, nh):
         s = p[P_S]
         act = y[Y_ACT]
         l_opt = p[P_LOPT]
-        l_ce = y[Y_LAM] * l_opt
         psi = knee_angle(r, s)
         lever = knee_lever(r, s)
         l_mtc = mtc_length(psi, p[P_LREF], p[P_D], p[P_PSIREF])
-        f_mtc = se_force(l_mtc - l_ce, p[P_LSLACK], p[P_EPSREF])
+        l_ce = l_mtc - p[P_LSLACK] - y[Y_SIG] * l_opt
+        f_mtc = _se_force_of(p, y[Y_SIG])
         F = p[P_D] * p[P_FMAX] * f_mtc / lever if lever > 0.0 else 0.0
-        v_ce = ce_velocity_of_state(l_mtc, l_ce, act, p[P_LSLACK], p[P_EPSREF], l_opt,
-                                    p[P_FLW], p[P_FLC], p[P_VMAX], p[P_FVK], p[P_FVN],
-                                    p[P_REG], p[P_AFLOOR])
+        act_fl = act * force_length(l_ce, l_opt, p[P_FLW], p[P_FLC])
+        v_ce = ce_velocity_frozen(md, f_mtc, act_fl, p[P_VMAX], p[P_FVK], p[P_FVN], p[P_REG],
+                                  p[P_AFLOOR])
         tscale = r0 / vs  # seconds per unit of dimensionless time
-        dy[Y_LAM] = v_ce / l_opt * tscale
+        # l_mtc' = -d psi' with psi' = r'/lever (eq. 6); per unit dimensionless time
+        dl_mtc = -p[P_D] * drho * r0 / lever if lever > 0.0 else 0.0
+        dy[Y_SIG] = (dl_mtc - v_ce * tscale) / l_opt
         # the caller shows the delay line (nh > 0) only in steps that start at or after the
         # feedback's switch-on t = delay, so a step ending there integrates stim0 throughout
         f_del = 0.0
@@ -145,21 +183,11 @@ def rhs(model, p, vs, t, y, dy, ht, hc, nh):
 @nb.njit(cache=True, error_model="numpy")
 def muscle_force_rate(p, vs, y, dy):
     """Normalised MTC force and its rate per unit dimensionless time at state y."""
-    r0 = p[P_R0]
-    s = p[P_S]
-    r = y[Y_RHO] * r0
-    psi = knee_angle(r, s)
-    lever = knee_lever(r, s)
-    l_mtc = mtc_length(psi, p[P_LREF], p[P_D], p[P_PSIREF])
-    l_se = l_mtc - y[Y_LAM] * p[P_LOPT]
-    eps = (l_se - p[P_LSLACK]) / p[P_LSLACK]
-    if eps <= 0.0:
+    if y[Y_SIG] <= 0.0:
         return 0.0, 0.0
-    er = p[P_EPSREF]
-    dpsi = y[Y_DRHO] * r0 / lever if lever > 0.0 else 0.0
-    dl_mtc = -p[P_D] * dpsi
-    deps = (dl_mtc - dy[Y_LAM] * p[P_LOPT]) / p[P_LSLACK]
-    return (eps / er) ** 2, 2.0 * eps / (er * er) * deps
+    c = p[P_LOPT] / (p[P_LSLACK] * p[P_EPSREF])
+    x = y[Y_SIG] * c
+    return x * x, 2.0 * x * c * dy[Y_SIG]
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -167,4 +195,53 @@ def liftoff_g(model, p, y):
     """The lift-off event function (laws.packed.liftoff_event) at a stance state."""
     if model != MUSCLE:
         return 1.0 - y[Y_RHO]  # = liftoff_event for the passive legs, without the rounding
-    return liftoff_event(model, p, y[Y_RHO] * p[P_R0], y[Y_LAM] * p[P_LOPT])
+    return liftoff_event(model, p, y[Y_RHO] * p[P_R0], ce_length(p, y[Y_RHO], y[Y_SIG]) * p[P_LOPT])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _force_and_drive(p, y):
+    """(f_se, act f_l) of the muscle at stance state y."""
+    lam = ce_length(p, y[Y_RHO], y[Y_SIG])
+    return _se_force_of(p, y[Y_SIG]), y[Y_ACT] * force_length(lam * p[P_LOPT], p[P_LOPT],
+                                                               p[P_FLW], p[P_FLC])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def natural_mode(model, p, y):
+    """The CE mode the muscle is in at state y (0 for the passive legs)."""
+    if model != MUSCLE:
+        return 0
+    f, af = _force_and_drive(p, y)
+    return ce_mode(f, af, p[P_FVK], p[P_FVN], p[P_REG], p[P_AFLOOR])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def branch_switch(md0, md1):
+    """The f_v boundary a switch from mode md0 towards md1 crosses first (-1: none): 0 the
+    kink at q = 1, 1 the start of the tangent continuation q = q_lin; and the branch beyond."""
+    b0 = md0 - FLOORED if md0 >= FLOORED else md0
+    b1 = md1 - FLOORED if md1 >= FLOORED else md1
+    if b0 == b1:
+        return -1, b0
+    if b0 == FV_CONCENTRIC:
+        return 0, FV_ECCENTRIC
+    if b0 == FV_LINEAR:
+        return 1, FV_ECCENTRIC
+    return (0, FV_CONCENTRIC) if b1 == FV_CONCENTRIC else (1, FV_LINEAR)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def switch_value(p, y, kind):
+    """Switching function of a boundary at state y, zero on it: 0 and 1 the f_v boundaries
+    (:func:`branch_switch`), 2 the activation floor, 3 the force at which the fed-back
+    stimulation reaches its clip at 1."""
+    if kind == 3:
+        f_clip = (1.0 - p[P_STIM0]) / p[P_GAIN]
+        return y[Y_SIG] - math.sqrt(f_clip) * p[P_LSLACK] * p[P_EPSREF] / p[P_LOPT]
+    f, af = _force_and_drive(p, y)
+    if kind == 2:
+        return af - p[P_AFLOOR]
+    q = f / max(af, p[P_AFLOOR])
+    if kind == 0:
+        return q - 1.0
+    return q - p[P_REG] * fv_asymptote(p[P_FVK], p[P_FVN])

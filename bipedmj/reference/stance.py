@@ -3,10 +3,10 @@
 Lift-off is located to integration accuracy as the root of the lift-off event function
 (:func:`bipedmj.laws.packed.liftoff_event`) on the accepted step's 7th-order dense output
 (Illinois iteration), so the event is exact to the local truncation error, not to a step
-boundary. The muscle's delayed force is read from the accepted-step history
-(:mod:`bipedmj.laws.delay`); the step is bounded by the muscle's step limit and by the delay
-itself, so every stage's delayed argument lies at or before the last accepted step, and the
-feedback switch-on at t = delay is a step breakpoint.
+boundary. The muscle's delayed force is read from the accepted steps' dense output
+(:mod:`bipedmj.reference.history`); the step is bounded by the delay, so every stage's
+delayed argument lies at or before the last accepted step; steps end on the breakpoints
+where a derivative jumps and at the CE's mode switches, located like events.
 
 Everything here is state in -> state out; the kernels allocate only their work arrays.
 """
@@ -33,6 +33,17 @@ from ..section import (
     STUMBLED,
 )
 from .dop853 import DENSE_ROWS, NS, ORDER_EXP, dense, interp, step
+from .history import (
+    N_BREAKS,
+    append,
+    clip_echo,
+    mode_switch,
+    new_history,
+    next_break,
+    pop_break,
+    push_break,
+    window,
+)
 from .layout import (
     MAX_STEPS,
     O_ACT_LO,
@@ -51,57 +62,27 @@ from .layout import (
     W_K,
     W_TMP,
     W_Y,
-    W_Y0,
     W_YNEW,
     Y_ACT,
     Y_DPHI,
     Y_DRHO,
-    Y_LAM,
     Y_PHI,
     Y_RHO,
+    Y_SIG,
 )
-from .rhs import HC_H, HC_LAM, HC_RHO, N_HC, liftoff_g, muscle_force_rate, rhs
-
-#: initial delay-line capacity (steps); grown by doubling
-_HISTORY = 256
+from .rhs import ce_length, liftoff_g, muscle_force_rate, natural_mode, rhs
 
 
 @nb.njit(cache=True)
-def _new_history(model, work):
-    """The delay line (step start times, dense-output rows); a scratch row for the passive
-    legs (never read)."""
-    if model != MUSCLE:
-        return work[W_Y0], work[W_Y0:W_Y0 + 1], 0
-    return np.empty(_HISTORY), np.empty((_HISTORY, N_HC)), 0
-
-
-@nb.njit(cache=True)
-def _append(ht, hc, nh, t, h, y, F7):
-    """Store an accepted step (start t, length h, start state y, dense output F7) in the
-    delay line: the dense output of leg length and CE length."""
-    if nh == ht.shape[0]:
-        ht2 = np.empty(2 * nh)
-        hc2 = np.empty((2 * nh, N_HC))
-        ht2[:nh] = ht
-        hc2[:nh] = hc
-        ht, hc = ht2, hc2
-    ht[nh] = t
-    hc[nh, HC_H] = h
-    hc[nh, HC_RHO] = y[Y_RHO]
-    hc[nh, HC_LAM] = y[Y_LAM]
-    for k in range(7):
-        hc[nh, HC_RHO + 1 + k] = F7[k, Y_RHO]
-        hc[nh, HC_LAM + 1 + k] = F7[k, Y_LAM]
-    return ht, hc, nh + 1
-
-
-@nb.njit(cache=True)
-def _record(traj, itraj, t, y):
-    """Row (t, y[0:6]) of the optional stance trajectory; returns the next free row."""
+def _record(model, p, traj, itraj, t, y):
+    """Row (t, y[0:6]) of the optional stance trajectory, the muscle's CE length l_ce/l_opt
+    in place of its state's SE elongation; returns the next free row."""
     if itraj < traj.shape[0]:
         traj[itraj, 0] = t
         for i in range(6):
             traj[itraj, 1 + i] = y[i]
+        if model == MUSCLE:
+            traj[itraj, 1 + Y_SIG] = ce_length(p, y[Y_RHO], y[Y_SIG])
         return itraj + 1
     return itraj
 
@@ -111,19 +92,6 @@ def _finish(out, steps, code, reason):
     out[O_STEPS] = steps
     out[O_REASON] = reason
     return code
-
-
-@nb.njit(cache=True)
-def _limit(t, h, h_max, t_break):
-    """Step length bounded by h_max and landing on the breakpoint: (t, h, lands_on_break)."""
-    if h > h_max:
-        h = h_max
-    if t < t_break:
-        if t_break - t <= 1e-12 * t_break:
-            return t_break, h, False  # rounding left the clock a hair short of the breakpoint
-        if t + h >= t_break:
-            return t, t_break - t, True
-    return t, h, False
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -199,9 +167,9 @@ def _grazing(model, p, y, F7, n, tmp):
 
 
 @nb.njit(cache=True)
-def _liftoff(out, y, traj, itraj, t, steps):
+def _liftoff(model, p, out, y, traj, itraj, t, steps):
     """Record the lift-off state; a mass rotating backwards at lift-off has backdropped."""
-    _record(traj, itraj, t, y)
+    _record(model, p, traj, itraj, t, y)
     if itraj + 1 < traj.shape[0]:
         traj[itraj + 1, 0] = np.nan
     out[O_RHO_LO] = y[Y_RHO]
@@ -209,7 +177,7 @@ def _liftoff(out, y, traj, itraj, t, steps):
     out[O_DRHO_LO] = y[Y_DRHO]
     out[O_DPHI_LO] = y[Y_DPHI]
     out[O_ACT_LO] = y[Y_ACT]
-    out[O_LAM_LO] = y[Y_LAM]
+    out[O_LAM_LO] = ce_length(p, y[Y_RHO], y[Y_SIG]) if model == MUSCLE else 0.0
     out[O_LIFTED] = 1.0
     if y[Y_DPHI] < 0.0:
         return _finish(out, steps, BACKDROPPED, R_MOVED_BACK)
@@ -231,6 +199,51 @@ def _after_step(out, y, F):
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _liftoff_fraction(model, p, vs, md, t, y, h, n, K, ynew, F7, tmp, ht, hc, nv, g, gnew,
+                      dfm0, dfm1, have_dense):
+    """Fraction of an accepted step at which lift-off occurs (2: none), and whether the
+    step's dense output has been computed."""
+    xb, gb = 1.0, gnew
+    if gnew > 0.0 and _turns(model, p, y, ynew, dfm0, dfm1):
+        # both ends loaded, but the event function may dip below zero in between
+        if not have_dense:
+            dense(model, p, vs, md, t, y, h, n, K, ynew, F7, tmp, ht, hc, nv)
+            have_dense = True
+        xb = _grazing(model, p, y, F7, n, tmp)
+        if xb > 0.0:
+            interp(y, F7, xb, n, tmp)
+            gb = liftoff_g(model, p, tmp)
+    if gb > 0.0:
+        return 2.0, have_dense
+    # lift-off inside this accepted step: root of g on the step's dense output (3 extra
+    # stages), so the event costs no re-stepping
+    if not have_dense:
+        dense(model, p, vs, md, t, y, h, n, K, ynew, F7, tmp, ht, hc, nv)
+        have_dense = True
+    return _event_fraction(model, p, y, F7, n, tmp, g, xb, gb), have_dense
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _refresh(model, p, vs, md, t, y, f0, ht, hc, nh, t_on):
+    """Right-hand side after a jump of the frozen mode or of the delayed feedback (a cut
+    step, a breakpoint), where the FSAL derivative is stale: (F, g, muscle force rate)."""
+    wt, wc, nw = window(ht, hc, nh, t - t_on, t >= t_on)
+    F = rhs(model, p, vs, md, t, y, f0, wt, wc, nw)
+    dfm = muscle_force_rate(p, vs, y, f0)[1] if model == MUSCLE else 0.0
+    return F, liftoff_g(model, p, y), dfm
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _breaks_of_step(p, t, h, y, F7, n, tmp, bp, nbp, x_end, tau):
+    """Push the breakpoints an accepted (part of a) step causes one delay later: the
+    stimulation reaching its clip."""
+    x = clip_echo(p, y, F7, n, tmp, x_end)
+    if x <= 1.0:
+        nbp = push_break(bp, nbp, t + x * h + tau)
+    return nbp
+
+
+@nb.njit(cache=True, error_model="numpy")
 def stance(model, p, vs, y0, rtol, atol, out, traj, work):
     """Integrate one stance from touchdown state y0 to lift-off or failure.
 
@@ -247,84 +260,104 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
         y[i] = y0[i]
     tscale = p[P_R0] / vs
     t_max = MAX_STANCE_TIME / tscale
-    ht, hc, nh = _new_history(model, work)
-    F = rhs(model, p, vs, 0.0, y, f0, ht, hc, 0)
-    dfm_prev = muscle_force_rate(p, vs, y, f0)[1] if model == MUSCLE else 0.0
-    h_max, t_break = 1e300, 1e300
+    ht, hc, nh = new_history(model, work)
+    bp = np.empty(N_BREAKS)
+    nbp = 0
+    md = natural_mode(model, p, y)
+    h_max, t_on, tau = 1e300, 1e300, 1e300
     if model == MUSCLE:  # delayed arguments must lie in the past: h <= delay
-        h_max = min(p[P_MAXSTEP], p[P_DELAY]) / tscale
-        t_break = p[P_DELAY] / tscale
+        tau = p[P_DELAY] / tscale
+        h_max = min(p[P_MAXSTEP] / tscale, tau)
+        t_on = tau  # the feedback switches on; the jump of act' there echoes at 2 tau
+        nbp = push_break(bp, push_break(bp, nbp, tau), 2.0 * tau)
+    F, g, dfm_prev = _refresh(model, p, vs, md, 0.0, y, f0, ht, hc, nh, t_on)
     out[O_F_PEAK] = F
     out[O_RHO_MIN] = y[Y_RHO]
-    itraj = _record(traj, 0, 0.0, y)
-    g = liftoff_g(model, p, y)
+    itraj = _record(model, p, traj, 0, 0.0, y)
     t = 0.0
     h = min(0.2 * rtol ** 0.125, h_max)  # ~0.011 at rtol 1e-10: a few % of a stance
-    steps = 0
-    rejected = False
+    steps, flips = 0, 0
+    rejected = free_prev = False
+    h_prev = err_prev = 0.0
     while True:
         if steps >= MAX_STEPS:
             return _finish(out, steps, NUMERICAL, R_STEP_LIMIT), t
         if t >= t_max:
             return _finish(out, steps, STUMBLED, R_COLLAPSE), t
         steps += 1
-        t, h, land = _limit(t, h, h_max, t_break)
+        if next_break(bp, nbp) - t <= 1e-12 * max(1.0, t):
+            # the clock is at a breakpoint (a cut step ended a rounding error short of it)
+            t = max(t, next_break(bp, nbp))
+            nbp = pop_break(bp, nbp)
+            F, g, dfm_prev = _refresh(model, p, vs, md, t, y, f0, ht, hc, nh, t_on)
+        h = min(h, h_max)
+        land = t + h >= next_break(bp, nbp)
+        if land:
+            h = next_break(bp, nbp) - t
         if h < 1e-14 * max(1.0, t):
             return _finish(out, steps, NUMERICAL, R_STEP_UNDERFLOW), t
-        # the delayed feedback acts from t = delay on: a step that starts before it (and
-        # ends at it, the breakpoint) sees no delay line
-        nv = nh if t >= t_break else 0
-        err, F_new = step(model, p, vs, t, y, f0, h, n, K, ynew, tmp, ht, hc, nv, rtol, atol)
+        wt, wc, nv = window(ht, hc, nh, t - t_on, t >= t_on)  # t_on is the delay
+        err, F_new = step(model, p, vs, md, t, y, f0, h, n, K, ynew, tmp, wt, wc, nv, rtol, atol)
         if not err <= 1.0:  # also catches NaN
             h *= 0.2 if not err == err else max(0.2, 0.9 * err ** (-1.0 / ORDER_EXP))
             rejected = True
             continue
         gnew = liftoff_g(model, p, ynew)
-        fm, dfm = 0.0, 0.0
-        if model == MUSCLE:
-            fm, dfm = muscle_force_rate(p, vs, ynew, K[NS])
-        xb, gb = 1.0, gnew
+        dfm = muscle_force_rate(p, vs, ynew, K[NS])[1] if model == MUSCLE else 0.0
         have_dense = model == MUSCLE  # the delay line stores every step's dense output
         if have_dense:
-            dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hc, nv)
-        if gnew > 0.0 and _turns(model, p, y, ynew, dfm_prev, dfm):
-            # both ends loaded, but the event function may dip below zero in between
-            if not have_dense:
-                dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hc, nv)
-                have_dense = True
-            xb = _grazing(model, p, y, F7, n, tmp)
-            if xb > 0.0:
-                interp(y, F7, xb, n, tmp)
-                gb = liftoff_g(model, p, tmp)
-        if gb <= 0.0:
-            # lift-off inside this accepted step: root of g on the step's dense output
-            # (3 extra stages), so the event costs no re-stepping
-            if not have_dense:
-                dense(model, p, vs, t, y, h, n, K, ynew, F7, tmp, ht, hc, nv)
-            x = _event_fraction(model, p, y, F7, n, tmp, g, xb, gb)
-            interp(y, F7, x, n, tmp)
-            t += x * h
+            dense(model, p, vs, md, t, y, h, n, K, ynew, F7, tmp, wt, wc, nv)
+        x_lo, have_dense = _liftoff_fraction(model, p, vs, md, t, y, h, n, K, ynew, F7, tmp,
+                                             wt, wc, nv, g, gnew, dfm_prev, dfm, have_dense)
+        x_sw, md_new = mode_switch(model, p, md, y, ynew, F7, n, tmp)
+        if x_sw <= x_lo and x_sw <= 1.0:
+            md = md_new
+            if x_sw * h <= 1e-12 * max(1.0, t) and flips < 4:
+                # the step started on the boundary: retake it in the mode it moves into
+                flips += 1
+                F, g, dfm_prev = _refresh(model, p, vs, md, t, y, f0, ht, hc, nh, t_on)
+                continue
+            # a mode switch: the step ends there, the next one starts in the new mode
+            ht, hc, nh = append(ht, hc, nh, t, h, y, F7)
+            nbp = _breaks_of_step(p, t, h, y, F7, n, tmp, bp, nbp, x_sw, tau)
+            nbp = push_break(bp, nbp, t + x_sw * h + tau)
+            interp(y, F7, x_sw, n, tmp)
+            t += x_sw * h
             for i in range(n):
                 y[i] = tmp[i]
-            return _liftoff(out, y, traj, itraj, t, steps), t
-        # accept
-        if model == MUSCLE:
-            ht, hc, nh = _append(ht, hc, nh, t, h, y, F7)
-            dfm_prev = dfm
-        t = t_break if land else t + h
-        for i in range(n):
-            y[i] = ynew[i]
-            f0[i] = K[NS, i]
-        if model == MUSCLE and land:  # the feedback switches on: f from the right, not FSAL
-            rhs(model, p, vs, t, y, f0, ht, hc, nh)
-        F = F_new  # before lift-off the continued passive laws equal the unilateral ones
-        g = gnew
-        itraj = _record(traj, itraj, t, y)
+            F, g, dfm_prev = _refresh(model, p, vs, md, t, y, f0, ht, hc, nh, t_on)
+        elif x_lo <= 1.0:
+            interp(y, F7, x_lo, n, tmp)
+            t += x_lo * h
+            for i in range(n):
+                y[i] = tmp[i]
+            return _liftoff(model, p, out, y, traj, itraj, t, steps), t
+        else:  # accept the whole step
+            if model == MUSCLE:
+                ht, hc, nh = append(ht, hc, nh, t, h, y, F7)
+                nbp = _breaks_of_step(p, t, h, y, F7, n, tmp, bp, nbp, 1.0, tau)
+            t = next_break(bp, nbp) if land else t + h
+            for i in range(n):
+                y[i] = ynew[i]
+                f0[i] = K[NS, i]
+            F, g, dfm_prev = F_new, gnew, dfm
+            if land:  # a derivative jumps here: f from the right, not FSAL
+                nbp = pop_break(bp, nbp)
+                F, g, dfm_prev = _refresh(model, p, vs, md, t, y, f0, ht, hc, nh, t_on)
+        flips = 0
+        itraj = _record(model, p, traj, itraj, t, y)
         code, reason = _after_step(out, y, F)
         if code != OK:
             return _finish(out, steps, code, reason), t
         fac = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / ORDER_EXP))
         if rejected:
             fac = min(1.0, fac)
+        free = x_sw > 1.0 and not land  # a step not truncated by an event or breakpoint
+        if free and free_prev and err > 0.0 and err_prev > 0.0:
+            # Gustafsson's predictive control: follow the trend of the last two errors, so
+            # a solution growing steadily harder (the knee locking) costs no rejections
+            fac = min(fac, fac * (h / h_prev) * (err_prev / err) ** (1.0 / ORDER_EXP))
+        free_prev, h_prev, err_prev = free, h, err
         rejected = False
-        h *= fac
+        if x_sw > 1.0:
+            h *= fac

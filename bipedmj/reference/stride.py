@@ -34,16 +34,18 @@ from .layout import (
     Y_ACT,
     Y_DPHI,
     Y_DRHO,
-    Y_LAM,
     Y_PHI,
     Y_RHO,
+    Y_SIG,
 )
+from .rhs import se_elongation
 from .stance import stance
 
 
 @nb.njit(cache=True, error_model="numpy")
-def touchdown_state(vx, vy, phi0, lam_td, y):
-    """Polar stance state at touchdown for a velocity (vx, vy) (units of v_s, vy < 0 down)."""
+def touchdown_state(vx, vy, phi0, sig_td, y):
+    """Polar stance state at touchdown for a velocity (vx, vy) (units of v_s, vy < 0 down);
+    the muscle's SE elongation sig_td."""
     phi = -phi0
     y[Y_RHO] = 1.0
     y[Y_PHI] = phi
@@ -51,7 +53,7 @@ def touchdown_state(vx, vy, phi0, lam_td, y):
     y[Y_DRHO] = vx * math.sin(phi) + vy * math.cos(phi)
     y[Y_DPHI] = vx * math.cos(phi) - vy * math.sin(phi)
     y[Y_ACT] = 0.0
-    y[Y_LAM] = lam_td
+    y[Y_SIG] = sig_td
 
 
 @nb.njit(cache=True)
@@ -101,7 +103,7 @@ def stride(model, p, vs, vx, vy, phi0, rtol, atol, out, traj, work):
     for i in range(N_OUT):
         out[i] = 0.0
     y0 = work[W_Y0]
-    touchdown_state(vx, vy, phi0, p[P_LCE_TD], y0)
+    touchdown_state(vx, vy, phi0, se_elongation(p, 1.0, p[P_LCE_TD]) if model == MUSCLE else 0.0, y0)
     if model == MUSCLE:
         y0[Y_ACT] = p[P_STIM0]
     out[O_DRHO_TD] = y0[Y_DRHO]

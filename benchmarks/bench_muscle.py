@@ -1,0 +1,117 @@
+"""The muscle stride: the current reference kernel against the previous one, side by side in
+one process (printed medians, not a test).
+
+The previous kernel (DOP853 on the CE length, the natural piecewise CE velocity, a cubic
+Hermite delay line, steps capped at 1 ms, rtol 1e-10) is taken from the git history
+(revision LEGACY) as the package ``bipedmj_legacy``. Both are looped inside numba (no Python
+dispatch). Errors are one-stride errors against the current kernel at rtol 1e-13 with steps
+bounded at a sixteenth of the delay (it agrees with an independent scipy solution to 1e-11:
+tests/test_reference.py): |dv|/v, |d delta| (rad), |d t_stance| (s).
+
+    python benchmarks/bench_muscle.py [--repeat 9] [--legacy REV]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import statistics
+import time
+
+import numba as nb
+import numpy as np
+from legacy import legacy_package
+
+from bipedmj import MuscleParams
+from bipedmj.laws import packed as P
+from bipedmj.reference import layout as L
+from bipedmj.reference.dop853 import new_work
+from bipedmj.reference.iterate import STRIDE
+from bipedmj.reference.map import DEFAULT_RTOL
+
+#: the last revision with the previous muscle kernel
+LEGACY = "baab6c7"
+DEG = math.pi / 180
+PRE = dict(stim0=0.3, feedback_gain=1.0, knee_ref_angle=math.radians(163.78))
+#: name: (parameters, phi0, v, delta) -- touchdown states on (or next to) periodic orbits
+CASES = {
+    "hop, Geyer 2003": (dict(), 0.0, 1.7828, 90 * DEG),
+    "run 7.5 deg, pre-activated": (PRE, 7.5 * DEG, 6.304, 6.97 * DEG),
+    "run 7.25 deg, pre-activated": (PRE, 7.25 * DEG, 7.29, 6.97 * DEG),
+}
+#: the fields the previous parameter set had
+OLD_FIELDS = ("stim0", "feedback_gain", "knee_ref_angle")
+
+
+@nb.njit
+def _loop(kernel, work, p, vs, vx, vy, phi0, rtol, n):
+    out = np.zeros(32)
+    traj = np.zeros((0, 7))
+    acc = 0.0
+    for _ in range(n):
+        kernel(p, vs, vx, vy, phi0, rtol, rtol, out, traj, work)
+        acc += out[0]
+    return acc
+
+
+def _stride(kernel, work, p, v, delta, phi0, rtol):
+    out = np.zeros(32)
+    code = kernel(p, v, math.cos(delta), -math.sin(delta), phi0, rtol, rtol, out,
+                  np.zeros((0, 7)), work)
+    vx, vy = out[L.O_VX] * v, out[L.O_VY] * v
+    return code, math.hypot(vx, vy), math.atan2(-vy, vx), out[L.O_T_STANCE] * p[0] / v, \
+        out[L.O_STEPS]
+
+
+def _median(fn, n, repeat):
+    fn(1)
+    ts = []
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn(n)
+        ts.append((time.perf_counter() - t) / n)
+    return statistics.median(ts)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--repeat", type=int, default=9)
+    ap.add_argument("--legacy", default=LEGACY, help=f"revision of the old kernel ({LEGACY})")
+    a = ap.parse_args()
+    old = legacy_package(a.legacy)
+    import bipedmj_legacy.laws.packed as OP
+    import bipedmj_legacy.params as OPAR
+    from bipedmj_legacy.reference.dop853 import new_work as old_work
+    from bipedmj_legacy.reference.iterate import STRIDE as OLD_STRIDE
+
+    new_k, old_k = STRIDE[P.MUSCLE], OLD_STRIDE[OP.MUSCLE]
+    rt = DEFAULT_RTOL[P.MUSCLE]
+    print(f"bipedmj_legacy {a.legacy} ({old.__file__}); load {os.getloadavg()[0]:.2f}; "
+          f"medians of {a.repeat}")
+    print(f"{'case':<30} {'kernel':<18} {'us/stride':>9} {'steps':>6} {'|dv|/v':>8} "
+          f"{'|d delta|':>9} {'|d t_st|':>8}")
+    for name, (kw, phi0, v, d) in CASES.items():
+        _, p = P.pack_params(MuscleParams(**kw))
+        _, po = OP.pack_params(OPAR.MuscleParams(**{k: kw[k] for k in OLD_FIELDS if k in kw}))
+        fine = p.copy()
+        fine[P.P_MAXSTEP] = p[P.P_DELAY] / 16
+        ref = _stride(new_k, new_work(), fine, v, d, phi0, 1e-13)
+        vx, vy = math.cos(d), -math.sin(d)
+        rows = [("previous, 1e-10", old_k, old_work(), po, 1e-10),
+                (f"current, {rt:g}", new_k, new_work(), p, rt),
+                ("current, 1e-10", new_k, new_work(), p, 1e-10)]
+        times = {}
+        for label, k, w, pp, rtol in rows:
+            times[label] = _median(lambda n: _loop(k, w, pp, v, vx, vy, phi0, rtol, n), 20,
+                                   a.repeat)
+            r = _stride(k, w, pp, v, d, phi0, rtol)
+            print(f"{name:<30} {label:<18} {times[label] * 1e6:9.1f} {r[4]:6.0f} "
+                  f"{abs(r[1] - ref[1]) / ref[1]:8.1e} {abs(r[2] - ref[2]):9.1e} "
+                  f"{abs(r[3] - ref[3]):8.1e}")
+        print(f"{'':<30} previous / current at its default: "
+              f"{times['previous, 1e-10'] / times[f'current, {rt:g}']:.2f}x")
+
+
+if __name__ == "__main__":
+    main()
