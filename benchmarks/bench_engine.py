@@ -21,7 +21,7 @@ from legacy import legacy_package
 
 from bipedmj import ReferenceMap
 from bipedmj.engine import MujocoMap
-from bipedmj.params import MuscleParams, SegmentedParams, SlipParams
+from bipedmj.params import MuscleParams, SegmentedParams, SlipParams, params_for
 
 DEG = math.pi / 180
 #: the last revision with the first-generation engine
@@ -30,7 +30,7 @@ PRE = dict(stim0=0.3, feedback_gain=1.0, knee_ref_angle=math.radians(163.78))
 CASES = {
     "slip": (SlipParams(), 22 * DEG, 5.0, 6.687 * DEG),
     "segmented": (SegmentedParams(), 22 * DEG, 5.0, 16.82 * DEG),
-    "muscle hop (Geyer 2003)": (MuscleParams(), 0.0, 1.78, 90 * DEG),
+    "muscle hop (Geyer 2003)": (params_for("muscle", "geyer2003"), 0.0, 1.78, 90 * DEG),
     "muscle run (pre-activated)": (MuscleParams(**PRE), 7.5 * DEG, 6.304, 6.97 * DEG),
 }
 

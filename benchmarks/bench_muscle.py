@@ -36,7 +36,8 @@ DEG = math.pi / 180
 PRE = dict(stim0=0.3, feedback_gain=1.0, knee_ref_angle=math.radians(163.78))
 #: name: (parameters, phi0, v, delta) -- touchdown states on (or next to) periodic orbits
 CASES = {
-    "hop, Geyer 2003": (dict(), 0.0, 1.7828, 90 * DEG),
+    "hop, Geyer 2003": (dict(knee_ref_angle=math.radians(110.0), stim0=0.01,
+                             feedback_gain=2.64), 0.0, 1.7828, 90 * DEG),
     "run 7.5 deg, pre-activated": (PRE, 7.5 * DEG, 6.304, 6.97 * DEG),
     "run 7.25 deg, pre-activated": (PRE, 7.25 * DEG, 7.29, 6.97 * DEG),
 }

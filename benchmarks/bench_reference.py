@@ -20,8 +20,9 @@ import time
 import numba as nb
 import numpy as np
 
-from bipedmj import MuscleParams, SegmentedParams, SlipParams
+from bipedmj import SegmentedParams, SlipParams
 from bipedmj.baseline import baseline_stride
+from bipedmj.params import params_for
 from bipedmj.reference import layout as L
 from bipedmj.reference.dop853 import new_work
 from bipedmj.reference.iterate import STRIDE
@@ -53,7 +54,7 @@ def _median_time(fn, n, repeat):
 CASES = {
     "slip": (SlipParams(), 5.0, 22.0, 6.686809),         # the stable SLIP orbit
     "segmented": (SegmentedParams(), 5.0, 22.0, 16.818594),
-    "muscle": (MuscleParams(), 1.7828, 0.0, 90.0),        # the periodic hop
+    "muscle": (params_for("muscle", "geyer2003"), 1.7828, 0.0, 90.0),  # the periodic hop
 }
 
 

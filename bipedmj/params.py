@@ -24,8 +24,11 @@ from typing import Any, ClassVar
 from .errors import InputError, ParameterError
 
 
-def _f(default: float, unit: str, doc: str, source: str, *, deg: bool = False) -> Any:
-    return field(default=default, metadata={"unit": unit, "doc": doc, "source": source, "deg": deg})
+def _f(default: float, unit: str, doc: str, source: str, *, deg: bool = False,
+       derived: bool = False) -> Any:
+    """A parameter field. ``derived``: NaN (the default) means "derived from the others"."""
+    return field(default=default, metadata={"unit": unit, "doc": doc, "source": source, "deg": deg,
+                                            "derived": derived})
 
 
 def _check_finite(obj: Any) -> None:
@@ -33,6 +36,8 @@ def _check_finite(obj: Any) -> None:
         value = getattr(obj, f.name)
         if not isinstance(value, numbers.Real) or isinstance(value, bool):
             raise ParameterError(f.name, f"{f.name} must be a number, got {value!r}")
+        if math.isnan(value) and f.metadata.get("derived"):
+            continue
         if not math.isfinite(value):
             raise ParameterError(f.name, f"{f.name} must be finite, got {value!r}")
 
@@ -118,10 +123,11 @@ class ModelParams:
         rows = []
         for f in dataclasses.fields(cls):
             deg = f.metadata.get("deg", False)
+            default = None if math.isnan(f.default) else f.default  # None: derived
             rows.append({
                 "name": f.name + ("_deg" if deg else ""),
                 "unit": "deg" if deg else f.metadata["unit"],
-                "default": math.degrees(f.default) if deg else f.default,
+                "default": math.degrees(default) if deg and default is not None else default,
                 "doc": f.metadata["doc"],
                 "source": f.metadata["source"],
             })
@@ -215,8 +221,12 @@ class SegmentedParams(ModelParams):
 class MuscleParams(ModelParams):
     """Two-segment leg driven by one muscle-tendon complex with delayed positive force feedback.
 
-    Values from Geyer, Seyfarth & Blickhan 2003 (Proc R Soc B 270:2173) as read in public
-    re-implementations (see README). STIM0/G is the (0.01, 2.64/F_max) set.
+    The muscle of Geyer, Seyfarth & Blickhan 2003 (Proc R Soc B 270:2173) as read in public
+    re-implementations (see README), at the paper's operating point: the CE rests at
+    ``ce_touchdown_length`` (l_opt) at touchdown, where "primarily the nonlinearity of the
+    force-strain-rate dependency has an effect" (paper, Sect. 2.3). The reference knee angle
+    psi_ref is derived from the touchdown geometry, so it follows ``leg_length`` and
+    ``segment_length``. Geyer et al.'s hopping sets are presets (:data:`PRESETS`).
     """
 
     model: ClassVar[str] = "muscle"
@@ -228,9 +238,16 @@ class MuscleParams(ModelParams):
                           "Geyer et al. 2003")
     mtc_ref_length: float = _f(0.5, "m", "MTC length l_ref at the reference knee angle",
                                "Geyer et al. 2003")
-    knee_ref_angle: float = _f(math.radians(110.0), "rad",
-                               "reference knee angle psi_ref: l_mtc = l_ref - d (psi - psi_ref)",
-                               "Geyer et al. 2003", deg=True)
+    knee_ref_angle: float = _f(math.nan, "rad",
+                               "reference knee angle psi_ref: l_mtc = l_ref - d (psi - psi_ref); "
+                               "nan (default): derived, the CE resting at ce_touchdown_length "
+                               "at touchdown",
+                               "derived (Geyer et al. 2003: 110 deg, preset geyer2003)",
+                               deg=True, derived=True)
+    ce_touchdown_length: float = _f(1.0, "l_opt",
+                                    "CE length at touchdown, at rest at stim0 (sets psi_ref "
+                                    "unless knee_ref_angle is given)",
+                                    "paper Sect. 2.3: the CE on the plateau of f_l")
     max_force: float = _f(22000.0, "N", "maximum isometric force F_max", "Geyer et al. 2003")
     ce_opt_length: float = _f(0.10, "m", "optimal CE length l_opt", "Geyer et al. 2003")
     se_slack_length: float = _f(0.40, "m", "SE slack length l_slack", "Geyer et al. 2003")
@@ -266,7 +283,13 @@ class MuscleParams(ModelParams):
         _require(self.leg_length < 2.0 * self.segment_length, "leg_length",
                  f"leg_length must be < 2*segment_length = {2 * self.segment_length:g} m "
                  f"(the segments can't reach it), got {self.leg_length:g} m")
-        _angle_in(self, "knee_ref_angle", 0.0, math.pi)
+        if math.isfinite(self.knee_ref_angle):
+            _angle_in(self, "knee_ref_angle", 0.0, math.pi)
+        _require(1.0 - self.fl_width < self.ce_touchdown_length < 1.0 + self.fl_width,
+                 "ce_touchdown_length",
+                 f"ce_touchdown_length must lie in (1 - fl_width, 1 + fl_width) = "
+                 f"({1 - self.fl_width:g}, {1 + self.fl_width:g}) l_opt, got "
+                 f"{self.ce_touchdown_length!r}")
         _require(self.fv_eccentric > 1.0, "fv_eccentric",
                  f"fv_eccentric must be > 1, got {self.fv_eccentric!r}")
         _require(0.0 < self.fl_residual < 1.0, "fl_residual",
@@ -292,8 +315,24 @@ class MuscleParams(ModelParams):
         return 2.0 * math.asin(self.leg_length / (2.0 * self.segment_length))
 
     @property
+    def reference_knee_angle(self) -> float:
+        """psi_ref (rad): ``knee_ref_angle`` if given, else derived from the touchdown rest
+        state: with the CE at lambda = ce_touchdown_length (l_opt) and v_ce = 0 at act =
+        stim0, the SE carries f = max(stim0 f_l(lambda), activation_floor) (eqs. 8, 12), so
+        l_mtc(psi_td) = lambda l_opt + l_slack (1 + eps_ref sqrt(f)) fixes psi_ref."""
+        if math.isfinite(self.knee_ref_angle):
+            return self.knee_ref_angle
+        lam = self.ce_touchdown_length
+        f_l = math.exp(math.log(self.fl_residual) * abs((lam - 1.0) / self.fl_width) ** 3)
+        f = max(self.stim0 * f_l, self.activation_floor)
+        l_mtc = lam * self.ce_opt_length + self.se_slack_length * (
+            1.0 + self.se_ref_strain * math.sqrt(f))
+        return self.touchdown_knee_angle + (l_mtc - self.mtc_ref_length) / self.lever_arm
+
+    @property
     def touchdown_mtc_length(self) -> float:
-        return self.mtc_ref_length - self.lever_arm * (self.touchdown_knee_angle - self.knee_ref_angle)
+        return self.mtc_ref_length - self.lever_arm * (self.touchdown_knee_angle
+                                                       - self.reference_knee_angle)
 
     def reference_force(self) -> float:
         # F_max acting through the lever arm d on a segment of length s
@@ -307,12 +346,42 @@ MODELS: dict[str, type[ModelParams]] = {
 }
 
 
-def params_for(model: str, **values: float) -> ModelParams:
+#: named parameter sets per model: (description, values over the defaults)
+PRESETS: dict[str, dict[str, tuple[str, dict[str, float]]]] = {
+    "muscle": {
+        "geyer2003": ("Geyer et al. 2003's hopping muscle: psi_ref 110 deg, (STIM0, G) = "
+                      "(0.01, 2.64/F_max); the CE at 0.62 l_opt at touchdown",
+                      {"knee_ref_angle": math.radians(110.0), "stim0": 0.01,
+                       "feedback_gain": 2.64}),
+        "geyer2003-stim0.03": ("Geyer et al. 2003's geometry with the published set "
+                               "(STIM0, G) = (0.03, 2.94/F_max)",
+                               {"knee_ref_angle": math.radians(110.0), "stim0": 0.03,
+                                "feedback_gain": 2.94}),
+        "geyer2003-stim0.145": ("Geyer et al. 2003's geometry with the published set "
+                                "(STIM0, G) = (0.145, 1.84/F_max)",
+                                {"knee_ref_angle": math.radians(110.0), "stim0": 0.145,
+                                 "feedback_gain": 1.84}),
+    },
+}
+
+
+def preset_values(model: str, name: str) -> dict[str, float]:
+    """The values of a named preset of ``model`` (InputError naming the known ones)."""
+    known = PRESETS.get(model, {})
+    if name not in known:
+        names = ", ".join(known) or "none"
+        raise InputError(f"unknown preset {name!r} for model {model}; known: {names}")
+    return dict(known[name][1])
+
+
+def params_for(model: str, preset: str | None = None, **values: float) -> ModelParams:
+    """The parameters of ``model``: defaults, then the named ``preset``, then ``values``."""
     try:
         cls = MODELS[model]
     except KeyError:
         raise InputError(f"unknown model {model!r}; choose one of {', '.join(MODELS)}") from None
-    return cls(**values)
+    base = preset_values(model, preset) if preset is not None else {}
+    return cls(**{**base, **values})
 
 
 def check_gait(v0: float, phi0: float, delta0: float = 0.0) -> None:

@@ -5,7 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from bipedmj import MuscleParams, Outcome, ReferenceMap, SlipParams, fixed_points, simulate, simulate_map
+from bipedmj import Outcome, ReferenceMap, SlipParams, fixed_points, simulate, simulate_map
+from bipedmj.params import params_for
+
+#: Geyer et al. 2003's hopping muscle
+GEYER = params_for("muscle", "geyer2003")
 
 
 def test_fixed_point_residual_and_multiplier_match_forward_iteration(conservative_gait):
@@ -110,7 +114,7 @@ def test_muscle_hop_settles_and_compares_with_geyer_2003():
     # vertical hopping (phi0 = 0, delta0 = 90 deg) from two drop speeds converges to one hop.
     # Geyer, Seyfarth & Blickhan 2003: positive force feedback hops up to 16.3 cm; leg
     # stiffness of hopping 9-27 kN/m. The hop height here is the apex above touchdown height.
-    params = MuscleParams()
+    params = GEYER
     finals = []
     for v in (0.8, 2.5):
         r = simulate(params, v, 0.0, delta0=math.pi / 2, time=30.0)
@@ -142,7 +146,7 @@ def test_muscle_hop_fixed_point_and_its_speed_multiplier():
     # on the invariant line delta = 90 deg the hop is a fixed point; its speed multiplier
     # equals the contraction of the speed error under forward iteration (errors shrink by
     # ~0.2 per hop, so 3 hops from 1e-3 stay far above the 1e-9 integration noise)
-    params = MuscleParams()
+    params = GEYER
     fps = fixed_points(params, 1.8, 0.0, n_v=12, n_delta=7)
     hop = [f for f in fps if f.delta == pytest.approx(math.pi / 2)]
     assert len(hop) == 1

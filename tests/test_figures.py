@@ -61,13 +61,13 @@ def test_fig5_draws_the_steady_states_and_the_outcomes(tmp_path, data):
         st = periodic(ds).T  # the mesh is (phi0, v0)
         for col, var in enumerate(("delta_td_deg", "v_td")):
             ax = axes[2 * row + col]
-            cats, values = _meshes(ax)
+            cats, values = _meshes(ax)[:2]  # (a third: the survivors next to an orbit)
             drawn = values.get_array().reshape(st.shape)
             assert np.array_equal(np.ma.getmaskarray(drawn), ~st)  # drawn exactly where stable
             np.testing.assert_array_equal(drawn[st], ds[var].values.T[st])
             # every other point is drawn in its outcome's colour class
             assert np.array_equal(~np.ma.getmaskarray(cats.get_array().reshape(st.shape)), ~st)
-            assert f"[{int(st.sum())}/{st.size} stable]" in ax.get_title()
+            assert f"{int(st.sum())} of {st.size} points stable" in ax.get_title()
 
 
 def test_fig3_is_the_virtual_work_of_the_knee_spring(tmp_path):
@@ -201,3 +201,40 @@ def test_quick_reproduction_in_the_engine_has_the_reference_verdicts(tmp_path):
     eng = reproduce(str(tmp_path / "mj"), quick=True, workers=2, engine="mujoco")
     assert [v for _, _, v in eng.verdicts] == [v for _, _, v in ref.verdicts]
     assert "mujoco engine" in open(eng.path).read()
+
+
+def test_fig5_marks_the_survivors_next_to_an_orbit_and_the_accelerated_starts(tmp_path, data):
+    # the paper's Fig. 5(f) "shows solutions next to periodic orbits after simulation of
+    # 100 s": a run that survives without converging is drawn with its last touchdown value
+    # if its last stride moved it by < NEAR_ORBIT, and not otherwise; a stable point whose
+    # orbit is faster than its start (an accelerated slow start) gets a triangle
+    from bipedmj.analysis.metrics import outcome_names
+    from bipedmj.convergence import NEAR_ORBIT
+
+    ds = load(data["muscle"]).load()
+    code = {v: k for k, v in outcome_names(ds).items()}
+    out_codes = ds["outcome"].values.copy()
+    out_codes[:] = code["STUMBLED"]
+    out_codes[0, 0] = out_codes[1, 1] = out_codes[2, 2] = code["RUNNING"]
+    out_codes[2, 3] = code["PERIODIC"]
+    step = np.full(out_codes.shape, np.nan)
+    step[0, 0], step[1, 1], step[2, 2] = 0.1 * NEAR_ORBIT, 0.9 * NEAR_ORBIT, 2 * NEAR_ORBIT
+    v_last = np.full(out_codes.shape, np.nan)
+    v_last[0, 0], v_last[1, 1], v_last[2, 2] = 4.5, 5.5, 6.5
+    v_td = np.zeros(out_codes.shape)
+    v_td[2, 3] = 1.2 * ds.v0.values[2]  # faster than its start: accelerated
+    ds["outcome"].values[:] = out_codes
+    ds["step_last"] = (ds["outcome"].dims, step)
+    ds["v_last"].values[:] = v_last
+    ds["v_td"].values[:] = v_td
+    path = tmp_path / "muscle.nc"
+    ds.to_netcdf(path)
+    fig = make_figure("fig5", [str(path)], str(tmp_path / "f.png"), keep=True)
+    ax = [a for a in fig.axes if a.get_title()][1]  # (b): v_td
+    near = _meshes(ax)[2].get_array().reshape(out_codes.T.shape)
+    drawn = ~np.ma.getmaskarray(near)
+    assert drawn.sum() == 2 and drawn[0, 0] and drawn[1, 1]  # (phi0, v0) order
+    assert near[0, 0] == 4.5 and near[1, 1] == 5.5
+    assert "2 next to an orbit" in ax.get_title() and "1 slow starts accelerated" in ax.get_title()
+    triangles = [ln for ln in ax.lines if ln.get_marker() == "^"]
+    assert len(triangles) == 1 and triangles[0].get_xdata()[0] == ds.v0.values[2]

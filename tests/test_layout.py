@@ -18,7 +18,7 @@ LAYERS = {
     "maps": 4,
     "analysis": 5,
     "sweep": 6, "figures": 6, "trajectory": 6, "baseline": 6,
-    "render": 7, "reproduce": 7,
+    "render": 7, "reproduce": 7, "tune": 7,
     "cli": 8,
 }
 

@@ -13,9 +13,9 @@ from bipedmj.laws.muscle import (
     se_force,
     stimulation,
 )
-from bipedmj.params import MuscleParams
+from bipedmj.params import MuscleParams, params_for
 
-P = MuscleParams()
+P = params_for("muscle", "geyer2003")  # Geyer et al.'s hopping muscle
 VMAX, K, N = P.ce_max_velocity, P.fv_curvature, P.fv_eccentric
 C = math.log(P.fl_residual)
 

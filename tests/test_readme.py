@@ -20,13 +20,17 @@ def test_parameter_table_matches_the_dataclasses(model):
     rows = {}
     for line in block.splitlines():
         m = re.match(r"\| `([a-z0-9_]+)` \| ([^|]+) \| ([^|]+) \|", line)
-        if m:
-            rows[m.group(1)] = (float(m.group(2)), m.group(3).strip())
+        if m:  # "derived": a parameter whose default is computed from the others
+            value = None if m.group(2).strip() == "derived" else float(m.group(2))
+            rows[m.group(1)] = (value, m.group(3).strip())
     described = MODELS[model].describe()
     assert set(rows) == {r["name"] for r in described}
     for r in described:
         value, unit = rows[r["name"]]
-        assert math.isclose(value, r["default"], rel_tol=1e-5), r["name"]
+        if r["default"] is None:
+            assert value is None, r["name"]
+        else:
+            assert math.isclose(value, r["default"], rel_tol=1e-5), r["name"]
         assert unit == r["unit"], r["name"]
 
 

@@ -8,6 +8,10 @@ import pytest
 from bipedmj import MuscleParams, Outcome, ReferenceMap, SegmentedParams, SlipParams, fixed_points
 from bipedmj.baseline import baseline_stride
 from bipedmj.laws.legs import segmented_energy, spring_energy
+from bipedmj.params import params_for
+
+#: Geyer et al. 2003's hopping muscle
+GEYER = params_for("muscle", "geyer2003")
 
 
 def _energy(params, rows, v_scale):
@@ -142,7 +146,7 @@ def test_muscle_stance_matches_an_independent_scipy_solution(case):
     from scipy_muscle import muscle_stance
 
     if case == "hop":
-        params, phi0, v, delta = MuscleParams(), 0.0, 1.7828, math.pi / 2
+        params, phi0, v, delta = GEYER, 0.0, 1.7828, math.pi / 2
     else:
         params, phi0, v, delta = (MuscleParams(**STRONG_MUSCLE), math.radians(7.5), 6.304,
                                   math.radians(6.97))
@@ -159,7 +163,7 @@ def test_muscle_stance_matches_an_independent_scipy_solution(case):
 def test_muscle_feedback_starts_exactly_one_delay_after_touchdown():
     # eq. (11) with a true delay: for t < tau_delay the stimulation is stim0 = act(0), so the
     # activation stays exactly at stim0; right after tau_delay the fed-back force raises it
-    params = MuscleParams()
+    params = GEYER
     v0 = 1.8
     rmap = ReferenceMap(params, 0.0, v_scale=v0)
     s, rows = rmap.stance_trajectory(v0, math.pi / 2)

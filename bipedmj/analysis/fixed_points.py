@@ -98,15 +98,28 @@ class _Progress:
         return self._rmap(v, delta)
 
 
+#: default resolution (directions) of the 1-D search of the conservative legs
+N_DELTA_1D = 181
+#: default resolution (speeds, directions) of the muscle's 2-D seeding: the coarsest that
+#: finds every fixed point of the report's cases (16 x 46 loses the unstable running orbit)
+GRID_2D = (24, 61)
+
+
 def search(params: ModelParams, v0: float, phi0: float, *, engine: str = "reference",
-           n_delta: int = 181, v_range: tuple[float, float] | None = None, n_v: int = 40,
-           progress: bool = False, **engine_options) -> FixedPointSearch:
+           n_delta: int | None = None, v_range: tuple[float, float] | None = None,
+           n_v: int | None = None, progress: bool = False, **engine_options
+           ) -> FixedPointSearch:
     """Search the fixed points of P at leg angle phi0 (rad).
 
-    ``n_delta`` directions in [0, 89.5 deg] bracket the roots; the muscle's 2-D search traces
-    them over ``n_v`` speeds in ``v_range`` (default [0.3 v0, 2.5 v0], m/s). ``progress``
-    shows a bar (stderr) over the coarse search's strides.
+    ``n_delta`` directions in [0, 89.5 deg] bracket the roots (default N_DELTA_1D, or
+    GRID_2D[1] for the muscle); the muscle's 2-D search traces them over ``n_v`` speeds in
+    ``v_range`` (default GRID_2D[0] in [0.3 v0, 2.5 v0], m/s) and solves from every sign
+    change of v' - v along them. ``progress`` shows a bar (stderr) over the coarse search's
+    strides.
     """
+    two_d = not is_conservative(params)
+    n_delta = n_delta if n_delta is not None else GRID_2D[1] if two_d else N_DELTA_1D
+    n_v = n_v if n_v is not None else GRID_2D[0]
     if not progress:
         return _search(params, v0, phi0, engine, n_delta, v_range, n_v, None, engine_options)
     import sys
@@ -247,28 +260,55 @@ def jacobian(rmap: ReturnMap, v: float, d: float, h: float | None = None) -> np.
     return J
 
 
-def _newton_2d(rmap: ReturnMap, v: float, d: float, iters: int = 30) -> FixedPoint | None:
-    """Damped Newton on P(x) - x from a seed; None if the seed must be abandoned."""
-    for _ in range(iters):
-        ok, v1, d1 = _eval(rmap, v, d)
-        J = jacobian(rmap, v, d) if ok else None
+def _root_2d(coarse: ReturnMap, fine: ReturnMap, v: float, d: float) -> FixedPoint | None:
+    """The fixed point near a seed: Powell's hybrid method (MINPACK hybrj via
+    scipy.optimize.root) on the coarse map with a central-difference Jacobian, polished by
+    Newton steps on the fine map, whose Jacobian gives the multipliers. None if the seed
+    must be abandoned (a failed stride on the way, no convergence)."""
+    from scipy.optimize import root
+
+    def residual(x):
+        if not (-7.0 < x[0] < 7.0 and -0.5 * math.pi < x[1] < 0.5 * math.pi):
+            raise _MapFailed  # off the section: speeds outside 1e-3..1e3 m/s
+        ok, v1, d1 = _eval(coarse, math.exp(x[0]), x[1])
+        if not ok:
+            raise _MapFailed
+        return np.array([math.log(v1) - x[0], d1 - x[1]])
+
+    def jac(x):
+        J = jacobian(coarse, math.exp(x[0]), x[1])
+        if J is None:
+            raise _MapFailed
+        return J - np.eye(2)
+
+    try:
+        sol = root(residual, [math.log(v), d], jac=jac, method="hybr", options={"xtol": 1e-10})
+    except _MapFailed:
+        return None
+    if not sol.success:
+        return None
+    return _polish(fine, math.exp(sol.x[0]), float(sol.x[1]))
+
+
+def _polish(fine: ReturnMap, v: float, d: float, steps: int = 3) -> FixedPoint | None:
+    """Newton steps on the fine map from a root of the coarse one; the multipliers are the
+    eigenvalues of the fine map's Jacobian at the result."""
+    for i in range(steps + 1):
+        ok, v1, d1 = _eval(fine, v, d)
+        J = jacobian(fine, v, d) if ok else None
         if J is None:
             return None
-        try:
-            dx = np.linalg.solve(J - np.eye(2), -np.array([math.log(v1) - math.log(v), d1 - d]))
-        except np.linalg.LinAlgError:  # singular: a multiplier of exactly 1, no Newton step
-            return None
-        scale = min(1.0, 0.2 / max(abs(dx[0]), abs(dx[1]), 1e-300))  # damped
-        v *= math.exp(scale * dx[0])
-        d += scale * dx[1]
-        if not (0 < v < 1e3 and -0.5 * math.pi < d < 0.5 * math.pi):
-            return None
-        if max(abs(dx[0]), abs(dx[1])) < 1e-11:
+        r = np.array([math.log(v1) - math.log(v), d1 - d])
+        if max(abs(r)) <= 1e-12 or i == steps:
             break
-    ok, v1, d1 = _eval(rmap, v, d)
-    residual = max(abs(v1 - v) / v, abs(d1 - d)) if ok else math.inf
-    J = jacobian(rmap, v, d) if residual <= 1e-8 else None
-    if J is None:
+        try:
+            dx = np.linalg.solve(J - np.eye(2), -r)
+        except np.linalg.LinAlgError:  # a multiplier of exactly 1: no Newton step
+            return None
+        v *= math.exp(dx[0])
+        d += dx[1]
+    residual = max(abs(v1 - v) / v, abs(d1 - d))
+    if residual > 1e-8:
         return None
     lam = tuple(sorted((complex(x) for x in np.linalg.eigvals(J)), key=lambda z: -abs(z)))
     return FixedPoint(v=v, delta=d, multipliers=lam, stable=all(abs(z) < 1 for z in lam),
@@ -308,7 +348,7 @@ def _fixed_points_2d(coarse: ReturnMap, fine: ReturnMap, vgrid: np.ndarray, n_de
                      rec: FixedPointSearch) -> list[FixedPoint]:
     found = []
     for v, d in _seeds_2d(coarse, vgrid, n_delta, rec):
-        fp = _newton_2d(fine, v, d)
+        fp = _root_2d(coarse, fine, v, d)
         if fp is None:
             rec.abandoned_seeds += 1
         else:

@@ -39,6 +39,37 @@ def surviving(ds) -> np.ndarray:
     return outcome_mask(ds, "PERIODIC", "RUNNING")
 
 
+#: a stable point's start was "accelerated towards a periodic solution" (paper, Sect. 3) if
+#: its orbit is this much faster than its initial speed
+ACCELERATED = 1.05
+
+
+def is_near_orbit(running: np.ndarray, step_last: np.ndarray) -> np.ndarray:
+    """Runs that survived the time span next to a periodic orbit without converging: RUNNING,
+    and the last stride moved the state by < NEAR_ORBIT (paper Fig. 5(f))."""
+    from ..convergence import NEAR_ORBIT
+
+    return running & (np.nan_to_num(step_last, nan=np.inf) < NEAR_ORBIT)
+
+
+def is_accelerated(stable: np.ndarray, v_td: np.ndarray, v0: np.ndarray) -> np.ndarray:
+    """Stable runs whose orbit is faster than their start by ACCELERATED (v0 broadcast)."""
+    return stable & (v_td > ACCELERATED * v0)
+
+
+def near_orbit(ds) -> np.ndarray:
+    """:func:`is_near_orbit` over a sweep's grid (none in files without ``step_last``)."""
+    if "step_last" not in ds:
+        return np.zeros(ds["outcome"].shape, dtype=bool)
+    return is_near_orbit(outcome_mask(ds, "RUNNING"), ds["step_last"].values)
+
+
+def accelerated(ds) -> np.ndarray:
+    """:func:`is_accelerated` over a sweep's grid."""
+    v0 = ds.v0.values.reshape((-1,) + (1,) * (ds["v_td"].ndim - 1))
+    return is_accelerated(periodic(ds), ds["v_td"].values, v0)
+
+
 def outcome_counts(ds) -> str:
     """"PERIODIC 12, STUMBLED 30, ..." for the whole dataset."""
     names = outcome_names(ds)

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import json
 import math
 from typing import Any
 
 from ..errors import InputError
-from ..params import MODELS, ModelParams
+from ..params import MODELS, ModelParams, params_for
 
 
 class UsageError(InputError):
@@ -26,9 +27,12 @@ def kv(text: str) -> tuple[str, str]:
     return k.strip(), v.strip()
 
 
-def params_from(model: str, sets: list[tuple[str, str]] | None) -> ModelParams:
-    """The model's parameters with the ``--set`` overrides (InputError naming a bad one)."""
-    return MODELS[model].from_cli(dict(sets or []))
+def params_from(model: str, sets: list[tuple[str, str]] | None,
+                preset: str | None = None) -> ModelParams:
+    """The model's parameters: defaults, the ``--preset``, then the ``--set`` overrides
+    (InputError naming a bad one)."""
+    base = params_for(model, preset) if preset is not None else None
+    return MODELS[model].from_cli(dict(sets or []), base=base)
 
 
 def add_model(p: argparse.ArgumentParser) -> None:
@@ -37,6 +41,8 @@ def add_model(p: argparse.ArgumentParser) -> None:
 
 
 def add_set(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--preset", default=None, metavar="NAME",
+                   help="start from a named parameter set (listed by `bipedmj params MODEL`)")
     p.add_argument("--set", dest="sets", type=kv, action="append", metavar="NAME=VALUE",
                    help="override a model parameter (see `bipedmj params MODEL`); repeatable")
 
@@ -73,9 +79,19 @@ def check_workers(workers: int | None) -> None:
 
 
 def jsonable(x: Any) -> Any:
+    """x with every non-finite float (a derived parameter, a missing value) as None."""
     if isinstance(x, float) and not math.isfinite(x):
         return None
+    if isinstance(x, dict):
+        return {k: jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
     return x
+
+
+def dump_json(doc: Any) -> str:
+    """A strict JSON document (no NaN tokens)."""
+    return json.dumps(jsonable(doc), indent=2, allow_nan=False)
 
 
 def multipliers_json(fp) -> list[Any]:

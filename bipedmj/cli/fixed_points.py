@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 
-from .common import UsageError, add_gait, add_model, multipliers_json, params_from
+from .common import UsageError, add_gait, add_model, dump_json, multipliers_json, params_from
 
 HELP = "all fixed points of the touchdown return map, with their Floquet multipliers"
 DESCRIPTION = HELP + (
@@ -42,7 +41,7 @@ def run(args: argparse.Namespace) -> int:
     from ..analysis.fixed_points import search
     from ..params import check_gait
 
-    params = params_from(args.model, args.sets)
+    params = params_from(args.model, args.sets, args.preset)
     phi0 = math.radians(args.phi0)
     check_gait(args.v0, phi0)
     v_range = _v_range(args.v_range, args.model)
@@ -61,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
                    "abandoned_seeds": rec.abandoned_seeds, "rejected_roots": rec.rejected_roots},
     }
     if args.json:
-        print(json.dumps(doc, indent=2))
+        print(dump_json(doc))
         return 0
     print(f"{args.model} ({args.engine}) at v0 = {args.v0:g} m/s, phi0 = {args.phi0:g} deg: "
           f"{len(fps)} fixed point(s)")

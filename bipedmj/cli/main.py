@@ -17,12 +17,13 @@ from collections.abc import Sequence
 
 from .. import __version__
 from ..errors import InputError
-from . import figure, fixed_points, params_cmd, render, reproduce, simulate, sweep
+from . import figure, fixed_points, params_cmd, render, reproduce, simulate, sweep, tune
 from .common import Parser
 
 #: command name -> module with register() and run()
 COMMANDS = {"params": params_cmd, "fixed-points": fixed_points, "simulate": simulate,
-            "sweep": sweep, "figure": figure, "reproduce": reproduce, "render": render}
+            "sweep": sweep, "figure": figure, "reproduce": reproduce, "render": render,
+            "tune": tune}
 
 
 class Terminated(KeyboardInterrupt):

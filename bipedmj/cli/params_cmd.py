@@ -1,29 +1,58 @@
-"""``bipedmj params MODEL``: a model's parameters, units, defaults and sources."""
+"""``bipedmj params MODEL``: a model's parameters, units, defaults, sources and presets."""
 
 from __future__ import annotations
 
 import argparse
-import json
+import math
 
-from ..params import MODELS
-from .common import add_model
+from ..params import MODELS, PRESETS
+from .common import add_model, dump_json, params_from
 
-HELP = "list a model's parameters, units, defaults and sources"
+HELP = "list a model's parameters, units, defaults, sources and named presets"
 
 
 def register(sub) -> None:
     p = sub.add_parser("params", help=HELP, description=HELP)
     add_model(p)
+    p.add_argument("--preset", default=None, metavar="NAME",
+                   help="show the values of a named preset instead of the defaults")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+def _derived(params) -> dict[str, float]:
+    """Values of the derived (nan-default) parameters as this parameter set resolves them."""
+    out = {}
+    if hasattr(params, "reference_knee_angle"):
+        out["knee_ref_angle_deg"] = math.degrees(params.reference_knee_angle)
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
-    rows = MODELS[args.model].describe()
+    cls = MODELS[args.model]
+    params = params_from(args.model, None, args.preset)
+    values = params.cli_dict()
+    derived = _derived(params)
+    rows = cls.describe()
+    for r in rows:
+        r["value"] = values[r["name"]]
+        if r["name"] in derived and not math.isfinite(r["value"]):
+            r["value"], r["derived"] = derived[r["name"]], True
+    presets = {name: {"description": desc, "values": cls().with_values(**vals).cli_dict()}
+               for name, (desc, vals) in PRESETS.get(args.model, {}).items()}
     if args.json:
-        print(json.dumps({"model": args.model, "params": rows}, indent=2))
+        print(dump_json({"model": args.model, "preset": args.preset, "params": rows,
+                         "presets": presets}))
         return 0
     w = max(len(r["name"]) for r in rows)
-    print(f"{'name':<{w}}  {'default':>12}  {'unit':<8}  description [source]")
+    head = "value" if args.preset else "default"
+    print(f"{'name':<{w}}  {head:>12}  {'unit':<8}  description [source]")
     for r in rows:
-        print(f"{r['name']:<{w}}  {r['default']:>12.6g}  {r['unit']:<8}  {r['doc']} [{r['source']}]")
+        value = f"{r['value']:.6g}" + ("*" if r.get("derived") else "")
+        print(f"{r['name']:<{w}}  {value:>12}  {r['unit']:<8}  {r['doc']} [{r['source']}]")
+    if any(r.get("derived") for r in rows):
+        print("* derived from the other parameters (give a value to fix it)")
+    if presets:
+        print("\npresets (--preset NAME):")
+        for name, p in presets.items():
+            print(f"  {name:<22} {p['description']}")
     return 0

@@ -8,7 +8,7 @@ import math
 import sys
 
 from ..params import MODELS, ModelParams
-from .common import UsageError, add_set
+from .common import UsageError, add_set, params_from
 
 log = logging.getLogger(__name__)
 
@@ -84,7 +84,7 @@ def _gait(args: argparse.Namespace) -> tuple[ModelParams, float, float, float, s
     if args.results is None:
         if args.v0 is None or args.phi0 is None:
             raise UsageError("give --v0 and --phi0, or --from RESULTS --at V,PHI0")
-        params = MODELS[args.model].from_cli(dict(args.sets or []))
+        params = params_from(args.model, args.sets, args.preset)
         delta0 = 0.0 if args.delta0 is None else args.delta0
         check_gait(args.v0, math.radians(args.phi0), math.radians(delta0))
         return params, args.v0, math.radians(args.phi0), math.radians(delta0), ""

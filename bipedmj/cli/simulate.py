@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 
-from .common import UsageError, add_gait, add_model, jsonable, params_from
+from .common import UsageError, add_gait, add_model, dump_json, jsonable, params_from
 
 HELP = "iterate the return map from a touchdown state (100 s or --strides)"
 
@@ -54,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     from ..analysis.iterate import simulate
     from ..params import check_gait
 
-    params = params_from(args.model, args.sets)
+    params = params_from(args.model, args.sets, args.preset)
     phi0, delta0 = math.radians(args.phi0), math.radians(args.delta0)
     check_gait(args.v0, phi0, delta0)
     if args.time is not None and not args.time > 0:
@@ -63,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     res = simulate(params, args.v0, phi0, delta0=delta0, time=time, strides=args.strides,
                    engine=args.engine)
     if args.json:
-        print(json.dumps(document(args, params, res), indent=2))
+        print(dump_json(document(args, params, res)))
         return 0
     _table(args, res)
     return 0

@@ -43,7 +43,7 @@ def run(args: argparse.Namespace) -> int:
     check_workers(args.workers)
     if args.chunk_size is not None and args.chunk_size < 1:
         raise UsageError(f"--chunk-size must be >= 1, got {args.chunk_size}")
-    params = params_from(args.model, args.sets)
+    params = params_from(args.model, args.sets, args.preset)
     spec = spec_from_args(args.model, params, v0=args.v0, phi0=args.phi0, mass=args.mass,
                           delta0_deg=args.delta0, time=args.time, engine=args.engine,
                           fixed_points=args.fixed_points)

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..analysis.metrics import outcome_names, periodic
+from ..analysis.metrics import accelerated, near_orbit, outcome_names, periodic
 from ..errors import InputError
 
 MODEL_TITLES = {"slip": "spring-mass model", "segmented": "passive two-segment leg",
@@ -93,3 +93,33 @@ def value_layer(ax, ds, var: str, cmap: str, vmin: float, vmax: float):
     z = np.where(periodic(ds).T, ds[var].values.T, np.nan)
     return ax.pcolormesh(edges(ds.v0.values), edges(ds.phi0_deg.values), np.ma.masked_invalid(z),
                          cmap=cmap, vmin=vmin, vmax=vmax, shading="flat", rasterized=True)
+
+
+#: the last-touchdown variable of each Fig. 5 value
+LAST = {"v_td": "v_last", "delta_td_deg": "delta_last_deg"}
+
+
+def near_orbit_layer(ax, ds, var: str, cmap: str, vmin: float, vmax: float) -> list:
+    """The last touchdown value of the runs that survived the time span next to a periodic
+    orbit (paper Fig. 5(f)), in the colours of the stable values, each cell marked with a
+    hollow circle; and a triangle on the stable cells whose slow start was accelerated.
+    Returns legend handles."""
+    from matplotlib.lines import Line2D
+
+    handles = []
+    near = near_orbit(ds)
+    v0, phi = np.meshgrid(ds.v0.values, ds.phi0_deg.values, indexing="ij")
+    if near.any():
+        z = np.where(near.T, ds[LAST[var]].values.T, np.nan)
+        ax.pcolormesh(edges(ds.v0.values), edges(ds.phi0_deg.values), np.ma.masked_invalid(z),
+                      cmap=cmap, vmin=vmin, vmax=vmax, shading="flat", rasterized=True)
+        ax.plot(v0[near], phi[near], "o", ms=2.2, mfc="none", mec="w", mew=0.5)
+        handles.append(Line2D([], [], ls="", marker="o", ms=4, mfc="0.6", mec="k", mew=0.6,
+                              label="next to a periodic orbit after the time span: its last "
+                                    "touchdown"))
+    acc = accelerated(ds)
+    if acc.any():
+        ax.plot(v0[acc], phi[acc], "^", ms=2.2, mfc="k", mec="w", mew=0.3)
+        handles.append(Line2D([], [], ls="", marker="^", ms=4, mfc="k", mec="w",
+                              label="stable: a slow start accelerated to its orbit"))
+    return handles

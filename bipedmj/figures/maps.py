@@ -8,12 +8,14 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..analysis.metrics import periodic, single_grid, stable_multiplier
+from ..analysis.metrics import accelerated, near_orbit, periodic, single_grid, stable_multiplier
 from ..errors import InputError
 from .common import (
+    LAST,
     MODEL_TITLES,
     data_files,
     edges,
+    near_orbit_layer,
     new_figure,
     open_all,
     outcome_layer,
@@ -41,6 +43,18 @@ def one_per_model(paths: Sequence[str]) -> dict:
     return found
 
 
+def _counts(ds) -> str:
+    """The panel's census: stable points, survivors next to an orbit, accelerated starts."""
+    n, st, near, acc = ds["outcome"].size, periodic(ds).sum(), near_orbit(ds).sum(), \
+        accelerated(ds).sum()
+    text = f"{st} of {n} points stable"
+    if near:
+        text += f", {near} next to an orbit"
+    if acc:
+        text += f", {acc} slow starts accelerated"
+    return text
+
+
 def fig5(out: str, data: Sequence[str]) -> Figure:
     """The paper's six panels: steady touchdown direction (left) and speed (right)."""
     from matplotlib.patches import Patch
@@ -54,6 +68,7 @@ def fig5(out: str, data: Sequence[str]) -> Figure:
 
     def stable_values(var):
         return np.concatenate([sets[m][var].values[periodic(sets[m])] for m in models]
+                              + [sets[m][LAST[var]].values[near_orbit(sets[m])] for m in models]
                               + [np.array([0.0])])
 
     dlim = (0.0, max(1.0, float(np.nanmax(stable_values("delta_td_deg")))))
@@ -72,8 +87,10 @@ def fig5(out: str, data: Sequence[str]) -> Figure:
             for h in outcome_layer(ax, ds):
                 handles[h.get_label()] = h
             mesh = value_layer(ax, ds, var, cmap, *lim)
-            ax.set_title(f"({'abcdef'[2 * i + j]}) {MODEL_TITLES[m]}: {lab}  "
-                         f"[{int(periodic(ds).sum())}/{ds['outcome'].size} stable]")
+            for h in near_orbit_layer(ax, ds, var, cmap, *lim):
+                handles[h.get_label()] = h
+            ax.set_title(f"({'abcdef'[2 * i + j]}) {MODEL_TITLES[m]}: {lab}\n"
+                         f"{_counts(ds)}", fontsize=8)
             if j == 0:
                 ax.set_ylabel(r"leg angle $\varphi_0$ (deg)")
             if i == n - 1:
@@ -81,8 +98,8 @@ def fig5(out: str, data: Sequence[str]) -> Figure:
             if i == 0:
                 fig.colorbar(mesh, ax=axes[:, j], location="top", shrink=0.8, aspect=30,
                              pad=0.01).set_label(cbar)
-    fig.legend(handles=list(handles.values()), loc="outside lower center", ncol=3, frameon=False,
-               title="no stable period-1 orbit (value set to 0 in the paper):")
+    fig.legend(handles=list(handles.values()), loc="outside lower center", ncol=2, frameon=False,
+               title="grey: no stable period-1 orbit (value set to 0 in the paper); markers:")
     fig.savefig(out)
     return fig
 

@@ -77,7 +77,7 @@ def _pack_muscle(params: MuscleParams, p: np.ndarray) -> None:
     p[P_S] = params.segment_length
     p[P_D] = params.lever_arm
     p[P_LREF] = params.mtc_ref_length
-    p[P_PSIREF] = params.knee_ref_angle
+    p[P_PSIREF] = params.reference_knee_angle
     p[P_FMAX] = params.max_force
     p[P_LOPT] = params.ce_opt_length
     p[P_LSLACK] = params.se_slack_length

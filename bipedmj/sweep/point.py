@@ -15,6 +15,7 @@ import numpy as np
 
 from ..analysis.fixed_points import FixedPointSearch, search
 from ..analysis.iterate import simulate
+from ..convergence import distance
 from ..errors import GridPointError
 from ..params import ModelParams
 from ..section import Outcome
@@ -39,6 +40,8 @@ POINT_VARS: dict[str, tuple[str, float, str, str]] = {
     "period": ("i1", 0, "1", "1 for a period-1 orbit, k for a detected period-k cycle, else 0"),
     "v_last": ("f8", math.nan, "m/s", "touchdown speed at the last touchdown reached"),
     "delta_last_deg": ("f8", math.nan, "deg", "touchdown direction at the last touchdown reached"),
+    "step_last": ("f8", math.nan, "1", "distance max(|dv|/v, |d delta| [rad]) of the last two "
+                  "touchdowns: how far the run still moved per stride when it ended"),
 }
 #: per-fixed-point variables (dims grid + fp [+ mult])
 FP_VARS: dict[str, tuple[str, float, str, str]] = {
@@ -72,6 +75,9 @@ def evaluate_point(params: ModelParams, v0: float, phi0_deg: float, *, delta0: f
     out.update(outcome=int(res.outcome), reason=int(res.reason), strides=res.strides,
                sim_time=res.time, period=res.period, v_last=float(td[-1, 1]),
                delta_last_deg=math.degrees(float(td[-1, 2])))
+    if len(td) >= 2:
+        out["step_last"] = distance(float(td[-2, 1]), float(td[-2, 2]), float(td[-1, 1]),
+                                    float(td[-1, 2]))
     if res.outcome is Outcome.PERIODIC:
         v, d = res.steady
         out["v_td"], out["delta_td_deg"] = v, math.degrees(d)

@@ -1,0 +1,86 @@
+"""The muscle tuning: its scores, and a stopped search resuming from its log."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+from bipedmj import MuscleParams
+from bipedmj.errors import InputError
+from bipedmj.tune import objective as O
+from bipedmj.tune import search as S
+
+
+def test_widest_basin_counts_the_starts_that_reach_one_orbit():
+    # column 0: three starts reach orbit A, one reaches orbit B; column 1: two reach C
+    stable = np.array([[1, 1], [1, 1], [1, 0], [1, 0], [0, 0]], dtype=bool)
+    v_td = np.array([[6.0, 5.0], [6.0, 5.0], [6.0, 0.0], [7.0, 0.0], [0.0, 0.0]])
+    d_td = np.array([[7.0, 9.0], [7.0, 9.0], [7.0, 0.0], [3.0, 0.0], [0.0, 0.0]])
+    assert O.widest_basin(stable, v_td, d_td) == 3
+    v_td[1, 0] *= 1 + 10 * O.SAME_ORBIT  # no longer the same orbit
+    assert O.widest_basin(stable, v_td, d_td) == 2
+
+
+@pytest.fixture
+def tiny_grid(monkeypatch):
+    """A two-point grid and short runs, and a count of the candidates evaluated here."""
+    calls = []
+
+    def evaluate(params, v0=(6.3,), phi0=(7.0, 7.5), span=0.5):
+        calls.append(params)
+        return O.Candidate(**{**dict.fromkeys(O.Candidate.__dataclass_fields__, 0),
+                              "area": float(params.stim0 * 10 + params.feedback_gain)})
+    monkeypatch.setattr(O, "evaluate", evaluate)
+    return calls
+
+
+def test_a_stopped_search_resumes_from_its_log(tmp_path, tiny_grid):
+    per_gen = S.POPSIZE * len(S.SPACE)
+    out = str(tmp_path / "t")
+    first = S.tune("area", budget=per_gen, out=out, progress=False)
+    assert len(tiny_grid) == per_gen + 1  # one generation and the default
+    with open(os.path.join(out, S.LOG)) as f:
+        assert len(f.readlines()) == per_gen
+    # a larger budget extends the same search: the first generation comes from the log
+    tiny_grid.clear()
+    second = S.tune("area", budget=2 * per_gen, out=out, progress=False)
+    assert len(tiny_grid) - 1 == per_gen
+    # a search stopped half-way through its second generation (its log cut there) resumes
+    lines = open(os.path.join(out, S.LOG)).readlines()
+    with open(os.path.join(out, S.LOG), "w") as f:
+        f.writelines(lines[:per_gen + per_gen // 2])
+    tiny_grid.clear()
+    again = S.tune("area", budget=2 * per_gen, out=out, progress=False)
+    assert len(tiny_grid) - 1 == per_gen - per_gen // 2  # only the lost half is redone
+    assert np.array_equal(again.best_x, second.best_x)  # the same search, replayed
+    assert second.best.area >= first.best.area
+    # the objective here grows with stim0 and the gain: the best lies high in both
+    best = json.load(open(os.path.join(out, S.BEST)))
+    assert best["value"] == pytest.approx(best["params"]["stim0"] * 10
+                                          + best["params"]["feedback_gain"])
+
+
+def test_a_search_with_other_settings_is_not_mixed_in(tmp_path, tiny_grid):
+    out = str(tmp_path / "t")
+    per_gen = S.POPSIZE * len(S.SPACE)
+    S.tune("area", budget=per_gen, out=out, progress=False)
+    with pytest.raises(InputError, match="other settings"):
+        S.tune("area", budget=per_gen, out=out, seed=1, progress=False)
+    S.tune("area", budget=per_gen, out=out, seed=1, progress=False, force=True)
+    assert json.load(open(os.path.join(out, S.RUN)))["seed"] == 1
+
+
+def test_the_derived_reference_angle_puts_the_ce_at_its_touchdown_length():
+    # psi_ref is derived so that the isometric touchdown rest state (integrated dynamics,
+    # laws.muscle.isometric_ce_length, a root search) has the CE at ce_touchdown_length
+    from bipedmj.laws.muscle import isometric_ce_length
+
+    for lam, stim0, s in ((1.0, 0.3, 0.5), (0.9, 0.05, 0.5), (1.1, 0.2, 0.52)):
+        p = MuscleParams(ce_touchdown_length=lam, stim0=stim0, segment_length=s)
+        assert isometric_ce_length(p) / p.ce_opt_length == pytest.approx(lam, abs=1e-12)
+    geyer = MuscleParams(knee_ref_angle=math.radians(110.0), stim0=0.01, feedback_gain=2.64)
+    assert isometric_ce_length(geyer) / geyer.ce_opt_length == pytest.approx(0.6195, abs=1e-3)
