@@ -18,10 +18,11 @@ from . import _numba_cache  # noqa: F401  (before any kernel is decorated)
 
 #: convergence tolerance of forward iteration: max(|dv|/v, |d delta| [rad]) between strides
 CONVERGENCE_TOL = 1e-8
-#: a run that survives its time span without converging is "next to a periodic orbit" if its
-#: last stride moved the touchdown state by less than this (paper, Fig. 5(f): "solutions next
-#: to periodic orbits after simulation of 100 s"): 0.1 % in speed, 1 mrad in direction
-NEAR_ORBIT = 1e-3
+#: a run that survives its time span without converging is "next to a periodic orbit" (paper,
+#: Fig. 5(f): "solutions next to periodic orbits after simulation of 100 s") if its last
+#: touchdown state lies this close to a fixed point of the map found from it: 1 % in speed,
+#: 10 mrad (0.57 deg) in direction
+NEAR_ORBIT = 1e-2
 #: longest period-k cycle looked for
 MAX_PERIOD = 8
 #: a period-k cycle's points must lie this many convergence tolerances apart

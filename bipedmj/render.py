@@ -7,7 +7,8 @@ updates the scene; no physics is stepped here, so any engine's trajectory render
 * the camera rig follows the body horizontally (cameras ``side``, ``close``, ``wide``;
   ``fixed`` is world-fixed);
 * the leg is grey in flight and goes from yellow to red with the leg force in stance;
-* a strip chart of the leg force in body weights is drawn into the lower right corner.
+* a strip chart of the leg force in body weights, labelled, is drawn into the lower right
+  corner of frames large enough to read it (:data:`MIN_PLOT`; not in smaller ones).
 
 Rendering is offscreen through ``mujoco.Renderer``. ``MUJOCO_GL`` defaults to ``egl``: it is
 set, unless the caller chose a backend, when this module first imports mujoco (on first use,
@@ -18,6 +19,7 @@ renderer then switches to the headless backend itself (see :func:`_adopt_backend
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import os
 import shutil
@@ -280,37 +282,90 @@ def leg_colour(stance: bool, force_bw: float) -> np.ndarray:
 # force strip chart, drawn with numpy
 
 
+#: smallest strip chart (px) whose labels can be read; in smaller frames it is left out
+MIN_PLOT = (150, 64)
+#: label height (px) of the strip chart
+_LABEL_PX = 9
+
+
+@functools.lru_cache(maxsize=64)
+def _text(text: str, px: int) -> np.ndarray:
+    """``text`` rasterised by matplotlib's Agg (no pyplot) as an alpha mask (h, w), ~px tall."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(4, 0.5), dpi=100)
+    fig.patch.set_alpha(0.0)
+    canvas = FigureCanvasAgg(fig)
+    fig.text(0.0, 0.5, text, fontsize=px * 72 / 100 / 0.9, va="center", ha="left",
+             color="white", family="DejaVu Sans")
+    canvas.draw()
+    a = np.asarray(canvas.buffer_rgba())[..., 3].astype(float) / 255.0
+    rows, cols = np.flatnonzero(a.max(axis=1) > 0), np.flatnonzero(a.max(axis=0) > 0)
+    return a[rows[0]:rows[-1] + 1, cols[0]:cols[-1] + 1]
+
+
+def _blit(box: np.ndarray, mask: np.ndarray, x: int, y: int, colour=(235, 235, 235)) -> None:
+    """Alpha-blend a text mask into box with its top-left corner at (x, y), clipped."""
+    x, y = max(x, 0), max(y, 0)
+    h, w = mask.shape
+    h, w = min(h, box.shape[0] - y), min(w, box.shape[1] - x)
+    if h <= 0 or w <= 0:
+        return
+    m = mask[:h, :w, None]
+    region = box[y:y + h, x:x + w]
+    region[:] = (region * (1 - m) + np.array(colour) * m).astype(np.uint8)
+
+
+def plot_fits(width: int, height: int) -> bool:
+    """Is a frame large enough for a readable force strip chart?"""
+    pw, ph = int(0.3 * width), int(0.22 * height)
+    return pw >= MIN_PLOT[0] and ph >= MIN_PLOT[1]
+
+
 def _draw_force_plot(img: np.ndarray, traj: GaitTrajectory, i: int, weight: float,
                      f_max_bw: float) -> None:
-    """Leg force (body weights) over the last PLOT_WINDOW s, in the lower right corner."""
+    """Leg force in body weights over the last PLOT_WINDOW s, in the lower right corner: a
+    title with the unit, tick labels at whole body weights, the time span; red in stance."""
     H, W = img.shape[:2]
-    pw, ph = max(int(0.3 * W), 16), max(int(0.22 * H), 12)
+    pw, ph = int(0.3 * W), int(0.22 * H)
     x0, y0 = W - pw - max(W // 64, 1), H - ph - max(H // 36, 1)
     box = img[y0:y0 + ph, x0:x0 + pw]
     box[:] = (0.35 * box + 0.65 * 30).astype(np.uint8)  # darkened backdrop
+    title = _text("leg force (body weights)", _LABEL_PX)
+    span = _text(f"last {PLOT_WINDOW:g} s", _LABEL_PX)
+    top, left = title.shape[0] + 3, _text("0", _LABEL_PX).shape[1] + 4
+    bottom = span.shape[0] + 3
+    _blit(box, title, 2, 1)
+    _blit(box, span, pw - span.shape[1] - 2, ph - span.shape[0] - 1)
+    chart = box[top:ph - bottom, left:]
+    ch, cw = chart.shape[:2]
     t_now = traj.t[i]
-    cols = t_now - PLOT_WINDOW + PLOT_WINDOW * (np.arange(pw) + 0.5) / pw
+    cols = t_now - PLOT_WINDOW + PLOT_WINDOW * (np.arange(cw) + 0.5) / cw
     valid = cols >= traj.t[0]
     f = np.interp(cols, traj.t[:i + 1], traj.leg_force[:i + 1] / weight)
     st = np.interp(cols, traj.t[:i + 1], traj.stance[:i + 1].astype(float)) > 0.5
-    yscale = (ph - 3) / f_max_bw
+    yscale = (ch - 2) / f_max_bw
 
     def row(v):
-        return np.clip((ph - 2 - v * yscale).round().astype(int), 0, ph - 1)
+        return np.clip((ch - 1 - v * yscale).round().astype(int), 0, ch - 1)
 
-    # grid lines at whole body weights
-    for bw in range(1, int(f_max_bw) + 1):
-        box[int(row(np.array([float(bw)]))[0]), ::3] = (110, 110, 110)
-    box[ph - 2, :] = (160, 160, 160)
+    step = max(1, int(math.ceil(f_max_bw / 4)))  # at most ~4 labelled lines
+    for bw in range(0, int(f_max_bw) + 1, step):
+        r = int(row(np.array([float(bw)]))[0])
+        chart[r, ::3] = (110, 110, 110) if bw else (160, 160, 160)
+        label = _text(f"{bw}", _LABEL_PX)
+        _blit(box, label, left - label.shape[1] - 2,
+              min(max(top + r - label.shape[0] // 2, 0), ph - label.shape[0]))
     y = row(f)
     prev = np.r_[y[:1], y[:-1]]
     prev = np.where(np.r_[False, valid[:-1]], prev, y)  # join each column to the one before
     lo, hi = np.minimum(y, prev) - 1, np.maximum(y, prev)
-    rows = np.arange(ph)[:, None]
+    rows = np.arange(ch)[:, None]
     mask = (rows >= lo) & (rows <= hi) & valid
     colour = np.where(st[None, :, None], np.array([255, 90, 60]), np.array([170, 190, 230]))
-    box[mask] = np.broadcast_to(colour, (ph, pw, 3))[mask]
-    box[:, pw - 1] = (230, 230, 230)  # "now" marker at the right edge
+    chart[mask] = np.broadcast_to(colour, (ch, cw, 3))[mask]
+    chart[:, cw - 1] = (230, 230, 230)  # "now" marker at the right edge
 
 
 # ---------------------------------------------------------------------------------------
@@ -333,7 +388,7 @@ def frames(traj: GaitTrajectory, *, width: int, height: int, camera: str = "side
             scene.set(traj, i, leg_colour(bool(traj.stance[i]), float(f_bw[i])))
             rend.update_scene(scene.d, camera=camera)
             img = rend.render()
-            if overlay:
+            if overlay and plot_fits(width, height):
                 img = np.array(img, copy=True)
                 _draw_force_plot(img, traj, i, params_weight, f_max_bw)
             yield img

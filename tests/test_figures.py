@@ -206,7 +206,7 @@ def test_quick_reproduction_in_the_engine_has_the_reference_verdicts(tmp_path):
 def test_fig5_marks_the_survivors_next_to_an_orbit_and_the_accelerated_starts(tmp_path, data):
     # the paper's Fig. 5(f) "shows solutions next to periodic orbits after simulation of
     # 100 s": a run that survives without converging is drawn with its last touchdown value
-    # if its last stride moved it by < NEAR_ORBIT, and not otherwise; a stable point whose
+    # if it lies within NEAR_ORBIT of a fixed point, and not otherwise; a stable point whose
     # orbit is faster than its start (an accelerated slow start) gets a triangle
     from bipedmj.analysis.metrics import outcome_names
     from bipedmj.convergence import NEAR_ORBIT
@@ -224,7 +224,7 @@ def test_fig5_marks_the_survivors_next_to_an_orbit_and_the_accelerated_starts(tm
     v_td = np.zeros(out_codes.shape)
     v_td[2, 3] = 1.2 * ds.v0.values[2]  # faster than its start: accelerated
     ds["outcome"].values[:] = out_codes
-    ds["step_last"] = (ds["outcome"].dims, step)
+    ds["orbit_distance"] = (ds["outcome"].dims, step)
     ds["v_last"].values[:] = v_last
     ds["v_td"].values[:] = v_td
     path = tmp_path / "muscle.nc"

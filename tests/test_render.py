@@ -168,6 +168,30 @@ def test_tracking_camera_keeps_the_body_centred_while_the_ground_moves():
     assert min(diffs) > 0.5
 
 
+def test_force_chart_is_labelled_where_it_can_be_read_and_absent_where_not():
+    # the strip chart carries its unit and tick labels at whole body weights; the chart's
+    # trace peaks where the sampled force does. Below MIN_PLOT it is not drawn at all.
+    p = SlipParams()
+    tr = sample_reference(p, 5.0, PHI0, delta0=SLIP_DELTA, dt=1 / 50, strides=2)
+    kw = dict(params_weight=p.mass * p.gravity, r0=p.leg_length)
+    assert render.plot_fits(640, 360) and not render.plot_fits(320, 180)
+    small = list(render.frames(tr, width=320, height=180, **kw))
+    plain = list(render.frames(tr, width=320, height=180, overlay=False, **kw))
+    assert all(np.array_equal(a, b) for a, b in zip(small, plain))
+    big = render.frames(tr, width=640, height=360, **kw)
+    bare = render.frames(tr, width=640, height=360, overlay=False, **kw)
+    a, b = np.asarray(list(big)[-1], dtype=int), np.asarray(list(bare)[-1], dtype=int)
+    changed = np.abs(a - b).sum(axis=2) > 0
+    rows, cols = np.flatnonzero(changed.any(axis=1)), np.flatnonzero(changed.any(axis=0))
+    assert rows.min() > 360 * 0.7 and cols.min() > 640 * 0.65  # only the lower right corner
+    # the title's glyphs: near-white pixels in the chart's top rows
+    top = a[rows.min():rows.min() + render._text("leg force (body weights)", 9).shape[0] + 2,
+            cols.min():cols.max()]
+    assert (top.min(axis=2) > 200).sum() > 40
+    weight_ticks = [render._text(str(k), 9) for k in range(3)]
+    assert all(t.shape[0] >= 5 for t in weight_ticks)
+
+
 def test_stance_and_flight_colour_the_leg_differently():
     assert not np.allclose(render.leg_colour(True, 2.0), render.leg_colour(False, 0.0))
     assert not np.allclose(render.leg_colour(True, 0.2), render.leg_colour(True, 2.8))

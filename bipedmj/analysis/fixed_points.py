@@ -83,6 +83,37 @@ def fixed_points(params: ModelParams, v0: float, phi0: float, **options) -> list
     return search(params, v0, phi0, **options).points
 
 
+def nearest_fixed_point(params: ModelParams, phi0: float, v: float, delta: float, *,
+                        engine: str = "reference", **engine_options) -> FixedPoint | None:
+    """The fixed point next to the touchdown state (v, delta): found from that state by
+    Powell's hybrid method (the muscle's 2-D map) or by the secant method in delta on the
+    energy level (the conservative legs), with its multipliers; None if there is none
+    within reach (the iteration fails or leaves the section)."""
+    check_gait(v, phi0, min(max(delta, 0.0), 0.5 * math.pi))
+    if engine == "reference":
+        coarse = make_map(params, phi0, v_scale=v)
+        fine = make_map(params, phi0, v_scale=v, rtol=FD_RTOL)
+    else:
+        coarse = fine = make_map(params, phi0, engine=engine, v_scale=v, **engine_options)
+    if not is_conservative(params):
+        return _root_2d(coarse, fine, v, delta)
+    from scipy.optimize import root_scalar
+
+    def g(d):
+        ok, _, d1 = _eval(coarse, v, d)
+        return d1 - d if ok else math.nan
+
+    try:
+        sol = root_scalar(_strict(g), x0=delta, x1=delta + FD_STEP, method="secant",
+                          xtol=1e-12, maxiter=50)
+    except (_MapFailed, OverflowError):
+        return None
+    if not (sol.converged and 0.0 <= sol.root <= 0.5 * math.pi):
+        return None
+    found = _fixed_points_1d_at(fine, v, sol.root, FixedPointSearch())
+    return found[0] if found else None
+
+
 class _Progress:
     """A return map that advances a progress bar at every stride of the coarse grid."""
 
@@ -230,20 +261,30 @@ def _fixed_points_1d(coarse: ReturnMap, fine: ReturnMap, v0: float, n: int,
 
     result = []
     for root in _roots_1d(g(coarse), _delta_grid(n), 1e-10, rec):
-        root, refined = _refine(g(fine), root, REFINE_BRACKET, 1e-14, rec)
-        ok, v1, d1 = _eval(fine, v0, root)
-        residual = abs(d1 - root) if ok else math.inf
-        h = FD_STEP
-        okp, _, dp = _eval(fine, v0, root + h)
-        okm, _, dm = _eval(fine, v0, root - h)
-        if residual > JUMP_RESIDUAL or not (okp and okm):
-            rec.rejected_roots += 1
-            continue
-        lam = (dp - dm) / (2 * h)
-        result.append(FixedPoint(v=v0, delta=root, multipliers=(complex(lam),),
-                                 stable=abs(lam) < 1.0, residual=max(residual, abs(v1 - v0) / v0),
-                                 refined=refined))
+        result += _fixed_points_1d_at(fine, v0, root, rec)
     return _dedupe(result)
+
+
+def _fixed_points_1d_at(fine: ReturnMap, v0: float, root: float, rec: FixedPointSearch
+                        ) -> list[FixedPoint]:
+    """The fixed point at a coarse root in delta, refined on the fine map, with its
+    multiplier; [] if the root is a jump of the map."""
+    def fun(d):
+        ok, _, d1 = _eval(fine, v0, d)
+        return d1 - d if ok else math.nan
+
+    root, refined = _refine(fun, root, REFINE_BRACKET, 1e-14, rec)
+    ok, v1, d1 = _eval(fine, v0, root)
+    residual = abs(d1 - root) if ok else math.inf
+    h = FD_STEP
+    okp, _, dp = _eval(fine, v0, root + h)
+    okm, _, dm = _eval(fine, v0, root - h)
+    if residual > JUMP_RESIDUAL or not (okp and okm):
+        rec.rejected_roots += 1
+        return []
+    lam = (dp - dm) / (2 * h)
+    return [FixedPoint(v=v0, delta=root, multipliers=(complex(lam),), stable=abs(lam) < 1.0,
+                       residual=max(residual, abs(v1 - v0) / v0), refined=refined)]
 
 
 def jacobian(rmap: ReturnMap, v: float, d: float, h: float | None = None) -> np.ndarray | None:

@@ -44,12 +44,13 @@ def surviving(ds) -> np.ndarray:
 ACCELERATED = 1.05
 
 
-def is_near_orbit(running: np.ndarray, step_last: np.ndarray) -> np.ndarray:
+def is_near_orbit(running: np.ndarray, orbit_distance: np.ndarray) -> np.ndarray:
     """Runs that survived the time span next to a periodic orbit without converging: RUNNING,
-    and the last stride moved the state by < NEAR_ORBIT (paper Fig. 5(f))."""
+    and the last touchdown within NEAR_ORBIT of the fixed point found from it (paper
+    Fig. 5(f))."""
     from ..convergence import NEAR_ORBIT
 
-    return running & (np.nan_to_num(step_last, nan=np.inf) < NEAR_ORBIT)
+    return running & (np.nan_to_num(orbit_distance, nan=np.inf) < NEAR_ORBIT)
 
 
 def is_accelerated(stable: np.ndarray, v_td: np.ndarray, v0: np.ndarray) -> np.ndarray:
@@ -59,9 +60,9 @@ def is_accelerated(stable: np.ndarray, v_td: np.ndarray, v0: np.ndarray) -> np.n
 
 def near_orbit(ds) -> np.ndarray:
     """:func:`is_near_orbit` over a sweep's grid (none in files without ``step_last``)."""
-    if "step_last" not in ds:
+    if "orbit_distance" not in ds:
         return np.zeros(ds["outcome"].shape, dtype=bool)
-    return is_near_orbit(outcome_mask(ds, "RUNNING"), ds["step_last"].values)
+    return is_near_orbit(outcome_mask(ds, "RUNNING"), ds["orbit_distance"].values)
 
 
 def accelerated(ds) -> np.ndarray:

@@ -17,13 +17,23 @@ from collections.abc import Sequence
 
 from .. import __version__
 from ..errors import InputError
-from . import figure, fixed_points, params_cmd, render, reproduce, simulate, sweep, tune
+from . import (
+    figure,
+    fixed_points,
+    params_cmd,
+    render,
+    reproduce,
+    robustness,
+    simulate,
+    sweep,
+    tune,
+)
 from .common import Parser
 
 #: command name -> module with register() and run()
 COMMANDS = {"params": params_cmd, "fixed-points": fixed_points, "simulate": simulate,
             "sweep": sweep, "figure": figure, "reproduce": reproduce, "render": render,
-            "tune": tune}
+            "tune": tune, "robustness": robustness}
 
 
 class Terminated(KeyboardInterrupt):

@@ -26,6 +26,11 @@ def register(sub) -> None:
     add_engine(p)
     p.add_argument("--fixed-points", action="store_true",
                    help="also record every fixed point and its Floquet multipliers")
+    p.add_argument("--robustness", action="store_true",
+                   help="at every stable point also the largest step down and up survived "
+                        "(bipedmj robustness, kind step)")
+    p.add_argument("--basins", action="store_true",
+                   help="at every stable point of a passive leg also its basin's size (deg)")
     add_set(p)
     add_workers(p)
     p.add_argument("--out", default=None, help="output netCDF file (default MODEL-sweep.nc)")
@@ -46,7 +51,8 @@ def run(args: argparse.Namespace) -> int:
     params = params_from(args.model, args.sets, args.preset)
     spec = spec_from_args(args.model, params, v0=args.v0, phi0=args.phi0, mass=args.mass,
                           delta0_deg=args.delta0, time=args.time, engine=args.engine,
-                          fixed_points=args.fixed_points)
+                          fixed_points=args.fixed_points, robustness=args.robustness,
+                          basins=args.basins)
     out = args.out or f"{args.model}-sweep.nc"
     command = shlex.join(["bipedmj"] + sys.argv[1:]) if sys.argv else None
     run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler, force=args.force,

@@ -134,6 +134,7 @@ from .layout import (
     O_STRIDE_X,
     O_T_FLIGHT,
     O_T_STANCE,
+    O_TD_Z,
     O_VX,
     O_VZ,
     S_DT_FLIGHT,
@@ -689,6 +690,7 @@ def _flight(fn, m, d, ia, st, model, p, u, qpos, qvel, act, save, out, traj):
     out[O_T_FLIGHT] = _time(d) - t_lo
     out[O_VX], out[O_VZ] = qvel[ia[I_VX]], qvel[ia[I_VZ]]
     out[O_STRIDE_X] = qpos[ia[I_QX]]
+    out[O_TD_Z] = qpos[ia[I_QZ]]
     return OK, R_NONE
 
 

@@ -40,8 +40,8 @@ N_SET = 4
 # stride output (SI; times from the stride's touchdown)
 (O_VX, O_VZ, O_T_STANCE, O_T_FLIGHT, O_LO_X, O_LO_Z, O_LO_VX, O_LO_VZ, O_F_PEAK, O_R_MIN,
  O_APEX, O_STRIDE_X, O_NSTEP_ST, O_NSTEP_FL, O_NEVAL, O_GRAZE, O_REASON, O_NTRAJ,
- O_LIFTED) = range(19)
-N_OUT = 19
+ O_LIFTED, O_TD_Z) = range(20)
+N_OUT = 20
 
 # trajectory rows recorded at every accepted step (optional): time from touchdown, body
 # position and velocity, phase, leg force, pin, muscle activation and l_ce / l_opt

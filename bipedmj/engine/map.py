@@ -127,14 +127,15 @@ class MujocoMap:
     engine = "mujoco"
 
     def __init__(self, params: ModelParams, phi0: float, *, v_scale: float = 5.0,
-                 settings: Settings | None = None, terrain: tuple[Box, ...] = ()) -> None:
+                 settings: Settings | None = None, terrain: tuple[Box, ...] = (),
+                 floor: float = 0.0) -> None:
         check_gait(v_scale, phi0)
         self.params = params
         self.phi0 = float(phi0)
         self.v_scale = float(v_scale)
         self.settings = settings or DEFAULT_SETTINGS[params.model]
         self.code, self.p = pack_params(params)
-        self.model = m = build_model(params, terrain=terrain)
+        self.model = m = build_model(params, terrain=terrain, floor=floor)
         self.data = d = mujoco.MjData(m)
         ffi.check_data(d)
         self.ia = self._index_table(m)

@@ -91,9 +91,13 @@ def load_spec(params: ModelParams) -> mujoco.MjSpec:
     return spec
 
 
-def build_model(params: ModelParams, *, terrain: Sequence[Box] = ()) -> mujoco.MjModel:
+def build_model(params: ModelParams, *, terrain: Sequence[Box] = (), floor: float = 0.0
+                ) -> mujoco.MjModel:
     """The engine's model of ``params``: the paper's point mass on a massless leg (module
-    doc), touching down on the floor and on the ``terrain`` boxes."""
+    doc), touching down on the floor (its surface at height ``floor``, m, where the foot
+    stands) and on the ``terrain`` boxes."""
+    if not math.isfinite(floor):
+        raise InputError(f"the floor height must be finite, got {floor!r}")
     if len(terrain) + 1 > MAX_GROUND:
         raise InputError(f"at most {MAX_GROUND - 1} terrain boxes, got {len(terrain)}")
     spec = load_spec(params)
@@ -108,6 +112,7 @@ def build_model(params: ModelParams, *, terrain: Sequence[Box] = ()) -> mujoco.M
         g.contype = 0
         g.conaffinity = 0
     spec.nuserdata = NUD_MUSCLE if isinstance(params, MuscleParams) else NUD_PASSIVE
+    spec.geom("floor").pos = [0.0, 0.0, floor - FOOT_RADIUS]
     for k, box in enumerate(terrain):
         half = 0.5 * (box.x1 - box.x0)
         spec.worldbody.add_geom(name=f"terrain{k}", type=mujoco.mjtGeom.mjGEOM_BOX,

@@ -16,10 +16,11 @@ from collections.abc import Sequence
 from ..errors import InputError
 from .laws import fig3, fig4
 from .maps import engines, fig5, multipliers
-from .studies import mass, sensitivity
+from .studies import basins, mass, nu, robustness, sensitivity
 
 FIGURES = {"fig3": fig3, "fig4": fig4, "fig5": fig5, "multipliers": multipliers,
-           "sensitivity": sensitivity, "mass": mass, "engines": engines}
+           "sensitivity": sensitivity, "mass": mass, "engines": engines, "nu": nu,
+           "robustness": robustness, "basins": basins}
 
 
 def make_figure(name: str, data: Sequence[str], out: str, *, keep: bool = False):

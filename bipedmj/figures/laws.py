@@ -39,8 +39,8 @@ def fig3(out: str, data=()) -> Figure:
     b.plot(100 * comp, f_slip / 1e3, "k--", lw=1,
            label=rf"spring-mass: $k$ = {slip.stiffness / 1e3:g} kN/m, $r_0$ = {slip.leg_length:g} m")
     b.set(xlabel=r"leg compression $(r_0 - r)/r_0$ (%)", ylabel="leg force $F$ (kN)",
-          title="(b) in newtons", xlim=(0, 25))
-    b.legend(loc="upper left")
+          title="(b) in newtons", xlim=(0, 25), ylim=(0, 1.35 * float(f_slip.max()) / 1e3))
+    b.legend(loc="upper left")  # above both curves: the y range leaves it a free band
     for ax in (a, b):
         ax.grid(alpha=0.3)
     fig.savefig(out)

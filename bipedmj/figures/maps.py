@@ -114,24 +114,28 @@ def multipliers(out: str, data: Sequence[str]) -> Figure:
         raise InputError("the multiplier map needs sweeps run with --fixed-points (--data)")
     sets = [single_grid(s) for s in sets]
     n = len(sets)
-    fig = new_figure(figsize=(3.5 * n + 0.6, 3.2), layout="constrained")
-    axes = fig.subplots(1, n, sharex=True, sharey=True, squeeze=False)
+    fig = new_figure(figsize=(3.5 * n + 0.6, 3.4), layout="constrained")
+    axes = fig.subplots(1, n, squeeze=False)  # each panel spans its own grid: no empty band
     mesh = None
-    for ax, ds in zip(axes[0], sets):
+    for k, (ax, ds) in enumerate(zip(axes[0], sets)):
         lam = stable_multiplier(ds).T
         nofp = np.isnan(lam)
-        ax.pcolormesh(edges(ds.v0.values), edges(ds.phi0_deg.values),
-                      np.ma.masked_array(np.ones_like(lam), ~nofp),
+        ex, ey = edges(ds.v0.values), edges(ds.phi0_deg.values)
+        ax.pcolormesh(ex, ey, np.ma.masked_array(np.ones_like(lam), ~nofp),
                       cmap=ListedColormap(["#bfbfbf"]), shading="flat", rasterized=True)
-        mesh = ax.pcolormesh(edges(ds.v0.values), edges(ds.phi0_deg.values),
-                             np.ma.masked_invalid(lam), cmap="magma_r", vmin=0.0, vmax=1.0,
-                             shading="flat", rasterized=True)
+        mesh = ax.pcolormesh(ex, ey, np.ma.masked_invalid(lam), cmap="magma_r", vmin=0.0,
+                             vmax=1.0, shading="flat", rasterized=True)
+        ax.set(xlim=(ex[0], ex[-1]), ylim=(ey[0], ey[-1]))
         ok = np.isfinite(lam)
-        best = f", min {np.nanmin(lam):.3f}" if ok.any() else ""
-        ax.set_title(f"{MODEL_TITLES.get(ds.attrs['model'], ds.attrs['model'])}"
-                     f" [{int(ok.sum())} pts{best}]")
-        ax.set_xlabel(r"$v_0$ (m/s)")
-    axes[0, 0].set_ylabel(r"$\varphi_0$ (deg)")
+        if ok.any():
+            census = (f"{int(ok.sum())} of {lam.size} grid points stable;\nmost stable: "
+                      rf"max$|\lambda|$ = {np.nanmin(lam):.3f}")
+        else:
+            census = f"no stable fixed point at\nany of the {lam.size} grid points"
+        ax.set_title(f"({'abc'[k]}) {MODEL_TITLES.get(ds.attrs['model'], ds.attrs['model'])}"
+                     f"\n{census}", fontsize=8)
+        ax.set_xlabel(r"initial speed $v_0$ (m/s)")
+    axes[0, 0].set_ylabel(r"leg angle $\varphi_0$ (deg)")
     cb = fig.colorbar(mesh, ax=axes[0, :], shrink=0.9)
     cb.set_label(r"max $|\lambda|$ of the stable fixed point (0: deadbeat, 1: neutral)")
     fig.legend(handles=[Patch(facecolor="#bfbfbf", label="no stable fixed point")],

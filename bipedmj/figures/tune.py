@@ -6,6 +6,10 @@ import numpy as np
 
 from .common import new_figure
 
+#: units of the tuning objectives (bipedmj.tune.OBJECTIVES)
+UNITS = {"area": r"m/s $\times$ deg", "stable_area": r"m/s $\times$ deg", "vmax": "m/s",
+         "basin": "m/s"}
+
 
 def convergence(ds, out: str, *, default: float | None = None):
     """Each evaluation's objective and the best so far against evaluations, by generation."""
@@ -23,9 +27,9 @@ def convergence(ds, out: str, *, default: float | None = None):
         ax.step(n, np.maximum.accumulate(obj), "k", where="post", lw=1.2, label="best so far")
         if default is not None:
             ax.axhline(default, color="C3", ls="--", lw=1, label=f"package default ({default:g})")
-        ax.set(xlabel="evaluations", ylabel=ds["objective"].attrs.get("long_name", "objective"),
-               title=f"muscle tuning by differential evolution: objective '{ds.attrs['objective']}'")
-        ax.yaxis.label.set_size(7)
+        name = ds.attrs["objective"]
+        ax.set(xlabel="evaluations", ylabel=f"{name} ({UNITS.get(name, '1')})",
+               title=f"muscle tuning by differential evolution: objective '{name}'")
         ax.legend(loc="lower right")
         ax.grid(alpha=0.3)
         fig.savefig(out)

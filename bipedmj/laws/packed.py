@@ -38,7 +38,10 @@ P_S, P_C, P_PSI0 = 3, 4, 5
 # muscle
 (P_D, P_LREF, P_PSIREF, P_FMAX, P_LOPT, P_LSLACK, P_VMAX, P_FVK, P_FVN, P_EPSREF, P_FLW,
  P_FLC, P_TACT, P_STIM0, P_GAIN, P_DELAY, P_REG, P_AFLOOR, P_LCE_TD, P_MAXSTEP) = range(4, 24)
-N_PARAMS = 24
+#: height (m) of the ground at the next touchdown above the ground of the last one: 0 on level
+#: ground; the robustness study sets it for the stride that meets a step or an obstacle
+P_GROUND = 24
+N_PARAMS = 25
 
 #: knee angle (rad) at which the muscle leg is straight and locks: contact ends there, just
 #: before the lever s cos(psi/2) of eq. (6) vanishes and the leg force diverges

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ..errors import InputError
-from ..laws.packed import MUSCLE, P_R0, SEGMENTED, SLIP, pack_params
+from ..laws.packed import MUSCLE, P_GROUND, P_R0, SEGMENTED, SLIP, pack_params
 from ..params import ModelParams, check_gait
 from ..section import (
     NUMERICAL,
@@ -91,8 +91,14 @@ class ReferenceMap:
             return code, math.nan, math.nan
         return code, math.hypot(o[O_VX], o[O_VY]) * self.v_scale, math.atan2(-o[O_VY], o[O_VX])
 
-    def step(self, v: float, delta: float) -> Stride:
-        code = self._run(v, delta, self._traj)
+    def step(self, v: float, delta: float, ground: float = 0.0) -> Stride:
+        """One stride; ``ground``: height (m) of the ground at its closing touchdown above
+        the ground it started on (a step or an obstacle)."""
+        self.p[P_GROUND] = ground
+        try:
+            code = self._run(v, delta, self._traj)
+        finally:
+            self.p[P_GROUND] = 0.0
         return self._stride_from_out(code)
 
     def stance_trajectory(self, v: float, delta: float, n_max: int = 20000

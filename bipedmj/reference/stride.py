@@ -7,7 +7,7 @@ import math
 
 import numba as nb
 
-from ..laws.packed import MUSCLE, P_G, P_LCE_TD, P_R0, P_STIM0
+from ..laws.packed import MUSCLE, P_G, P_GROUND, P_LCE_TD, P_R0, P_STIM0
 from ..section import (
     BACKDROPPED,
     OK,
@@ -79,7 +79,7 @@ def flight(p, vs, phi0, out):
         return _fail(out, BACKDROPPED, R_BACKWARD_LIFTOFF)
     gam = p[P_G] * p[P_R0] / (vs * vs)
     y_lo = rho * math.cos(phi)
-    h_td = math.cos(phi0)
+    h_td = math.cos(phi0) + p[P_GROUND] / p[P_R0]  # touchdown height over the last ground
     disc = uy * uy + 2.0 * gam * (y_lo - h_td)
     if disc < 0.0 or (y_lo < h_td and uy <= 0.0):
         # the apex stays below touchdown height: the leg can't be placed

@@ -14,7 +14,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..analysis.metrics import (
+    ACCELERATED,
     band,
+    near_orbit,
     outcome_counts,
     outcome_mask,
     periodic,
@@ -35,10 +37,6 @@ ENERGY_TOL = 1e-6
 AREA_WINDOWS = (6.0, 8.0, 10.0)
 #: claim 3: "slow" initial speeds (m/s)
 SLOW_SPEED = 3.0
-#: a surviving run "ends at" a stable orbit when its last touchdown speed is within this
-#: relative distance of the orbit's (a multiplier of ~0.997 leaves a 100 s run, ~300 strides,
-#: at about 0.4 of its initial distance, so "on the orbit" to 1e-8 can't be asked for)
-NEAR_ORBIT = 0.05
 #: the paper's "no stable solutions with velocities higher than ca. 7.5 m/s", read as 7.5 m/s
 #: to within the +-1 m/s that "ca." and the paper's coarse Fig. 5 allow
 VMAX_SLACK = 1.0
@@ -140,44 +138,58 @@ def summarize_multipliers(fp: dict) -> MultiplierSummary:
     return MultiplierSummary(tuple(rows), tuple(agree))
 
 
-def _accelerated(ds) -> np.ndarray:
-    """Surviving runs that end faster than they started."""
-    return surviving(ds) & (ds.v_last.values > ds.v0.values[:, None])
-
-
 @dataclass(frozen=True)
 class MuscleClaim:
     """Claim 3: slow starts accelerated to periodic running; none stable above ~7.5 m/s."""
 
     counts: str
     n_stable: int
-    vmax: float                  #: fastest steady touchdown speed (m/s)
+    n_near: int                  #: survivors next to a periodic orbit (metrics.near_orbit)
+    vmax: float                  #: fastest stable steady touchdown speed (m/s)
+    vmax_near: float             #: fastest orbit next to which a survivor ended (m/s)
     n_slow: int                  #: grid points with v0 < SLOW_SPEED
     slow_survive: int
-    slow_accelerated: int
+    slow_accelerated: int        #: slow starts ending on or next to an orbit faster than v0
     slip_slow_survive: int       #: the SLIP's surviving slow starts, for comparison
     longest_time: float
     most_strides: int
     fixed_points: tuple | None   #: (nv, nphi, n_fp, n_stable, rows (v0, phi0, v, delta, |lambda|))
-    #: per activation set: stim0, a, stable points, vmax, survivors, slow starts accelerated,
-    #: outcome counts
-    sets: tuple[tuple[float, float, int, float, int, int, str], ...]
-    any_stable: bool
+    #: per preset: name, stable points, vmax, survivors, next to an orbit, outcome counts
+    sets: tuple[tuple[str, int, float, int, int, str], ...]
     ok: bool
 
 
-def judge_muscle(ds, slip, stim: list, fpm=None) -> MuscleClaim:
-    st = periodic(ds)
+def _on_or_near(ds) -> tuple[np.ndarray, np.ndarray]:
+    """(mask of points that end on or next to a periodic orbit, that orbit's speed)."""
+    st, near = periodic(ds), near_orbit(ds)
+    speed = np.where(st, ds.v_td.values, np.where(near, ds.orbit_v.values if "orbit_v" in ds
+                                                  else np.nan, np.nan))
+    return st | near, speed
+
+
+def _slow_accelerated(ds) -> np.ndarray:
+    """Slow starts that end on or next to an orbit faster than they started."""
+    mask, speed = _on_or_near(ds)
+    v0 = ds.v0.values[:, None]
+    return mask & (v0 < SLOW_SPEED) & (np.nan_to_num(speed) > ACCELERATED * v0)
+
+
+def _fastest(values) -> float:
+    values = [v for v in values if math.isfinite(v)]
+    return max(values) if values else math.nan
+
+
+def judge_muscle(ds, slip, presets: list, fpm=None) -> MuscleClaim:
+    st, near = periodic(ds), near_orbit(ds)
+    _, speed = _on_or_near(ds)
     vmax = float(ds.v_td.values[st].max()) if st.any() else math.nan
+    vmax_near = float(np.nanmax(speed[near])) if near.any() else math.nan
     slow = ds.v0.values < SLOW_SPEED
-    acc = _accelerated(ds)
     sets = []
-    for s0, a, d in stim:
+    for name, d in presets:
         s = periodic(d)
-        slow_d = (d.v0.values < SLOW_SPEED)[:, None]
-        sets.append((s0, a, int(s.sum()), float(d.v_td.values[s].max()) if s.any() else math.nan,
-                     int(surviving(d).sum()), int((_accelerated(d) & slow_d).sum()),
-                     outcome_counts(d)))
+        sets.append((name, int(s.sum()), float(d.v_td.values[s].max()) if s.any() else math.nan,
+                     int(surviving(d).sum()), int(near_orbit(d).sum()), outcome_counts(d)))
     fps = None
     if fpm is not None:
         sel = np.argwhere(np.isfinite(fpm.fp_v.values))[:8]
@@ -186,14 +198,15 @@ def judge_muscle(ds, slip, stim: list, fpm=None) -> MuscleClaim:
                tuple((float(fpm.v0[i]), float(fpm.phi0_deg[j]), float(fpm.fp_v[i, j, q]),
                       float(fpm.fp_delta_deg[i, j, q]), float(fpm.fp_mult_abs[i, j, q]))
                      for i, j, q in sel))
-    any_stable = bool(st.any() or any(math.isfinite(r[3]) for r in sets))
-    ok = bool(st.any() and vmax <= LIT["paper_vmax_muscle"] + VMAX_SLACK and acc[slow].any())
-    return MuscleClaim(outcome_counts(ds), int(st.sum()), vmax,
+    acc = _slow_accelerated(ds)
+    fastest = _fastest([vmax, vmax_near])
+    ok = bool((st | near).any() and fastest <= LIT["paper_vmax_muscle"] + VMAX_SLACK
+              and acc.any())
+    return MuscleClaim(outcome_counts(ds), int(st.sum()), int(near.sum()), vmax, vmax_near,
                        int(slow.sum() * ds.sizes["phi0_deg"]), int(surviving(ds)[slow].sum()),
-                       int(acc[slow].sum()),
+                       int(acc.sum()),
                        int(surviving(slip)[slip.v0.values < SLOW_SPEED].sum()),
-                       float(ds.sim_time.max()), int(ds.strides.max()), fps, tuple(sets),
-                       any_stable, ok)
+                       float(ds.sim_time.max()), int(ds.strides.max()), fps, tuple(sets), ok)
 
 
 def stable_orbits(fpd) -> list[tuple[float, float, float, float]]:
@@ -206,62 +219,58 @@ def stable_orbits(fpd) -> list[tuple[float, float, float, float]]:
 
 
 @dataclass(frozen=True)
-class PreactivatedClaim:
-    """Claim 3 again, for a pre-activated muscle with its CE at the optimum at touchdown."""
+class BandClaim:
+    """Claim 3 at the resolution the muscle needs: its band of leg angles, the orbits in it
+    (fixed points and multipliers), and forward runs from every speed of the Fig. 5 grid."""
 
-    values: dict                  #: the parameters that differ from the defaults
-    ce_length_default: float      #: touchdown CE length of the default muscle (l_opt)
-    fl_default: float             #: its force-length factor
-    phi_fp: tuple[float, ...]     #: leg angles of the fixed-point scan (deg)
+    ce_length: float              #: touchdown CE length of the default muscle (l_opt)
+    fl: float                     #: its force-length factor
+    phi_fp: tuple[float, ...]     #: leg angles of the fixed-point scan (deg; () not scanned)
     v_search: tuple[float, float]  #: speed range of that search (m/s)
     n_fixed_points: int
     orbits: tuple[tuple[float, float, float, float], ...]  #: stable orbits (stable_orbits)
     grid: tuple                   #: (v0 min, max, phi0 min, max, nv, nphi) of the forward runs
     counts: str
     n_survive: int
-    survive_phi: tuple[float, float]
-    survive_v_last: tuple[float, float]
     n_periodic: int
-    n_near: int                   #: survivors within NEAR_ORBIT of a stable orbit's speed
-    n_accelerated: int            #: ... of those that started slower
+    n_near: int                   #: survivors next to a periodic orbit
+    band_phi: tuple[float, float]  #: leg angles of the points on or next to an orbit
+    n_accelerated: int            #: slow starts accelerated onto or next to an orbit
+    vmax: float                   #: fastest orbit reached (stable or next to) (m/s)
+    #: the same forward runs with the exact force-velocity inverse: (counts, on or next to an
+    #: orbit, fastest, points whose outcome differs)
+    exact_fv: tuple[str, int, float, int]
     ok: bool
 
     @property
-    def vmax(self) -> float:
+    def vmax_fp(self) -> float:
         return max((o[1] for o in self.orbits), default=math.nan)
 
-    @property
-    def n_angles(self) -> int:
-        return len({o[0] for o in self.orbits})
 
-
-def judge_preactivated(ds, fpd, values: dict, default_ce: tuple[float, float],
-                       v_search: tuple[float, float]) -> PreactivatedClaim:
-    orbits = stable_orbits(fpd)
-    at_phi: dict = {}
-    for phi, v, _, _ in orbits:
-        at_phi.setdefault(round(phi, 6), []).append(v)
-    surv = surviving(ds)
-    V0 = np.broadcast_to(ds.v0.values[:, None], surv.shape)
-    PHI = np.broadcast_to(ds.phi0_deg.values[None, :], surv.shape)
-    vl = ds.v_last.values
-    near = np.zeros_like(surv)
-    slow_to_orbit = np.zeros_like(surv)
-    for i, j in np.argwhere(surv):
-        for v_star in at_phi.get(round(float(PHI[i, j]), 6), []):
-            if abs(vl[i, j] - v_star) <= NEAR_ORBIT * v_star:
-                near[i, j] = True
-                slow_to_orbit[i, j] |= V0[i, j] < (1 - NEAR_ORBIT) * v_star
-    vmax = max((o[1] for o in orbits), default=math.nan)
-    ok = bool(orbits) and vmax <= LIT["paper_vmax_muscle"] + VMAX_SLACK and bool(slow_to_orbit.any())
-    span = (lambda a: (float(a.min()), float(a.max()))) if surv.any() else (lambda a: (math.nan,) * 2)
-    return PreactivatedClaim(
-        values, default_ce[0], default_ce[1], tuple(float(x) for x in fpd.phi0_deg.values),
-        v_search, int(np.isfinite(fpd.fp_v.values[0]).sum()), tuple(orbits),
+def judge_band(ds, exact, fpd, ce: tuple[float, float], v_search: tuple[float, float]
+               ) -> BandClaim:
+    """``fpd``: the fixed-point scan along the band (None: not run)."""
+    orbits = stable_orbits(fpd) if fpd is not None else []
+    mask, speed = _on_or_near(ds)
+    phis = np.broadcast_to(ds.phi0_deg.values[None, :], mask.shape)[mask]
+    vmax = _fastest([float(np.nanmax(speed[mask])) if mask.any() else math.nan])
+    emask, espeed = _on_or_near(exact)
+    common = ds.sel(v0=exact.v0.values) if ds.sizes["v0"] != exact.sizes["v0"] else ds
+    ex = (outcome_counts(exact), int(emask.sum()),
+          float(np.nanmax(espeed[emask])) if emask.any() else math.nan,
+          int((common.outcome.values != exact.outcome.values).sum()))
+    acc = _slow_accelerated(ds)
+    ok = bool(mask.any() and vmax <= LIT["paper_vmax_muscle"] + VMAX_SLACK and acc.any())
+    return BandClaim(
+        ce[0], ce[1], tuple(float(x) for x in fpd.phi0_deg.values) if fpd is not None else (),
+        v_search, int(np.isfinite(fpd.fp_v.values[0]).sum()) if fpd is not None else 0,
+        tuple(orbits),
         (float(ds.v0.min()), float(ds.v0.max()), float(ds.phi0_deg.min()),
          float(ds.phi0_deg.max()), ds.sizes["v0"], ds.sizes["phi0_deg"]),
-        outcome_counts(ds), int(surv.sum()), span(PHI[surv]), span(vl[surv]),
-        int(periodic(ds).sum()), int(near.sum()), int(slow_to_orbit.sum()), ok)
+        outcome_counts(ds), int(surviving(ds).sum()), int(periodic(ds).sum()),
+        int(near_orbit(ds).sum()),
+        (float(phis.min()), float(phis.max())) if phis.size else (math.nan, math.nan),
+        int(acc.sum()), vmax, ex, ok)
 
 
 @dataclass(frozen=True)
@@ -290,6 +299,113 @@ def judge_activation(runs: list, v_search: tuple[float, float]) -> ActivationCla
     fastest = [max(o[1] for o in orb) for _, _, orb in sets if orb]
     ok = bool(fastest) and max(fastest) <= LIT["paper_vmax_muscle"] + VMAX_SLACK
     return ActivationClaim(tuple(float(x) for x in runs[0][2].phi0_deg.values), v_search, sets, ok)
+
+
+@dataclass(frozen=True)
+class TuningClaim:
+    """The paper's claim tested by a global search: no parameter set within the bounds runs
+    stably faster than ~7.5 m/s."""
+
+    evaluations: int
+    n_with_stable: int            #: evaluated sets with a stable point on the search's grid
+    fastest: float                #: fastest stable orbit over every evaluation (m/s)
+    fastest_params: dict          #: the set that ran it
+    fastest_near: float           #: fastest orbit next to which a survivor ended (m/s)
+    coverage: tuple[tuple[str, float, float, float, float], ...]  #: name, lo, hi, min, max
+    ok: bool
+
+
+def judge_tuning(history) -> TuningClaim | None:
+    """From a search's history dataset (tune.search.history_dataset), objective vmax."""
+    if history is None:
+        return None
+    from ..tune.space import SPACE
+
+    vmax = history["vmax"].values
+    i = int(np.argmax(vmax))
+    cover = tuple((b.name, b.lo, b.hi, float(history[b.name].min()),
+                   float(history[b.name].max())) for b in SPACE)
+    fastest = float(vmax[i]) if vmax[i] > 0 else math.nan
+    return TuningClaim(int(history.sizes["evaluation"]), int((history["n_periodic"] > 0).sum()),
+                       fastest, {b.name: float(history[b.name][i]) for b in SPACE},
+                       float(history["vmax_near"].max()), cover,
+                       bool(math.isfinite(fastest)
+                            and fastest <= LIT["paper_vmax_muscle"] + VMAX_SLACK))
+
+
+@dataclass(frozen=True)
+class NuStudy:
+    """Beyond the paper: the non-linear spring of eq. (4), f = (1 - rho)^nu."""
+
+    #: per exponent: nu, stiffness (N/m), stable area and 5 m/s band (deg) by the reference,
+    #: the same by the MuJoCo engine (nan: not run)
+    rows: tuple[tuple[float, float, float, float, float, float], ...]
+    segmented: tuple[float, float]  #: the segmented leg's area and 5 m/s band, same grids
+    best_area: float                #: the exponent with the largest stable area
+    best_band: float                #: ... with the widest band at 5 m/s
+    engines_agree: bool | None      #: MuJoCo's areas and bands equal the reference's
+
+
+def judge_nu(runs: dict, bands: dict, seg, seg_band) -> NuStudy:
+    """``runs``/``bands``: nu -> (reference dataset, MuJoCo dataset or None)."""
+    rows = []
+    for nu in sorted(runs):
+        ref, mj = runs[nu]
+        bref, bmj = bands[nu]
+        k = float(ref.attrs["param_stiffness"])
+        rows.append((nu, k, stable_area(ref), band(bref, 5.0)["width"],
+                     stable_area(mj) if mj is not None else math.nan,
+                     band(bmj, 5.0)["width"] if bmj is not None else math.nan))
+    agree = None
+    if all(math.isfinite(r[4]) for r in rows):
+        agree = all(r[2] == r[4] and r[3] == r[5] for r in rows)
+    return NuStudy(tuple(rows), (stable_area(seg), band(seg_band, 5.0)["width"]),
+                   max(rows, key=lambda r: r[2])[0], max(rows, key=lambda r: r[3])[0], agree)
+
+
+@dataclass(frozen=True)
+class RobustnessStudy:
+    """Beyond the paper (its future work): steps, obstacles and basins of the three legs."""
+
+    #: (model, engine, kind, orbit v, orbit delta deg, max step down m, max step up m)
+    rows: tuple[tuple[str, str, str, float, float, float, float], ...]
+    gaits: dict                      #: model -> (v0, phi0 deg)
+    #: model -> (basin size, units, orbit max |lambda|)
+    basins: dict
+    #: passive legs over the coarse grid: model -> (stable points, median step down, median
+    #: step up, median basin deg)
+    grid: dict
+    engines_agree: bool | None       #: both engines within 1 mm wherever both ran
+
+    def get(self, model: str, engine: str, kind: str):
+        for r in self.rows:
+            if r[:3] == (model, engine, kind):
+                return r
+        return None
+
+
+def judge_robustness(perturb: dict, grids: dict) -> RobustnessStudy:
+    from ..analysis.robustness import RESOLUTION
+
+    rows = tuple((m, e, k, r.orbit.v, r.orbit.delta_deg, r.max_step_down, r.max_step_up)
+                 for (m, e, k), r in perturb.get("records", {}).items())
+    agree = None
+    pairs = [(r, o) for r in rows for o in rows
+             if r[0] == o[0] and r[2] == o[2] and r[1] == "reference" and o[1] == "mujoco"]
+    if pairs:
+        agree = all(abs(r[5] - o[5]) <= RESOLUTION and abs(r[6] - o[6]) <= RESOLUTION
+                    for r, o in pairs)
+    basins = {m: (float(ds.attrs["basin_size"]), ds.attrs["basin_units"],
+                  float(ds.attrs["orbit_max_abs_multiplier"]))
+              for m, ds in perturb.get("basins", {}).items()}
+    grid = {}
+    for m, ds in grids.items():
+        st = periodic(ds)
+
+        def med(var, st=st, ds=ds):
+            return float(np.nanmedian(ds[var].values[st])) if st.any() else math.nan
+        grid[m] = (int(st.sum()), med("max_step_down"), med("max_step_up"), med("basin_deg"))
+    return RobustnessStudy(rows, dict(perturb.get("gaits", {})), basins, grid, agree)
 
 
 @dataclass(frozen=True)

@@ -12,23 +12,28 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import MODELS, ModelParams
+from ..params import MODELS, ModelParams, preset_values
 from ..sweep.spec import SweepSpec
 
 MODELS_3 = ("slip", "segmented", "muscle")
-#: the activation sets of Geyer et al. 2003 found in re-implementations (stim0, a = G F_max)
-STIM_SETS = ((0.01, 2.64), (0.03, 2.94), (0.145, 1.84))
-#: beyond the published sets: a pre-activated muscle whose CE sits at its optimum length at
-#: touchdown (knee reference angle = touchdown knee angle, so f_l = 1 there instead of 0.08)
-PREACTIVATED = {"stim0": 0.3, "feedback_gain": 1.0}
-#: activation parameters (STIM0, a) of the speed-limit study, and its fixed-point search grid
-PREACT_STIM = (0.2, 0.25, 0.3)
-PREACT_GAIN = (0.75, 1.0, 1.25, 1.5)
-PREACT_FP_GRID = (21, 46)  # (speeds, directions): 0.66 m/s and 2 deg apart
-#: speed of the pre-activated fixed-point scan (m/s): its search covers 0.3-2.5 times this
-PREACT_V0 = 5.0
-#: speed of the activation-set scan (m/s)
-ACT_V0 = 6.0
+#: Geyer et al. 2003's muscle with the activation sets found in re-implementations (presets)
+GEYER_PRESETS = ("geyer2003", "geyer2003-stim0.03", "geyer2003-stim0.145")
+#: the speed-limit study: (STIM0, a) of the default muscle scaled by these factors
+ACT_FACTORS = tuple((f, g) for f in (0.75, 1.0, 1.25) for g in (0.75, 1.0, 1.25))
+#: the non-linear spring of eq. (4), f = (1 - rho)^nu: the exponents studied
+NU_VALUES = (0.5, 0.75, 1.0, 1.5, 2.0)
+#: ... each with the stiffness that gives the linear leg's force at this compression
+NU_MATCH_COMPRESSION = 0.1
+#: the gaits of the robustness and basin studies: (v0 m/s, phi0 deg) per passive leg; the
+#: muscle's is its most stable orbit on the band scan (3b)
+ROBUST_GAITS = {"slip": (5.0, 22.0), "segmented": (5.0, 22.0)}
+#: fixed-point search grid of the orbit scans: (speeds, directions)
+ORBIT_FP_GRID = (24, 61)
+#: speed of the default muscle's orbit scans (m/s): the search covers 0.3-2.5 times this
+ORBIT_V0 = 6.0
+#: fv_regularization at which the CE works on the exact force-velocity inverse on every
+#: stride seen (q stays below 0.99 of the asymptote): the regularisation check
+EXACT_FV = 0.99
 
 
 def lin(a: float, b: float, n: int) -> tuple[float, ...]:
@@ -52,13 +57,21 @@ class Plan:
     masses: tuple[float, ...] = (60.0, 80.0, 100.0)  # kg
     v_range: tuple[float, float] = (1.0, 12.0)       # m/s
     phi_range: tuple[float, float] = (0.0, 45.0)     # deg
-    #: pre-activated muscle: forward-run grid (v0 count 0: the main grid's), fixed-point angles
-    preact_phi: tuple[float, float, int] = (0.0, 20.0, 81)
-    preact_phi_fp: tuple[float, float, int] = (5.0, 10.0, 21)
-    #: activation-set study: (stim0, a) sets and leg angles
-    act_sets: tuple[tuple[float, float], ...] = tuple(
-        (s0, a) for s0 in PREACT_STIM for a in PREACT_GAIN)
-    act_phi: tuple[float, float, int] = (5.0, 14.0, 19)
+    #: the default muscle's band: forward runs on the Fig. 5 speeds at these leg angles, and
+    #: the leg angles of its fixed-point scan (deg: start, stop, count)
+    orbit_phi: tuple[float, float, int] = (0.0, 20.0, 81)
+    orbit_phi_fp: tuple[float, float, int] | None = (0.0, 20.0, 81)  # None: not scanned
+    #: speed-limit study: factors on the default (STIM0, a), and its leg angles
+    act_factors: tuple[tuple[float, float], ...] = ACT_FACTORS
+    act_phi: tuple[float, float, int] = (0.0, 20.0, 41)
+    #: evaluations of the search for the fastest stable orbit (0: not run)
+    tune_budget: int = 400
+    #: the nu study in the MuJoCo engine too (beside the reference)
+    nu_engine: bool = True
+    #: engines of the robustness study (steps and obstacles at ROBUST_GAITS)
+    robust_engines: tuple[str, ...] = ("reference", "mujoco")
+    #: the muscle's 2-D basin (speeds x directions; None: not computed)
+    muscle_basin: tuple[int, int] | None = (21, 46)
     #: the Fig. 5 grid run in the MuJoCo engine (v0 and phi0 points); equal to n_main it is
     #: compared with the reference's Fig. 5 itself, else with a reference sweep of its own
     n_engine: int = 61
@@ -74,18 +87,26 @@ def make_plan(quick: bool, engine: str = "reference") -> Plan:
 
 def _plan(quick: bool) -> Plan:
     if quick:
-        return Plan(quick=True, n_main=23, time=100.0, time_muscle=20.0, n_fp=12,
-                    n_fp_muscle=0, n_coarse=14, n_band=451, preact_phi=(5.0, 10.0, 11),
-                    preact_phi_fp=(6.0, 8.0, 5), act_sets=((0.2, 1.25), (0.3, 1.0)),
-                    act_phi=(7.5, 11.0, 3), n_engine=8)
+        return Plan(quick=True, n_main=23, time=100.0, time_muscle=100.0, n_fp=12,
+                    n_fp_muscle=0, n_coarse=14, n_band=451, orbit_phi=(0.0, 20.0, 41),
+                    orbit_phi_fp=None, act_factors=(), n_engine=8, tune_budget=0,
+                    nu_engine=False, robust_engines=("reference",), muscle_basin=None)
     return Plan(quick=False, n_main=61, time=100.0, time_muscle=100.0, n_fp=41, n_fp_muscle=5,
                 n_coarse=31, n_band=901, rest_angles=(160.0, 170.0, 175.0),
                 masses=(60.0, 70.0, 80.0, 90.0, 100.0))
 
 
-def preactivated_values() -> dict[str, float]:
-    """The pre-activated muscle: STIM0, a, and the CE at its optimum at touchdown."""
-    return dict(PREACTIVATED, knee_ref_angle=MODELS["muscle"]().touchdown_knee_angle)
+def nu_values(nu: float) -> dict[str, float]:
+    """SLIP parameters of exponent nu with the linear leg's force at NU_MATCH_COMPRESSION:
+    k_nu r0 c^nu = k r0 c, so k_nu = k c^(1 - nu)."""
+    k = MODELS["slip"]().stiffness
+    return {"exponent": nu, "stiffness": k * NU_MATCH_COMPRESSION ** (1.0 - nu)}
+
+
+def act_values(f: float, g: float) -> dict[str, float]:
+    """The default muscle's (STIM0, a) scaled by (f, g)."""
+    m = MODELS["muscle"]()
+    return {"stim0": min(1.0, f * m.stim0), "feedback_gain": g * m.feedback_gain}
 
 
 def _params(model: str, **values) -> ModelParams:
@@ -145,23 +166,36 @@ def studies(plan: Plan) -> dict[str, SweepSpec]:
     Pb = lin(0.0, 45.0, plan.n_band)
     for m in ("slip", "segmented"):                             # 4. band widths
         out[f"band-{m}"] = _spec(m, (3.0, 5.0), Pb, plan.time)
+    for nu in NU_VALUES:                                        # 4b. the spring's exponent
+        for engine in ("reference", "mujoco") if plan.nu_engine else ("reference",):
+            tag = "" if engine == "reference" else "-mujoco"
+            out[f"nu-slip-{nu:g}{tag}"] = _spec("slip", Vc, Pc, plan.time, engine=engine,
+                                                values=nu_values(nu))
+            out[f"nu-band-slip-{nu:g}{tag}"] = _spec("slip", (5.0,), Pb, plan.time,
+                                                     engine=engine, values=nu_values(nu))
+    for m in ("slip", "segmented"):                             # 4c. robustness, basins
+        out[f"robust-{m}"] = _spec(m, Vc, Pc, plan.time, robustness=True, basins=True)
     for m in MODELS_3:                                          # 5. mass
         out[f"mass-{m}"] = _spec(m, Vc, Pc, t_of[m], mass=plan.masses)
-    for s0, a in STIM_SETS:                                     # 6. activation sets
-        out[f"muscle-stim{s0:g}-a{a:g}"] = _spec("muscle", Vc, Pc, plan.time_muscle,
-                                                 values={"stim0": s0, "feedback_gain": a})
-    pre = preactivated_values()                                 # 6b. pre-activated muscle
-    out["muscle-preactivated"] = _spec("muscle", Vc if plan.quick else V,
-                                       lin(*plan.preact_phi), plan.time_muscle, values=pre)
-    out["fp-muscle-preactivated"] = _spec("muscle", (PREACT_V0,), lin(*plan.preact_phi_fp),
-                                          plan.time_muscle, fixed_points=True, values=pre)
-    for s0, a in plan.act_sets:                                 # 6c. speed limit vs activation
-        out[f"fp-muscle-preactivated-stim{s0:g}-a{a:g}"] = _spec(
-            "muscle", (ACT_V0,), lin(*plan.act_phi), plan.time_muscle, fixed_points=True,
-            fp_grid=PREACT_FP_GRID, values=dict(pre, stim0=s0, feedback_gain=a))
+    for name in GEYER_PRESETS:                                  # 6. Geyer et al.'s sets
+        out[f"muscle-{name}"] = _spec("muscle", Vc, Pc, plan.time_muscle,
+                                      values=preset_values("muscle", name))
+    out["muscle-band"] = _spec("muscle", Vc if plan.quick else V,  # 6b. the default's band
+                               lin(*plan.orbit_phi), plan.time_muscle)
+    out["muscle-band-exact-fv"] = _spec("muscle", Vc if plan.quick else V,
+                                        lin(*plan.orbit_phi), plan.time_muscle,
+                                        values={"fv_regularization": EXACT_FV})
+    if plan.orbit_phi_fp is not None:
+        out["fp-muscle-band"] = _spec("muscle", (ORBIT_V0,), lin(*plan.orbit_phi_fp),
+                                      plan.time_muscle, fixed_points=True, fp_grid=ORBIT_FP_GRID)
+    for f, g in plan.act_factors:                               # 6c. speed limit vs activation
+        out[f"fp-muscle-act{f:g}x{g:g}"] = _spec(
+            "muscle", (ORBIT_V0,), lin(*plan.act_phi), plan.time_muscle, fixed_points=True,
+            fp_grid=ORBIT_FP_GRID, values=act_values(f, g))
     if plan.engine != "reference":  # every study in the chosen engine
         import dataclasses
 
-        out = {k: v if k in _engine_comparison(plan, t_of) else
-               dataclasses.replace(v, engine=plan.engine) for k, v in out.items()}
+        fixed = set(_engine_comparison(plan, t_of)) | {k for k in out if k.startswith("nu-")}
+        out = {k: v if k in fixed else dataclasses.replace(v, engine=plan.engine)
+               for k, v in out.items()}
     return out

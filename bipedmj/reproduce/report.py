@@ -13,7 +13,9 @@ import platform
 from dataclasses import dataclass
 
 from .. import __version__
-from .claims import LIT, MASS_IMPACT_TOL, NEAR_ORBIT, SLOW_SPEED, VMAX_SLACK
+from ..convergence import NEAR_ORBIT
+from .claims import LIT, MASS_IMPACT_TOL, SLOW_SPEED, VMAX_SLACK
+from .plan import EXACT_FV
 
 
 @dataclass(frozen=True)
@@ -26,9 +28,12 @@ class Findings:
     area: object
     multipliers: object
     muscle: object
-    preactivated: object
+    band: object
     activation: object | None
+    tuning: object | None
     mass: object
+    nu: object
+    robustness: object
     engines: object
     knee: tuple[float, float, float]  #: default segmented leg: c (N m/rad), psi0 (deg), s (m)
     slip_stiffness: float             #: N/m
@@ -44,7 +49,7 @@ def verdict(ok: bool, tuned: bool = False) -> str:
 
 def summary_rows(f: Findings) -> list[tuple[str, str, str]]:
     """(claim, measured, verdict) for every claim, in the report's order."""
-    e, a, m, p, act, ms = f.energy, f.area, f.muscle, f.preactivated, f.activation, f.mass
+    e, a, m, b, act, ms = f.energy, f.area, f.muscle, f.band, f.activation, f.mass
     rows = [
         ("1. conservative models: v_TD = v0 where stable",
          f"max relative deviation {fmt(max(r[2] for r in e.rows), '.1e')} ({e.rows[0][1]} + "
@@ -55,21 +60,32 @@ def summary_rows(f: Findings) -> list[tuple[str, str, str]]:
          f"{a.bands[('segmented', 5.0)]['width']:.3g} vs {a.bands[('slip', 5.0)]['width']:.3g} deg",
          verdict(a.ok) + " (default knee)"),
         ("3. muscle: slow starts accelerated, no stable solutions above ~7.5 m/s",
-         f"{m.n_stable} stable points, limit {fmt(m.vmax)} m/s, {m.slow_accelerated} slow "
-         f"starts accelerated", verdict(m.ok)),
-        (f"3b. the same with a pre-activated muscle (STIM0 {p.values['stim0']:g}, "
-         f"a {p.values['feedback_gain']:g}, CE at l_opt at touchdown)",
-         f"{len(p.orbits)} stable orbits, fastest {fmt(p.vmax)} m/s, {p.n_accelerated} slow "
-         f"starts accelerated to one", verdict(p.ok, tuned=True)),
+         f"{m.n_stable} stable points, {m.n_near} next to an orbit; fastest {fmt(m.vmax)} / "
+         f"{fmt(m.vmax_near)} m/s; {m.slow_accelerated} slow starts accelerated",
+         verdict(m.ok)),
+        ("3b. the same, resolving the muscle's band of leg angles",
+         f"{b.n_periodic} stable + {b.n_near} next to an orbit at phi0 "
+         f"{fmt(b.band_phi[0], '.3g')}-{fmt(b.band_phi[1], '.3g')} deg, fastest {fmt(b.vmax)} "
+         f"m/s, {b.n_accelerated} slow starts accelerated", verdict(b.ok, tuned=True)),
     ]
-    if act is not None:
-        rows.append(("3c. pre-activated muscle: the speed limit does not move with (STIM0, a)",
-                     f"fastest stable orbit over {len(act.sets)} sets {fmt(act.vmax)} m/s",
-                     verdict(act.ok, tuned=True)))
+    rows.append(("3c. the speed limit does not move with (STIM0, a)",
+                 "not run (quick)" if act is None else
+                 f"fastest stable orbit over {len(act.sets)} sets {fmt(act.vmax)} m/s",
+                 "NOT DECIDED" if act is None else verdict(act.ok, tuned=True)))
+    t = f.tuning
+    rows.append(("3d. no activation within physiological bounds runs stably above ~7.5 m/s "
+                 "(global search)",
+                 "not run (quick)" if t is None else
+                 f"fastest stable orbit {fmt(t.fastest)} m/s over {t.evaluations} sets",
+                 "NOT DECIDED" if t is None else verdict(t.ok, tuned=True)))
     ranges = ", ".join(f"{r[0]} {r[2] * 100:.0f} %" for r in ms.rows if math.isfinite(r[2]))
     rows.append(("4. body mass has no particular impact",
                  f"stable area varies over {ms.masses[0]:g}-{ms.masses[-1]:g} kg by "
                  f"{ranges or 'n/a'}", verdict(ms.ok)))
+    n = f.nu
+    rows.append(("Beyond the paper: the spring exponent nu of eq. (4)",
+                 f"largest stable area at nu = {n.best_area:g}, widest 5 m/s band at nu = "
+                 f"{n.best_band:g} (same force at 10 % compression)", "MEASURED"))
     en = f.engines
     rows.append(("Beyond the paper: Fig. 5 in MuJoCo equals the reference's",
                  f"{100 * en.share:.2f} % of {sum(r[1] for r in en.rows)} points with the same "
@@ -94,10 +110,17 @@ def write(f: Findings, figs: dict, log: list, wall: float, *, workers, scheduler
     _area(w, f, figs)
     _multipliers(w, f.multipliers, figs)
     _muscle(w, f)
-    _preactivated(w, f.preactivated, f.plan)
+    _band(w, f.band, f.plan, figs)
     if f.activation is not None:
         _activation(w, f.activation)
+    else:
+        w("### 3c. Does the speed limit move with the activation parameters?\n")
+        w("**NOT DECIDED** in a quick run: the fixed-point scans over activation sets run in "
+          "the full reproduction only.\n")
+    _tuning(w, f.tuning, f.plan, figs)
     _mass(w, f.mass, figs)
+    _nu(w, f.nu, figs)
+    _robustness(w, f.robustness, figs, f.plan)
     _engines(w, f, figs)
     _closing(w, figs, log)
     return "\n".join(L)
@@ -222,128 +245,230 @@ def _multipliers(w, mu, figs) -> None:
 def _muscle(w, f: Findings) -> None:
     m, plan = f.muscle, f.plan
     w("## 3. Muscle model: slow starts accelerated, no stable solutions above ~7.5 m/s\n")
-    w(f"Fig. 5 grid, {plan.time_muscle:g} s runs: {m.counts}.")
-    w(f"- stable period-1 orbits: {m.n_stable}; fastest steady touchdown speed: "
-      f"{fmt(m.vmax)} m/s (paper: none above ~{LIT['paper_vmax_muscle']:g} m/s)")
+    w(f"The default muscle ({_muscle_values()}) on the Fig. 5 grid, {plan.time_muscle:g} s "
+      f"runs: {m.counts}.")
+    w(f"- stable period-1 orbits: {m.n_stable} points, fastest steady touchdown speed "
+      f"{fmt(m.vmax)} m/s; runs that survive next to a periodic orbit (within "
+      f"{100 * NEAR_ORBIT:g} % of a fixed point found from their last touchdown, the paper's "
+      f"Fig. 5(f)): {m.n_near}, next to orbits of up to {fmt(m.vmax_near)} m/s (paper: no "
+      f"stable solutions above ~{LIT['paper_vmax_muscle']:g} m/s)")
     w(f"- slow starts (v0 < {SLOW_SPEED:g} m/s, {m.n_slow} points): {m.slow_survive} survive the "
-      f"time span, {m.slow_accelerated} of them end faster than they started; for comparison the "
-      f"SLIP survives at {m.slip_slow_survive} of its slow-start points")
-    w(f"- longest simulated time before failure: {m.longest_time:.3g} s; most strides: "
-      f"{m.most_strides}")
+      f"time span, {m.slow_accelerated} of them end on or next to an orbit faster than they "
+      f"started; for comparison the SLIP survives at {m.slip_slow_survive} of its slow-start "
+      "points")
+    w(f"- longest simulated time: {m.longest_time:.3g} s; most strides: {m.most_strides}")
     if m.fixed_points is not None:
         nv, nphi, nfp, nst, rows = m.fixed_points
         w(f"- fixed-point search on a {nv} x {nphi} grid: {nfp} fixed points, {nst} stable")
         for v0, phi, v, d, lam in rows:
             w(f"  - v0 = {v0:.3g} m/s, phi0 = {phi:.3g} deg: v = {v:.4g} m/s, delta = "
               f"{d:.4g} deg, max abs(lambda) = {lam:.4g}")
-    w("\nActivation parameter sets (STIM0, a = G F_max) of the re-implementations, coarse grid:\n")
-    w("| STIM0 | a | stable points | fastest stable v_TD (m/s) | survive the time span "
-      "| slow starts accelerated | outcomes |")
-    w("|---|---|---|---|---|---|---|")
-    for s0, a, n, vm, sv, ac, counts in m.sets:
-        w(f"| {s0:g} | {a:g} | {n} | {fmt(vm)} | {sv} | {ac} | {counts} |")
+    w("\nGeyer et al. 2003's muscle (psi_ref = 110 deg: the CE at 0.62 l_opt at touchdown) with "
+      "the activation sets (STIM0, a = G F_max) of its re-implementations, coarse grid:\n")
+    w("| preset | stable points | fastest stable v_TD (m/s) | survive the time span "
+      "| next to an orbit | outcomes |")
+    w("|---|---|---|---|---|---|")
+    for name, n, vm, sv, nr, counts in m.sets:
+        w(f"| `{name}` | {n} | {fmt(vm)} | {sv} | {nr} | {counts} |")
     w("")
-    if not m.any_stable:
-        w(f"**{verdict(False)}**: with the current muscle parameters the model finds **no** "
-          "stable running solution anywhere on the grid, for any of the three activation sets; "
-          "the speed limit of ~7.5 m/s can therefore not be measured (it is undefined here), and "
-          "slow starts are not accelerated into periodic running. "
-          + (f"Every run fails within {m.most_strides} strides (see the outcome counts). "
-             if m.most_strides <= 50 else "")
-          + "The paper's muscle parameters are not published, and with the re-implementation "
-          "values used here the activation does not compensate the asymmetric force-velocity "
-          "relation the way the paper says stable orbits need; why exactly is not established "
-          "here. This is a measured result of this parametrisation, not a refutation of the "
-          "paper.\n")
+    w(f"**{verdict(m.ok)}** on the Fig. 5 grid. Criterion: runs end on or next to a periodic "
+      f"orbit, none faster than {LIT['paper_vmax_muscle'] + VMAX_SLACK:g} m/s (\"ca. 7.5 m/s\" "
+      f"read as +-{VMAX_SLACK:g} m/s), and some slow start is accelerated onto or next to one. "
+      f"The muscle's stable leg angles form a band about a degree wide, which the Fig. 5 grid "
+      f"({(plan.phi_range[1] - plan.phi_range[0]) / (plan.n_main - 1):.2g} deg apart) samples "
+      "at one or two angles; 3b resolves it.\n")
+
+
+def _muscle_values() -> str:
+    from ..params import MuscleParams
+
+    p = MuscleParams()
+    return (f"STIM0 {p.stim0:.3g}, a {p.feedback_gain:.3g}, T {1e3 * p.activation_time:.3g} ms, "
+            f"delay {1e3 * p.delay:.3g} ms, CE at {p.ce_touchdown_length:.3g} l_opt at "
+            f"touchdown, psi_ref {math.degrees(p.reference_knee_angle):.2f} deg")
+
+
+def _band(w, b, plan, figs) -> None:
+    w("### 3b. The default muscle's band of stable leg angles\n")
+    w(f"At touchdown the default muscle's CE rests at {b.ce_length:.3g} l_opt (f_l = "
+      f"{b.fl:.3g}): on the plateau of its force-length curve, where \"primarily the "
+      "nonlinearity of the force-strain-rate dependency has an effect\" (paper, Sect. 2.3). "
+      "Geyer et al.'s hopping geometry puts it at 0.62 l_opt (f_l 0.08): silent at touchdown.\n")
+    if "muscle-band" in figs:
+        w(f"![the muscle's band]({figs['muscle-band']})\n")
+    vlo, vhi, plo, phi_hi, nv, nphi = b.grid
+    w(f"Forward simulation, v0 {vlo:g}-{vhi:g} m/s x phi0 {plo:g}-{phi_hi:g} deg ({nv} x {nphi}), "
+      f"{plan.time_muscle:g} s: {b.counts}.")
+    w(f"- {b.n_periodic} runs converge to a stable orbit, {b.n_near} more end next to one; "
+      f"together at phi0 {fmt(b.band_phi[0], '.4g')}-{fmt(b.band_phi[1], '.4g')} deg, on orbits "
+      f"of up to {fmt(b.vmax)} m/s")
+    w(f"- {b.n_accelerated} slow starts (v0 < {SLOW_SPEED:g} m/s) are accelerated onto or next "
+      f"to an orbit; {b.n_survive - b.n_periodic - b.n_near} other runs survive the span away "
+      "from any orbit (slow drifts along a nearly neutral direction of the map)")
+    w(f"- with the exact force-velocity inverse (fv_regularization {EXACT_FV:g}: the CE never "
+      f"reaches the tangent continuation): {b.exact_fv[0]}; {b.exact_fv[1]} on or next to an "
+      f"orbit, fastest {fmt(b.exact_fv[2])} m/s; {b.exact_fv[3]} points end differently")
+    if not b.phi_fp:
+        w("\nThe fixed-point scan along the band runs in the full reproduction only.\n")
     else:
-        w(f"**{verdict(m.ok)}**: measured speed limit {fmt(m.vmax)} m/s for the default set; "
-          f"over the activation sets the limits are {', '.join(fmt(r[3]) for r in m.sets)} m/s "
-          "(the paper: the limit does not move with the activation parameters). Criterion: "
-          "stable orbits exist, none faster than 8.5 m/s, and some slow starts accelerate.\n")
-
-
-def _preactivated(w, p, plan) -> None:
-    v = p.values
-    w("### 3b. Beyond the published sets: a pre-activated muscle\n")
-    w(f"Geyer et al.'s geometry puts the CE at {p.ce_length_default:.2f} l_opt at touchdown "
-      f"(f_l = {p.fl_default:.2f}) and the pre-stimulation of the published sets is 0.01-0.145: "
-      "the muscle is nearly silent when the foot lands, and at running speeds the stance is over "
-      "before the delayed positive feedback has built up force. Runners pre-activate their "
-      f"extensors before touchdown, so this study sets STIM0 = {v['stim0']:g}, a = "
-      f"{v['feedback_gain']:g} and the knee reference angle to the touchdown knee angle "
-      f"({math.degrees(v['knee_ref_angle']):.2f} deg: the CE at l_opt, the SE slack at "
-      "touchdown); everything else as before. These values are chosen here, not published.\n")
-    w(f"Fixed points of the 2-D map (speeds {p.v_search[0]:g}-{p.v_search[1]:g} m/s) at "
-      f"{len(p.phi_fp)} leg angles {min(p.phi_fp):g}-{max(p.phi_fp):g} deg: "
-      f"{p.n_fixed_points} fixed points, {len(p.orbits)} stable" + (":\n" if p.orbits else ".\n"))
-    if p.orbits:
+        w(f"\nFixed points of the 2-D map (speeds {b.v_search[0]:g}-{b.v_search[1]:g} m/s) at "
+          f"{len(b.phi_fp)} leg angles {min(b.phi_fp):g}-{max(b.phi_fp):g} deg: "
+          f"{b.n_fixed_points} fixed points, {len(b.orbits)} stable"
+          + (":\n" if b.orbits else ".\n"))
+    if b.orbits:
         w("| phi0 (deg) | v* (m/s) | delta* (deg) | max abs(lambda) |")
         w("|---|---|---|---|")
-        for phi, vv, d, lam in p.orbits:
+        for phi, vv, d, lam in b.orbits:
             w(f"| {phi:.4g} | {vv:.4g} | {d:.4g} | {lam:.4f} |")
         w("")
-    vlo, vhi, plo, phi_hi, nv, nphi = p.grid
-    w(f"Forward simulation, v0 {vlo:g}-{vhi:g} m/s x phi0 {plo:g}-{phi_hi:g} deg ({nv} x {nphi}), "
-      f"{plan.time_muscle:g} s: {p.counts}.")
-    if p.n_survive:
-        w(f"- {p.n_survive} runs survive the whole span, at phi0 {p.survive_phi[0]:.4g}-"
-          f"{p.survive_phi[1]:.4g} deg, ending at touchdown speeds {p.survive_v_last[0]:.3g}-"
-          f"{p.survive_v_last[1]:.3g} m/s; {p.n_periodic} converged to a period-1 orbit within "
-          "the convergence tolerance")
-        w(f"- {p.n_near} of them end within {100 * NEAR_ORBIT:g} % of the speed of a stable orbit "
-          f"at their leg angle; {p.n_accelerated} of those started slower than the orbit and "
-          "were accelerated to it")
-        w(f"- the other {p.n_survive - p.n_near} survivors end away from any stable orbit (at leg "
-          "angles without one, or still drifting): they are slow transients along nearly "
-          "neutral directions of the map, not periodic running")
-    else:
-        w("- no run survives the span")
-    w("")
-    lams = [o[3] for o in p.orbits]
-    w(f"**{verdict(p.ok, tuned=True)}** (qualitatively, with this tuned set): "
-      + (f"stable period-1 running exists at {p.n_angles} of the {len(p.phi_fp)} leg angles, the "
-         f"fastest stable orbit runs at {p.vmax:.3g} m/s (paper: none above "
-         f"~{LIT['paper_vmax_muscle']:g} m/s), and {p.n_accelerated} slow starts are "
-         "accelerated to a stable orbit. " if p.orbits else "no stable period-1 orbit was found. ")
-      + (f"The largest multiplier magnitudes are {min(lams):.4f}-{max(lams):.4f}, close to 1: "
-         f"runs approach the orbit slowly and after {plan.time_muscle:g} s end next to it rather "
-         "than on it (RUNNING), as the paper says of its Fig. 5(f). " if p.orbits else "")
-      + f"Criterion: stable orbits exist, none faster than "
-      f"{LIT['paper_vmax_muscle'] + VMAX_SLACK:g} m/s (\"ca. 7.5 m/s\" read as "
-      f"+-{VMAX_SLACK:g} m/s), and some slow start ends within {100 * NEAR_ORBIT:g} % of a "
-      "stable orbit's speed.\n")
+    w(f"**{verdict(b.ok, tuned=True)}** (with the tuned default): "
+      + (f"{b.n_periodic + b.n_near} runs end on or next to a periodic orbit, the fastest at "
+         f"{fmt(b.vmax)} m/s (paper: none above ~{LIT['paper_vmax_muscle']:g} m/s), and "
+         f"{b.n_accelerated} slow starts are accelerated to one. " if b.n_periodic + b.n_near
+         else "no run ends on or next to a periodic orbit. ")
+      + "Same criterion as above.\n")
 
 
 def _activation(w, a) -> None:
-    from ..reproduce.plan import PREACT_FP_GRID
+    from ..reproduce.plan import ORBIT_FP_GRID
 
-    n_v, n_d = PREACT_FP_GRID
-    w(f"**Does the speed limit move with the activation parameters?** Stable fixed points of "
-      f"the pre-activated muscle for {len(a.sets)} (STIM0, a) sets at leg angles "
+    n_v, n_d = ORBIT_FP_GRID
+    w("### 3c. Does the speed limit move with the activation parameters?\n")
+    w(f"Stable fixed points of "
+      f"the default muscle with {len(a.sets)} (STIM0, a) sets around its own at leg angles "
       f"{min(a.phi):g}-{max(a.phi):g} deg ({len(a.phi)} values; search over speeds "
       f"{a.v_search[0]:g}-{a.v_search[1]:g} m/s on a {n_v} x {n_d} grid):\n")
     w("| STIM0 | a | leg angles with a stable orbit | phi0 range (deg) | stable speeds (m/s) "
       "| max abs(lambda) |")
     w("|---|---|---|---|---|---|")
-    lo, hi = [], []
     for s0, aa, orb in a.sets:
         if orb:
             ph, vs, lam = [o[0] for o in orb], [o[1] for o in orb], [o[3] for o in orb]
-            lo.append(min(ph))
-            hi.append(max(ph))
-            w(f"| {s0:g} | {aa:g} | {len(set(ph))} | {min(ph):.3g}-{max(ph):.3g} | "
+            w(f"| {s0:.3g} | {aa:.3g} | {len(set(ph))} | {min(ph):.3g}-{max(ph):.3g} | "
               f"{min(vs):.3g}-{max(vs):.3g} | {min(lam):.3f}-{max(lam):.3f} |")
         else:
-            w(f"| {s0:g} | {aa:g} | 0 | n/a | n/a | n/a |")
+            w(f"| {s0:.3g} | {aa:.3g} | 0 | n/a | n/a | n/a |")
     w("")
     fastest = a.fastest
     w(f"**{verdict(a.ok, tuned=True)}**: {len(fastest)} of {len(a.sets)} sets run stably "
       f"somewhere; across all of them the fastest stable orbit runs at {fmt(a.vmax)} m/s "
       f"(paper: the ~{LIT['paper_vmax_muscle']:g} m/s limit did not move with the activation "
-      f"parameters; criterion: none faster than {LIT['paper_vmax_muscle'] + VMAX_SLACK:g} m/s). "
-      f"Per set, the fastest stable orbit lies at {fmt(min(fastest, default=math.nan))}-"
-      f"{fmt(a.vmax)} m/s, while the bands of leg angles lie anywhere in "
-      f"{fmt(min(lo, default=math.nan))}-{fmt(max(hi, default=math.nan))} deg.\n")
+      f"parameters; criterion: none faster than {LIT['paper_vmax_muscle'] + VMAX_SLACK:g} m/s).\n")
+
+
+def _tuning(w, t, plan, figs) -> None:
+    w("### 3d. Can any activation move the limit? A global search\n")
+    if t is None:
+        w("**NOT DECIDED** in a quick run: the search for the fastest stable orbit (`bipedmj "
+          "tune muscle --objective vmax`, differential evolution) runs in the full "
+          "reproduction only.\n")
+        return
+    w(f"`bipedmj tune muscle --objective vmax --budget {plan.tune_budget}`: differential "
+      "evolution over STIM0, a, T, the delay and the CE's touchdown operating point, each "
+      "within its physiological bounds (README), maximising the fastest stable steady "
+      "touchdown speed on a grid of the Fig. 5 speeds and leg angles 0-25 deg (0.25 deg "
+      f"apart), 100 s runs. {t.evaluations} parameter sets evaluated; {t.n_with_stable} of them "
+      "run stably somewhere on the grid.\n")
+    if "tuning" in figs:
+        w(f"![convergence of the search]({figs['tuning']})\n")
+    w("| parameter | bounds | sampled |")
+    w("|---|---|---|")
+    for name, lo, hi, smin, smax in t.coverage:
+        w(f"| {name} | {lo:g}-{hi:g} | {smin:.3g}-{smax:.3g} |")
+    w("")
+    w(f"Fastest stable orbit found: **{fmt(t.fastest)} m/s**, with "
+      + ", ".join(f"{k} = {v:.3g}" for k, v in t.fastest_params.items())
+      + f"; the fastest orbit a survivor ended next to: {fmt(t.fastest_near)} m/s.\n")
+    w(f"**{verdict(t.ok, tuned=True)}**: " + (
+        f"no parameter set within the bounds runs stably faster than "
+        f"{LIT['paper_vmax_muscle'] + VMAX_SLACK:g} m/s" if t.ok else
+        f"the search found stable running at {fmt(t.fastest)} m/s, above the paper's limit")
+      + " (paper: \"this limit could not be moved to higher velocities by changing the "
+      "parameters of the activation model\"). A search covers what it sampled, not every set "
+      "within the bounds.\n")
+
+
+def _robustness(w, r, figs, plan) -> None:
+    from ..analysis.robustness import MAX_HEIGHT
+
+    w("## Robustness (the paper's future work)\n")
+    w("\"Apart from the stability of the periodic motion the robustness of the models "
+      "against single perturbations (i.e. obstacles) should be investigated\" (paper, "
+      "Sect. 4). From each leg's stable orbit the ground changes by h before the next "
+      "touchdown: for good (a step) or for that one touchdown (an obstacle, or a hole for "
+      f"h < 0); the gait survives if it keeps running for {plan.time:g} s. Largest |h| "
+      "survived, scanned in 1 cm increments and bisected to 1 mm (`bipedmj robustness`); in "
+      "the MuJoCo engine the terrain has the step and touchdown is the foot meeting it. "
+      f"Scans stop at {100 * MAX_HEIGHT:g} cm.\n")
+    w("| leg | gait (v0, phi0) | engine | kind | orbit v (m/s), delta (deg) | step down (cm) "
+      "| step up (cm) |")
+    w("|---|---|---|---|---|---|---|")
+    for m, e, k, v, d, down, up in r.rows:
+        g = r.gaits.get(m, (math.nan, math.nan))
+        w(f"| {m} | {g[0]:.4g} m/s, {g[1]:.4g} deg | {e} | {k} | {v:.4g}, {d:.4g} | "
+          f"{100 * down:.1f} | {100 * up:.1f} |")
+    w("")
+    if r.engines_agree is not None:
+        w("Both engines agree to the 1 mm resolution on every step and obstacle. "
+           if r.engines_agree else "**The engines differ by more than 1 mm somewhere** "
+           "(see the table). ")
+    slip, seg, mus = (r.get(m, "reference", "step") for m in ("slip", "segmented", "muscle"))
+    if slip and seg:
+        w(f"Does the geometric non-linearity that enlarges the stable area also enlarge the "
+          f"step a runner survives? At 5 m/s, 22 deg the two-segment leg survives a step down "
+          f"of {100 * seg[5]:.1f} cm and up of {100 * seg[6]:.1f} cm, the spring-mass leg "
+          f"{100 * slip[5]:.1f} and {100 * slip[6]:.1f} cm. A step up is bounded by the flight "
+          "apex above touchdown height (the leg is held at phi0), so it follows the orbit's "
+          "touchdown direction delta: the segmented leg's orbit lands steeper.")
+    if mus:
+        w(f"Does the muscle's ability to add energy help on a step up? Its orbit survives "
+          f"{100 * mus[6]:.1f} cm up and {100 * mus[5]:.1f} cm down.")
+    w("")
+    if "robustness" in figs:
+        w(f"![robustness over the grid]({figs['robustness']})\n")
+    for m, (n, down, up, basin) in r.grid.items():
+        w(f"- {m}, coarse Fig. 5 grid: {n} stable points; median step down {100 * down:.1f} cm, "
+          f"step up {100 * up:.1f} cm, basin {fmt(basin)} deg")
+    w("\n**Basins of attraction** at the same gaits: the touchdown states from which forward "
+      "iteration reaches the orbit (on its energy level for the passive legs: directions "
+      "delta; the muscle: speeds 0.5-1.5 v* x directions):\n")
+    if "basins" in figs:
+        w(f"![basins]({figs['basins']})\n")
+    w("| leg | basin size | orbit max abs(lambda) |")
+    w("|---|---|---|")
+    for m, (size, units, lam) in r.basins.items():
+        w(f"| {m} | {size:.3g} {units} | {lam:.3g} |")
+    w("")
+
+
+def _nu(w, n, figs) -> None:
+    from .plan import NU_MATCH_COMPRESSION
+
+    w("## Beyond the paper: the non-linear spring of eq. (4)\n")
+    w("The paper writes the leg law f = (1 - rho)^nu (eq. 4) and studies nu = 1 only. Each "
+      f"exponent here gets the stiffness that gives the linear leg's force at "
+      f"{100 * NU_MATCH_COMPRESSION:g} % compression (k_nu = k c^(1 - nu)); nu < 1 is "
+      "degressive (stiff at touchdown, softening), like the two-segment leg's geometry "
+      "(Fig. 3), nu > 1 progressive. Coarse Fig. 5 grid and the band of stable leg angles at "
+      "5 m/s:\n")
+    if "nu" in figs:
+        w(f"![nu]({figs['nu']})\n")
+    w("| nu | k (N/m) | stable area (m/s x deg) | band at 5 m/s (deg) | MuJoCo: area | "
+      "MuJoCo: band |")
+    w("|---|---|---|---|---|---|")
+    for nu, k, a, b, am, bm in n.rows:
+        w(f"| {nu:g} | {k:.4g} | {a:.3g} | {b:.3g} | {fmt(am)} | {fmt(bm)} |")
+    w(f"| two-segment leg | | {n.segmented[0]:.3g} | {n.segmented[1]:.3g} | | |")
+    w("")
+    trend = ("a degressive spring" if n.best_area < 1 else "a progressive spring"
+             if n.best_area > 1 else "the linear spring")
+    w(f"The largest stable area belongs to nu = {n.best_area:g} ({trend}), the widest band at "
+      f"5 m/s to nu = {n.best_band:g}; the two-segment leg's geometric degressivity gives "
+      f"{n.segmented[0]:.3g} m/s x deg and {n.segmented[1]:.3g} deg on the same grids. "
+      + ("The MuJoCo engine gives the same areas and bands. " if n.engines_agree else
+         "The MuJoCo engine's areas or bands differ (see the table). "
+         if n.engines_agree is False else "The MuJoCo engine runs this study in the full "
+         "reproduction only. ") + "\n")
 
 
 def _mass(w, ms, figs) -> None:
@@ -403,10 +528,17 @@ def _closing(w, figs, log) -> None:
     w(f"- [Fig. 4]({figs['fig4']}): CE force-velocity relation with its asymptotes")
     w(f"- [Fig. 5]({figs['fig5']}), [multipliers]({figs['multipliers']}), "
       f"[sensitivity]({figs['sensitivity']}), [mass]({figs['mass']}), "
-      f"[Fig. 5 in both engines]({figs['engines']})\n")
+      f"[Fig. 5 in both engines]({figs['engines']})")
+    extra = {"muscle-band": "the muscle's band of leg angles", "nu": "the spring exponent",
+             "robustness": "steps over the grid", "basins": "basins of attraction",
+             "tuning": "the search for the fastest stable orbit"}
+    w("- " + ", ".join(f"[{label}]({figs[k]})" for k, label in extra.items() if k in figs)
+      + "\n")
     w("## Runs\n")
-    w("| dataset | points | wall time (s) | reused |")
+    w("| study | points or evaluations | wall time (s) | reused |")
     w("|---|---|---|---|")
     for name, n, t, reused in log:
-        w(f"| data/{name}.nc | {n} | {t:.2f} | {'yes' if reused else ''} |")
+        where = name if " " in name else f"data/{name}.nc" if not name.startswith("tune") \
+            else f"{name}/"
+        w(f"| {where} | {n} | {t:.2f} | {'yes' if reused else ''} |")
     w("")

@@ -7,6 +7,7 @@ same physics, parameters and grid) is reused; an existing report is only replace
 
 from __future__ import annotations
 
+import glob
 import logging
 import math
 import os
@@ -20,13 +21,13 @@ from ..sweep.dataset import load
 from ..sweep.run import run_sweep
 from . import claims as C
 from .plan import (
-    ACT_V0,
+    GEYER_PRESETS,
     MODELS_3,
-    PREACT_V0,
-    STIM_SETS,
+    NU_VALUES,
+    ORBIT_V0,
+    act_values,
     engine_pairs,
     make_plan,
-    preactivated_values,
     studies,
 )
 from .report import Findings, summary_rows, write
@@ -109,12 +110,89 @@ def _reproduce(out, report, plan, workers, scheduler, label, progress) -> Reprod
     t_start = _time.perf_counter()
     run = _Runner(out, workers=workers, scheduler=scheduler, progress=progress)
     data = {name: run(name, spec) for name, spec in studies(plan).items()}
+    history = _tuning(out, plan, run, workers, scheduler, progress)
+    perturb = _perturbations(out, plan, data, run)
     figs = _figures(out, plan, run.paths)
-    findings = judge(plan, data)
+    if history is not None:
+        figs["tuning"] = os.path.relpath(os.path.join(out, "tune-vmax", "convergence.png"), out)
+    findings = judge(plan, data, history, perturb)
     wall = _time.perf_counter() - t_start
     atomic_write_text(report, write(findings, figs, run.log, wall, workers=workers,
                                     scheduler=label))
     return Reproduction(report, summary_rows(findings), wall)
+
+
+def _tuning(out: str, plan, run: _Runner, workers, scheduler, progress):
+    """The search for the fastest stable orbit (bipedmj tune muscle --objective vmax) in
+    ``out/tune-vmax``, resumed from its log; its history, or None in a plan without it."""
+    if not plan.tune_budget:
+        return None
+    from ..tune.search import tune
+
+    t0 = _time.perf_counter()
+    res = tune("vmax", budget=plan.tune_budget, out=os.path.join(out, "tune-vmax"),
+               workers=workers or os.cpu_count() or 1, scheduler=scheduler, progress=progress,
+               force=True)
+    run.log.append(("tune-vmax", res.evaluations, _time.perf_counter() - t0, False))
+    import xarray as xr
+
+    return xr.load_dataset(res.files["history.nc"])
+
+
+def muscle_gait(data: dict) -> tuple[float, float] | None:
+    """(v m/s, phi0 deg) of the default muscle's most stable orbit: from the band's
+    fixed-point scan, else from a stable point of its forward runs; None if it has none."""
+    from ..analysis.metrics import periodic
+
+    fpd = data.get("fp-muscle-band")
+    if fpd is not None:
+        orbits = C.stable_orbits(fpd)
+        if orbits:
+            phi, v, _, _ = min(orbits, key=lambda o: o[3])
+            return v, phi
+    ds = data["muscle-band"]
+    st = periodic(ds)
+    if st.any():
+        i, j = (int(k[0]) for k in (st.nonzero()))
+        return float(ds.v_td.values[i, j]), float(ds.phi0_deg.values[j])
+    return None
+
+
+def _perturbations(out: str, plan, data: dict, run: _Runner) -> dict:
+    """Steps, obstacles and basins at each leg's gait (the paper's future work): the records
+    by (model, engine, kind), the basins by model; saved to ``out/data``."""
+    import json
+
+    from ..analysis.basins import basin_dataset
+    from ..analysis.robustness import KINDS, robustness, stable_orbit
+    from .plan import ROBUST_GAITS
+
+    t0 = _time.perf_counter()
+    gaits = dict(ROBUST_GAITS)
+    mg = muscle_gait(data)
+    if mg is not None:
+        gaits["muscle"] = mg
+    records, basins = {}, {}
+    for m, (v0, phi) in gaits.items():
+        params = MODELS[m]()
+        for engine in plan.robust_engines:
+            for kind in KINDS:
+                records[(m, engine, kind)] = robustness(params, v0, math.radians(phi),
+                                                        kind=kind, engine=engine,
+                                                        time=plan.time)
+        if m != "muscle" or plan.muscle_basin is not None:
+            nv, nd = plan.muscle_basin or (21, 46)
+            orbit = stable_orbit(params, v0, math.radians(phi))
+            basins[m] = basin_dataset(params, v0, math.radians(phi), orbit, time=plan.time,
+                                      n_v=nv, n_delta=None if m != "muscle" else nd)
+            basins[m].to_netcdf(os.path.join(out, "data", f"basin-{m}.nc"))
+    doc = [{"model": m, "engine": e, "kind": k, "v0": r.v0, "phi0_deg": math.degrees(r.phi0),
+            "orbit_v": r.orbit.v, "orbit_delta_deg": r.orbit.delta_deg,
+            "max_step_down_m": r.max_step_down, "max_step_up_m": r.max_step_up}
+           for (m, e, k), r in records.items()]
+    atomic_write_text(os.path.join(out, "data", "robustness.json"), json.dumps(doc, indent=1))
+    run.log.append(("robustness, basins", len(records), _time.perf_counter() - t0, False))
+    return {"records": records, "basins": basins, "gaits": gaits}
 
 
 def _figures(out: str, plan, paths: dict[str, str]) -> dict[str, str]:
@@ -126,34 +204,51 @@ def _figures(out: str, plan, paths: dict[str, str]) -> dict[str, str]:
                                                                     "fp-muscle")],
               "sensitivity": [p for n, p in paths.items() if n.startswith("sens-")],
               "mass": [paths[f"mass-{m}"] for m in MODELS_3]}
+    groups["muscle-band"] = [paths["muscle-band"]]  # Fig. 5 of the muscle's band, finely
+    groups["robustness"] = [paths["robust-slip"], paths["robust-segmented"]]
+    groups["basins"] = [p for m in MODELS_3
+                        for p in glob.glob(os.path.join(out, "data", f"basin-{m}.nc"))]
+    groups["nu"] = ([p for n, p in paths.items() if n.startswith("nu-")]
+                    + [paths["sens-segmented-c705-psi170"], paths["band-segmented"]])
     figs = {}
     for name, files in groups.items():
-        make_figure(name, files, os.path.join(out, f"{name}.png"))
+        make_figure("fig5" if name == "muscle-band" else name, files,
+                    os.path.join(out, f"{name}.png"))
         figs[name] = f"{name}.png"
     return figs
 
 
-def judge(plan, data: dict) -> Findings:
-    """Every claim's record from the datasets of the plan's studies (by name)."""
+def judge(plan, data: dict, history=None, perturb=None) -> Findings:
+    """Every claim's record from the datasets of the plan's studies (by name), the history
+    of the search for the fastest stable orbit (None: not run) and the perturbation studies
+    (:func:`_perturbations`)."""
     main = {m: data[f"fig5-{m}"] for m in MODELS_3}
     fp = {m: data[f"fp-{m}"] for m in MODELS_3 if f"fp-{m}" in data}
     sens = [(float(ds.attrs["param_knee_stiffness"]), float(ds.attrs["param_knee_rest_angle_deg"]),
              ds) for n, ds in data.items() if n.startswith("sens-segmented-")]
-    stim = [(s0, a, data[f"muscle-stim{s0:g}-a{a:g}"]) for s0, a in STIM_SETS]
-    runs = [(s0, a, data[f"fp-muscle-preactivated-stim{s0:g}-a{a:g}"]) for s0, a in plan.act_sets]
+    presets = [(name, data[f"muscle-{name}"]) for name in GEYER_PRESETS]
+    runs = [(act_values(f, g)["stim0"], act_values(f, g)["feedback_gain"],
+             data[f"fp-muscle-act{f:g}x{g:g}"]) for f, g in plan.act_factors]
     seg, muscle = MODELS["segmented"](), MODELS["muscle"]()
     return Findings(
         plan=plan, fig5=C.summarize_fig5(main), energy=C.judge_energy(main),
         area=C.judge_area(main, data["sens-slip"], sens,
                           {m: data[f"band-{m}"] for m in ("slip", "segmented")}),
         multipliers=C.summarize_multipliers(fp),
-        muscle=C.judge_muscle(main["muscle"], main["slip"], stim, fp.get("muscle")),
-        preactivated=C.judge_preactivated(data["muscle-preactivated"],
-                                          data["fp-muscle-preactivated"], preactivated_values(),
-                                          C.default_ce_state(muscle),
-                                          (0.3 * PREACT_V0, 2.5 * PREACT_V0)),
-        activation=C.judge_activation(runs, (0.3 * ACT_V0, 2.5 * ACT_V0)),
+        muscle=C.judge_muscle(main["muscle"], main["slip"], presets, fp.get("muscle")),
+        band=C.judge_band(data["muscle-band"], data["muscle-band-exact-fv"],
+                          data.get("fp-muscle-band"), C.default_ce_state(muscle),
+                          (0.3 * ORBIT_V0, 2.5 * ORBIT_V0)),
+        activation=C.judge_activation(runs, (0.3 * ORBIT_V0, 2.5 * ORBIT_V0)),
+        tuning=C.judge_tuning(history),
         mass=C.judge_mass({m: data[f"mass-{m}"] for m in MODELS_3}),
+        nu=C.judge_nu({nu: (data[f"nu-slip-{nu:g}"], data.get(f"nu-slip-{nu:g}-mujoco"))
+                       for nu in NU_VALUES},
+                      {nu: (data[f"nu-band-slip-{nu:g}"],
+                            data.get(f"nu-band-slip-{nu:g}-mujoco")) for nu in NU_VALUES},
+                      data["sens-segmented-c705-psi170"], data["band-segmented"]),
+        robustness=C.judge_robustness(perturb or {}, {m: data[f"robust-{m}"]
+                                                      for m in ("slip", "segmented")}),
         engines=C.judge_engines({m: (data[r], data[e]) for m, (r, e) in
                                  engine_pairs(plan).items()}),
         knee=(seg.knee_stiffness, math.degrees(seg.knee_rest_angle), seg.segment_length),

@@ -19,7 +19,7 @@ from .. import __version__
 from ..convergence import CONVERGENCE_TOL
 from ..errors import InputError
 from ..section import OUTCOME_NAMES, REASON_NAMES
-from .point import FP_SEARCH_VARS, FP_VARS, MULT_VARS, N_MULT, POINT_VARS
+from .point import EXTRA_VARS, FP_SEARCH_VARS, FP_VARS, MULT_VARS, N_MULT, POINT_VARS
 from .spec import SweepSpec
 
 
@@ -39,7 +39,11 @@ def _flat(spec: SweepSpec, chunks: list[dict[str, np.ndarray]]) -> dict[str, np.
     """Every variable over the flattened grid, filled from the chunks (in any order)."""
     n = spec.size
     table = dict(POINT_VARS)
-    flat = {k: np.full(n, s[1], dtype=s[0]) for k, s in POINT_VARS.items()}
+    if spec.robustness:
+        table.update({k: EXTRA_VARS[k] for k in ("max_step_down", "max_step_up")})
+    if spec.basins:
+        table["basin_deg"] = EXTRA_VARS["basin_deg"]
+    flat = {k: np.full(n, s[1], dtype=s[0]) for k, s in table.items()}
     if spec.fixed_points:
         nfp = max([c["fp_v"].shape[1] for c in chunks] + [1])
         for k, s in FP_VARS.items():
@@ -72,7 +76,7 @@ def assemble(spec: SweepSpec, chunks: list[dict[str, np.ndarray]], *, command: s
                            {"units": "deg", "long_name": "leg angle to the vertical at touchdown"})}
     if spec.mass is not None:
         coords["mass"] = ("mass", np.array(spec.mass), {"units": "kg", "long_name": "body mass"})
-    table = {**POINT_VARS, **FP_VARS, **FP_SEARCH_VARS}
+    table = {**POINT_VARS, **EXTRA_VARS, **FP_VARS, **FP_SEARCH_VARS}
     data_vars = {}
     for k, a in flat.items():
         _, _, units, doc = table[k]

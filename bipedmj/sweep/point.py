@@ -13,7 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..analysis.fixed_points import FixedPointSearch, search
+from ..analysis.fixed_points import FixedPointSearch, nearest_fixed_point, search
 from ..analysis.iterate import simulate
 from ..convergence import distance
 from ..errors import GridPointError
@@ -42,6 +42,21 @@ POINT_VARS: dict[str, tuple[str, float, str, str]] = {
     "delta_last_deg": ("f8", math.nan, "deg", "touchdown direction at the last touchdown reached"),
     "step_last": ("f8", math.nan, "1", "distance max(|dv|/v, |d delta| [rad]) of the last two "
                   "touchdowns: how far the run still moved per stride when it ended"),
+    "orbit_distance": ("f8", math.nan, "1", "runs that survived the time span: distance "
+                       "max(|dv|/v, |d delta| [rad]) of the last touchdown from the fixed point "
+                       "found from it (nan: none found, or the run ended otherwise)"),
+    "orbit_v": ("f8", math.nan, "m/s", "speed of that fixed point"),
+    "orbit_delta_deg": ("f8", math.nan, "deg", "direction of that fixed point"),
+    "orbit_stable": ("i1", -1, "1", "1 if that fixed point is stable, 0 unstable, -1 none"),
+}
+#: at the stable points of sweeps run with ``robustness`` / ``basins``
+EXTRA_VARS: dict[str, tuple[str, float, str, str]] = {
+    "max_step_down": ("f8", math.nan, "m", "largest step down survived from the stable orbit "
+                      "(analysis.robustness, kind step, the sweep's time span)"),
+    "max_step_up": ("f8", math.nan, "m", "largest step up survived from the stable orbit"),
+    "basin_deg": ("f8", math.nan, "deg", "conservative legs: directions delta on the orbit's "
+                  "energy level from which forward iteration reaches it (46 starts in "
+                  "0-89.5 deg)"),
 }
 #: per-fixed-point variables (dims grid + fp [+ mult])
 FP_VARS: dict[str, tuple[str, float, str, str]] = {
@@ -81,7 +96,20 @@ def evaluate_point(params: ModelParams, v0: float, phi0_deg: float, *, delta0: f
     if res.outcome is Outcome.PERIODIC:
         v, d = res.steady
         out["v_td"], out["delta_td_deg"] = v, math.degrees(d)
+    elif res.outcome is Outcome.RUNNING:
+        out.update(_orbit_next_to(params, math.radians(phi0_deg), float(td[-1, 1]),
+                                  float(td[-1, 2]), engine))
     return out
+
+
+def _orbit_next_to(params: ModelParams, phi0: float, v: float, delta: float, engine: str
+                   ) -> dict[str, float]:
+    """The fixed point next to a survivor's last touchdown and its distance from it."""
+    fp = nearest_fixed_point(params, phi0, v, delta, engine=engine)
+    if fp is None:
+        return {}
+    return {"orbit_distance": distance(v, delta, fp.v, fp.delta), "orbit_v": fp.v,
+            "orbit_delta_deg": fp.delta_deg, "orbit_stable": int(fp.stable)}
 
 
 def evaluate_fixed_points(params: ModelParams, v0: float, phi0_deg: float, *, engine: str,
@@ -97,10 +125,34 @@ def _point(spec: SweepSpec, i: int) -> tuple[dict, FixedPointSearch | None]:
     params = spec.params if spec.mass is None else spec.params.with_values(mass=mass)
     row = evaluate_point(params, v0, phi0_deg, delta0=spec.delta0, time=spec.time,
                          engine=spec.engine)
+    if row["outcome"] == int(Outcome.PERIODIC) and (spec.robustness or spec.basins):
+        row.update(_around_orbit(spec, params, v0, phi0_deg, row))
     fps = None
     if spec.fixed_points:
         fps = evaluate_fixed_points(params, v0, phi0_deg, engine=spec.engine, grid=spec.fp_grid)
     return row, fps
+
+
+def _around_orbit(spec: SweepSpec, params: ModelParams, v0: float, phi0_deg: float,
+                  row: dict) -> dict[str, float]:
+    """Robustness and basin size of the stable orbit the point's run converged to."""
+    from types import SimpleNamespace
+
+    from ..analysis.basins import basin_1d
+    from ..analysis.fixed_points import is_conservative
+    from ..analysis.robustness import largest_step
+
+    phi0 = math.radians(phi0_deg)
+    orbit = SimpleNamespace(v=row["v_td"], delta=math.radians(row["delta_td_deg"]))
+    out = {}
+    if spec.robustness:
+        for key, sign in (("max_step_down", -1), ("max_step_up", +1)):
+            out[key] = largest_step(params, phi0, orbit, sign, kind="step", engine=spec.engine,
+                                    time=spec.time, probes=[])
+    if spec.basins and is_conservative(params):
+        out["basin_deg"] = basin_1d(params, phi0, orbit, n_delta=46, engine=spec.engine,
+                                    time=spec.time)[2]
+    return out
 
 
 def run_chunk(spec: SweepSpec, indices: Sequence[int]) -> dict[str, np.ndarray]:
@@ -109,7 +161,12 @@ def run_chunk(spec: SweepSpec, indices: Sequence[int]) -> dict[str, np.ndarray]:
     Raises GridPointError, naming the grid point, for any unexpected exception.
     """
     idx = np.asarray(indices, dtype=np.int64)
-    out = {k: np.full(len(idx), s[1], dtype=s[0]) for k, s in POINT_VARS.items()}
+    names = dict(POINT_VARS)
+    if spec.robustness:
+        names.update({k: EXTRA_VARS[k] for k in ("max_step_down", "max_step_up")})
+    if spec.basins:
+        names["basin_deg"] = EXTRA_VARS["basin_deg"]
+    out = {k: np.full(len(idx), s[1], dtype=s[0]) for k, s in names.items()}
     searches: list[FixedPointSearch] = []
     for j, i in enumerate(idx):
         try:

@@ -84,6 +84,10 @@ class SweepSpec:
     fixed_points: bool = False            #: also record every fixed point and its multipliers
     #: resolution of the fixed-point search (n_v, n_delta); None: fixed_points' defaults
     fp_grid: tuple[int, int] | None = None
+    #: at every stable point: the largest step down and up survived (analysis.robustness)
+    robustness: bool = False
+    #: at every stable point of a conservative leg: the size of the orbit's basin
+    basins: bool = False
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "v0", tuple(float(x) for x in self.v0))
@@ -145,6 +149,8 @@ class SweepSpec:
             "delta0": self.delta0, "time": self.time, "engine": self.engine,
             "fixed_points": self.fixed_points, "version": __version__, "code": code_fingerprint(),
             **({"fp_grid": list(self.fp_grid)} if self.fp_grid is not None else {}),
+            **({"robustness": True} if self.robustness else {}),
+            **({"basins": True} if self.basins else {}),
         }
 
     def key(self) -> str:
@@ -153,7 +159,8 @@ class SweepSpec:
 
 
 def spec_from_args(model: str, params: ModelParams, *, v0: str, phi0: str, mass: str | None,
-                   delta0_deg: float, time: float, engine: str, fixed_points: bool) -> SweepSpec:
+                   delta0_deg: float, time: float, engine: str, fixed_points: bool,
+                   robustness: bool = False, basins: bool = False) -> SweepSpec:
     """Build and validate a spec from command-line range strings (InputError on bad input)."""
     if model not in MODELS:
         raise InputError(f"unknown model {model!r}")
@@ -164,4 +171,5 @@ def spec_from_args(model: str, params: ModelParams, *, v0: str, phi0: str, mass:
         raise InputError(f"--delta0 must lie in [0, 90] deg, got {delta0_deg:g}")
     return SweepSpec(params=params, v0=tuple(v), phi0_deg=tuple(p),
                      mass=None if m is None else tuple(m), delta0=math.radians(delta0_deg),
-                     time=time, engine=engine, fixed_points=fixed_points)
+                     time=time, engine=engine, fixed_points=fixed_points,
+                     robustness=robustness, basins=basins)

@@ -4,8 +4,8 @@ search replays the same candidates.
 
 The muscle's stable bands are narrow in phi0 (about 1 deg), so the grid is coarse in v0 and
 fine in phi0. Like the paper's Fig. 5(e, f), the area counts runs that end on a periodic
-orbit (stable: converged) or next to one after the 100 s (a survivor whose last stride
-moved its state by < 0.1 %: analysis.metrics.is_near_orbit).
+orbit (stable: converged) or next to one after the 100 s (a survivor within 1 % of a fixed
+point of the map: analysis.metrics.is_near_orbit).
 """
 
 from __future__ import annotations
@@ -21,9 +21,11 @@ from ..section import Outcome
 from ..sweep.point import evaluate_point
 from . import OBJECTIVES  # noqa: F401 (re-exported: the scores by name)
 
-#: the grid of the paper's Fig. 5 the scores are taken on: v0 1-12 m/s, phi0 0-45 deg
-GRID_V0 = tuple(float(v) for v in np.arange(1.0, 12.5, 1.0))
-GRID_PHI0 = tuple(float(p) for p in np.arange(0.0, 45.5, 1.0))
+#: the grid the scores are taken on: the paper's Fig. 5 speeds (1-12 m/s) in 1.5 m/s steps;
+#: leg angles 0-25 deg in 0.25 deg steps, since the muscle's bands are about 1 deg wide and
+#: lie at 6-13 deg (a first search on 1 deg steps over 0-45 deg found none beyond 15 deg)
+GRID_V0 = tuple(float(v) for v in np.arange(1.0, 12.1, 1.5))
+GRID_PHI0 = tuple(float(p) for p in np.arange(0.0, 25.01, 0.25))
 #: two runs reach the same orbit if their steady touchdown states agree this closely
 SAME_ORBIT = 1e-4
 
@@ -53,7 +55,7 @@ class Candidate:
 def run_grid(params: MuscleParams, v0=GRID_V0, phi0=GRID_PHI0, span: float = 100.0):
     """Arrays over the grid (v0 x phi0) of the sweep variables outcome, v_td, delta_td_deg,
     v_last, step_last."""
-    names = ("outcome", "v_td", "delta_td_deg", "v_last", "step_last")
+    names = ("outcome", "v_td", "delta_td_deg", "v_last", "orbit_distance")
     out = {k: np.zeros((len(v0), len(phi0))) for k in names}
     for i, v in enumerate(v0):
         for j, phi in enumerate(phi0):
@@ -81,7 +83,7 @@ def evaluate(params: MuscleParams, v0=GRID_V0, phi0=GRID_PHI0, span: float = 100
     g = run_grid(params, v0, phi0, span)
     stable = g["outcome"] == int(Outcome.PERIODIC)
     running = g["outcome"] == int(Outcome.RUNNING)
-    near = is_near_orbit(running, g["step_last"])
+    near = is_near_orbit(running, g["orbit_distance"])
     cell = (v0[1] - v0[0] if len(v0) > 1 else 1.0) * (phi0[1] - phi0[0] if len(phi0) > 1 else 1.0)
     return Candidate(
         area=float((stable | near).sum() * cell),
