@@ -244,10 +244,10 @@ class MuscleParams(ModelParams):
                                "at touchdown",
                                "derived (Geyer et al. 2003: 110 deg, preset geyer2003)",
                                deg=True, derived=True)
-    ce_touchdown_length: float = _f(1.0, "l_opt",
+    ce_touchdown_length: float = _f(0.9286, "l_opt",
                                     "CE length at touchdown, at rest at stim0 (sets psi_ref "
                                     "unless knee_ref_angle is given)",
-                                    "paper Sect. 2.3: the CE on the plateau of f_l")
+                                    "bipedmj tune muscle --objective area (seed 0, 720 evaluations), rounded; paper Sect. 2.3: on the plateau of f_l")
     max_force: float = _f(22000.0, "N", "maximum isometric force F_max", "Geyer et al. 2003")
     ce_opt_length: float = _f(0.10, "m", "optimal CE length l_opt", "Geyer et al. 2003")
     se_slack_length: float = _f(0.40, "m", "SE slack length l_slack", "Geyer et al. 2003")
@@ -260,13 +260,14 @@ class MuscleParams(ModelParams):
     fl_width: float = _f(0.4, "1", "width w of the force-length relation", "Geyer et al. 2003")
     fl_residual: float = _f(0.05, "1", "f_l at l_ce = l_opt (1 +- w): c = ln(this)",
                             "Geyer et al. 2003")
-    activation_time: float = _f(0.01, "s", "activation time constant T, eq. (10)",
-                                "Geyer et al. 2003")
-    stim0: float = _f(0.01, "1", "pre-stimulation STIM0, eq. (11)",
-                      "Geyer et al. 2003 re-implementation; other sets reachable with --set")
-    feedback_gain: float = _f(2.64, "1", "dimensionless reflex gain a = G F_max, eq. (11)",
-                              "Geyer et al. 2003 re-implementation (G = 2.64/F_max)")
-    delay: float = _f(0.015, "s", "reflex delay tau_delay, eq. (11)", "Geyer et al. 2003")
+    activation_time: float = _f(0.01109, "s", "activation time constant T, eq. (10)",
+                                "bipedmj tune muscle --objective area (seed 0, 720 evaluations), rounded (Geyer et al. 2003: 0.01)")
+    stim0: float = _f(0.2344, "1", "pre-stimulation STIM0, eq. (11)",
+                      "bipedmj tune muscle --objective area (seed 0, 720 evaluations), rounded (Geyer et al. 2003: 0.01-0.145, presets)")
+    feedback_gain: float = _f(2.153, "1", "dimensionless reflex gain a = G F_max, eq. (11)",
+                              "bipedmj tune muscle --objective area (seed 0, 720 evaluations), rounded (Geyer et al. 2003: 1.84-2.94)")
+    delay: float = _f(0.02923, "s", "reflex delay tau_delay, eq. (11)",
+                      "bipedmj tune muscle --objective area (seed 0, 720 evaluations), rounded (Geyer et al. 2003: 0.015)")
     fv_regularization: float = _f(0.95, "1",
                                   "fraction of the eccentric asymptote above which the inverse "
                                   "force-velocity relation is continued linearly",
@@ -346,21 +347,20 @@ MODELS: dict[str, type[ModelParams]] = {
 }
 
 
+#: Geyer et al. 2003's geometry and activation dynamics (their hopping muscle)
+_GEYER = {"knee_ref_angle": math.radians(110.0), "activation_time": 0.01, "delay": 0.015}
 #: named parameter sets per model: (description, values over the defaults)
 PRESETS: dict[str, dict[str, tuple[str, dict[str, float]]]] = {
     "muscle": {
         "geyer2003": ("Geyer et al. 2003's hopping muscle: psi_ref 110 deg, (STIM0, G) = "
                       "(0.01, 2.64/F_max); the CE at 0.62 l_opt at touchdown",
-                      {"knee_ref_angle": math.radians(110.0), "stim0": 0.01,
-                       "feedback_gain": 2.64}),
+                      {**_GEYER, "stim0": 0.01, "feedback_gain": 2.64}),
         "geyer2003-stim0.03": ("Geyer et al. 2003's geometry with the published set "
                                "(STIM0, G) = (0.03, 2.94/F_max)",
-                               {"knee_ref_angle": math.radians(110.0), "stim0": 0.03,
-                                "feedback_gain": 2.94}),
+                               {**_GEYER, "stim0": 0.03, "feedback_gain": 2.94}),
         "geyer2003-stim0.145": ("Geyer et al. 2003's geometry with the published set "
                                 "(STIM0, G) = (0.145, 1.84/F_max)",
-                                {"knee_ref_angle": math.radians(110.0), "stim0": 0.145,
-                                 "feedback_gain": 1.84}),
+                                {**_GEYER, "stim0": 0.145, "feedback_gain": 1.84}),
     },
 }
 
