@@ -217,6 +217,10 @@ class SegmentedParams(ModelParams):
         return self.knee_stiffness / self.segment_length
 
 
+#: Source of the muscle defaults found by the activation search (README, "Muscle defaults").
+_TUNED = "bipedmj tune muscle --objective area (seed 0, 720 evaluations), rounded"
+
+
 @dataclass(frozen=True)
 class MuscleParams(ModelParams):
     """Two-segment leg driven by one muscle-tendon complex with delayed positive force feedback.
@@ -247,7 +251,7 @@ class MuscleParams(ModelParams):
     ce_touchdown_length: float = _f(0.9286, "l_opt",
                                     "CE length at touchdown, at rest at stim0 (sets psi_ref "
                                     "unless knee_ref_angle is given)",
-                                    "bipedmj tune muscle --objective area (seed 0, 720 evaluations), rounded; paper Sect. 2.3: on the plateau of f_l")
+                                    _TUNED + "; paper Sect. 2.3: on the plateau of f_l")
     max_force: float = _f(22000.0, "N", "maximum isometric force F_max", "Geyer et al. 2003")
     ce_opt_length: float = _f(0.10, "m", "optimal CE length l_opt", "Geyer et al. 2003")
     se_slack_length: float = _f(0.40, "m", "SE slack length l_slack", "Geyer et al. 2003")
@@ -261,13 +265,13 @@ class MuscleParams(ModelParams):
     fl_residual: float = _f(0.05, "1", "f_l at l_ce = l_opt (1 +- w): c = ln(this)",
                             "Geyer et al. 2003")
     activation_time: float = _f(0.01109, "s", "activation time constant T, eq. (10)",
-                                "bipedmj tune muscle --objective area (seed 0, 720 evaluations), rounded (Geyer et al. 2003: 0.01)")
+                                _TUNED + " (Geyer et al. 2003: 0.01)")
     stim0: float = _f(0.2344, "1", "pre-stimulation STIM0, eq. (11)",
-                      "bipedmj tune muscle --objective area (seed 0, 720 evaluations), rounded (Geyer et al. 2003: 0.01-0.145, presets)")
+                      _TUNED + " (Geyer et al. 2003: 0.01-0.145, presets)")
     feedback_gain: float = _f(2.153, "1", "dimensionless reflex gain a = G F_max, eq. (11)",
-                              "bipedmj tune muscle --objective area (seed 0, 720 evaluations), rounded (Geyer et al. 2003: 1.84-2.94)")
+                              _TUNED + " (Geyer et al. 2003: 1.84-2.94)")
     delay: float = _f(0.02923, "s", "reflex delay tau_delay, eq. (11)",
-                      "bipedmj tune muscle --objective area (seed 0, 720 evaluations), rounded (Geyer et al. 2003: 0.015)")
+                      _TUNED + " (Geyer et al. 2003: 0.015)")
     fv_regularization: float = _f(0.95, "1",
                                   "fraction of the eccentric asymptote above which the inverse "
                                   "force-velocity relation is continued linearly",

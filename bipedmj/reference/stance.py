@@ -243,46 +243,106 @@ def _breaks_of_step(p, t, h, y, F7, n, tmp, bp, nbp, x_end, tau):
     return nbp
 
 
+@nb.njit(cache=True)
+def _delay_clock(model, p, tscale, bp):
+    """(h_max, t_on, tau, n_breaks): delayed arguments must lie in the past, so the step is
+    bounded by the delay; the feedback switches on at tau, its jump of act' echoes at 2 tau."""
+    if model != MUSCLE:
+        return 1e300, 1e300, 1e300, 0
+    tau = p[P_DELAY] / tscale
+    return min(p[P_MAXSTEP] / tscale, tau), tau, tau, push_break(bp, push_break(bp, 0, tau),
+                                                                 2.0 * tau)
+
+
+@nb.njit(cache=True)
+def _move_to(y, F7, x, n, tmp):
+    """Set y to the dense output at fraction x of the step (an event inside it)."""
+    interp(y, F7, x, n, tmp)
+    for i in range(n):
+        y[i] = tmp[i]
+
+
+@nb.njit(cache=True)
+def _switch_at(y, F7, x, n, tmp, t, h, tau, bp, nbp):
+    """Move to a CE mode switch at fraction x of the step and push its echo one delay later:
+    (new time, breakpoint count)."""
+    nbp = push_break(bp, nbp, t + x * h + tau)
+    _move_to(y, F7, x, n, tmp)
+    return t + x * h, nbp
+
+
+@nb.njit(cache=True)
+def _take(y, ynew, f0, K, n):
+    """Accept the whole step: its end state and (FSAL) derivative."""
+    for i in range(n):
+        y[i] = ynew[i]
+        f0[i] = K[NS, i]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _store(model, p, t, h, y, F7, n, tmp, bp, nbp, x_end, tau, ht, hc, nh):
+    """Keep the accepted part [0, x_end] of a muscle step in the delay line, with the
+    breakpoints it causes one delay later."""
+    if model == MUSCLE:
+        ht, hc, nh = append(ht, hc, nh, t, h, y, F7)
+        nbp = _breaks_of_step(p, t, h, y, F7, n, tmp, bp, nbp, x_end, tau)
+    return ht, hc, nh, nbp
+
+
+@nb.njit(cache=True)
+def _growth(err, rejected, free, free_prev, h, h_prev, err_prev):
+    """Factor for the next step after an accepted one (err: its error norm)."""
+    fac = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / ORDER_EXP))
+    if rejected:
+        fac = min(1.0, fac)
+    if free and free_prev and err > 0.0 and err_prev > 0.0:
+        # Gustafsson's predictive control: follow the trend of the last two errors, so a
+        # solution growing steadily harder (the knee locking) costs no rejections
+        fac = min(fac, fac * (h / h_prev) * (err_prev / err) ** (1.0 / ORDER_EXP))
+    return fac
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _events(model, p, vs, md, t, y, h, n, K, ynew, F7, tmp, wt, wc, nv, g, dfm_prev):
+    """Events inside an accepted step: (g at its end, muscle force rate there, lift-off
+    fraction (2: none), mode-switch fraction (> 1: none), the mode switched into)."""
+    gnew = liftoff_g(model, p, ynew)
+    dfm = muscle_force_rate(p, vs, ynew, K[NS])[1] if model == MUSCLE else 0.0
+    have_dense = model == MUSCLE  # the delay line stores every step's dense output
+    if have_dense:
+        dense(model, p, vs, md, t, y, h, n, K, ynew, F7, tmp, wt, wc, nv)
+    x_lo, have_dense = _liftoff_fraction(model, p, vs, md, t, y, h, n, K, ynew, F7, tmp,
+                                         wt, wc, nv, g, gnew, dfm_prev, dfm, have_dense)
+    x_sw, md_new = mode_switch(model, p, md, y, ynew, F7, n, tmp)
+    return gnew, dfm, x_lo, x_sw, md_new
+
+
 @nb.njit(cache=True, error_model="numpy")
 def stance(model, p, vs, y0, rtol, atol, out, traj, work):
-    """Integrate one stance from touchdown state y0 to lift-off or failure.
-
-    Returns (outcome, t_liftoff) with OK for a regular lift-off; the lift-off state is left in
-    out[O_RHO_LO:...] and the reason of a failure in out[O_REASON]. ``traj`` (k x 7: t,
-    y[0:6]) receives the accepted steps if k > 0; ``work`` is a (W_ROWS x 6) scratch array
-    (see dop853.new_work).
-    """
+    """Integrate one stance from touchdown state y0 to lift-off or failure: (outcome,
+    t_liftoff), OK for a regular lift-off, its state in out[O_RHO_LO:...], a failure's reason
+    in out[O_REASON]. ``traj`` (k x 7: t, y[0:6]) receives the accepted steps if k > 0;
+    ``work`` is a (W_ROWS x 6) scratch array (see dop853.new_work)."""
     n = 6 if model == MUSCLE else 4
-    K = work[W_K:W_K + 16]
-    F7 = work[W_F7:W_F7 + DENSE_ROWS]
+    K, F7 = work[W_K:W_K + 16], work[W_F7:W_F7 + DENSE_ROWS]
     y, ynew, tmp, f0 = work[W_Y], work[W_YNEW], work[W_TMP], work[W_F0]
-    for i in range(n):
-        y[i] = y0[i]
+    y[:n] = y0[:n]
     tscale = p[P_R0] / vs
-    t_max = MAX_STANCE_TIME / tscale
     ht, hc, nh = new_history(model, work)
     bp = np.empty(N_BREAKS)
-    nbp = 0
+    h_max, t_on, tau, nbp = _delay_clock(model, p, tscale, bp)
     md = natural_mode(model, p, y)
-    h_max, t_on, tau = 1e300, 1e300, 1e300
-    if model == MUSCLE:  # delayed arguments must lie in the past: h <= delay
-        tau = p[P_DELAY] / tscale
-        h_max = min(p[P_MAXSTEP] / tscale, tau)
-        t_on = tau  # the feedback switches on; the jump of act' there echoes at 2 tau
-        nbp = push_break(bp, push_break(bp, nbp, tau), 2.0 * tau)
     F, g, dfm_prev = _refresh(model, p, vs, md, 0.0, y, f0, ht, hc, nh, t_on)
-    out[O_F_PEAK] = F
-    out[O_RHO_MIN] = y[Y_RHO]
+    out[O_F_PEAK], out[O_RHO_MIN] = F, y[Y_RHO]
     itraj = _record(model, p, traj, 0, 0.0, y)
-    t = 0.0
+    t = h_prev = err_prev = 0.0
     h = min(0.2 * rtol ** 0.125, h_max)  # ~0.011 at rtol 1e-10: a few % of a stance
-    steps, flips = 0, 0
+    steps = flips = 0
     rejected = free_prev = False
-    h_prev = err_prev = 0.0
     while True:
         if steps >= MAX_STEPS:
             return _finish(out, steps, NUMERICAL, R_STEP_LIMIT), t
-        if t >= t_max:
+        if t >= MAX_STANCE_TIME / tscale:
             return _finish(out, steps, STUMBLED, R_COLLAPSE), t
         steps += 1
         if next_break(bp, nbp) - t <= 1e-12 * max(1.0, t):
@@ -290,10 +350,8 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
             t = max(t, next_break(bp, nbp))
             nbp = pop_break(bp, nbp)
             F, g, dfm_prev = _refresh(model, p, vs, md, t, y, f0, ht, hc, nh, t_on)
-        h = min(h, h_max)
-        land = t + h >= next_break(bp, nbp)
-        if land:
-            h = next_break(bp, nbp) - t
+        land = t + min(h, h_max) >= next_break(bp, nbp)  # the step reaches a breakpoint
+        h = next_break(bp, nbp) - t if land else min(h, h_max)
         if h < 1e-14 * max(1.0, t):
             return _finish(out, steps, NUMERICAL, R_STEP_UNDERFLOW), t
         wt, wc, nv = window(ht, hc, nh, t - t_on, t >= t_on)  # t_on is the delay
@@ -302,14 +360,8 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
             h *= 0.2 if not err == err else max(0.2, 0.9 * err ** (-1.0 / ORDER_EXP))
             rejected = True
             continue
-        gnew = liftoff_g(model, p, ynew)
-        dfm = muscle_force_rate(p, vs, ynew, K[NS])[1] if model == MUSCLE else 0.0
-        have_dense = model == MUSCLE  # the delay line stores every step's dense output
-        if have_dense:
-            dense(model, p, vs, md, t, y, h, n, K, ynew, F7, tmp, wt, wc, nv)
-        x_lo, have_dense = _liftoff_fraction(model, p, vs, md, t, y, h, n, K, ynew, F7, tmp,
-                                             wt, wc, nv, g, gnew, dfm_prev, dfm, have_dense)
-        x_sw, md_new = mode_switch(model, p, md, y, ynew, F7, n, tmp)
+        gnew, dfm, x_lo, x_sw, md_new = _events(model, p, vs, md, t, y, h, n, K, ynew, F7,
+                                                tmp, wt, wc, nv, g, dfm_prev)
         if x_sw <= x_lo and x_sw <= 1.0:
             md = md_new
             if x_sw * h <= 1e-12 * max(1.0, t) and flips < 4:
@@ -318,28 +370,18 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
                 F, g, dfm_prev = _refresh(model, p, vs, md, t, y, f0, ht, hc, nh, t_on)
                 continue
             # a mode switch: the step ends there, the next one starts in the new mode
-            ht, hc, nh = append(ht, hc, nh, t, h, y, F7)
-            nbp = _breaks_of_step(p, t, h, y, F7, n, tmp, bp, nbp, x_sw, tau)
-            nbp = push_break(bp, nbp, t + x_sw * h + tau)
-            interp(y, F7, x_sw, n, tmp)
-            t += x_sw * h
-            for i in range(n):
-                y[i] = tmp[i]
+            ht, hc, nh, nbp = _store(model, p, t, h, y, F7, n, tmp, bp, nbp, x_sw, tau,
+                                     ht, hc, nh)
+            t, nbp = _switch_at(y, F7, x_sw, n, tmp, t, h, tau, bp, nbp)
             F, g, dfm_prev = _refresh(model, p, vs, md, t, y, f0, ht, hc, nh, t_on)
         elif x_lo <= 1.0:
-            interp(y, F7, x_lo, n, tmp)
-            t += x_lo * h
-            for i in range(n):
-                y[i] = tmp[i]
-            return _liftoff(model, p, out, y, traj, itraj, t, steps), t
+            _move_to(y, F7, x_lo, n, tmp)
+            return _liftoff(model, p, out, y, traj, itraj, t + x_lo * h, steps), t + x_lo * h
         else:  # accept the whole step
-            if model == MUSCLE:
-                ht, hc, nh = append(ht, hc, nh, t, h, y, F7)
-                nbp = _breaks_of_step(p, t, h, y, F7, n, tmp, bp, nbp, 1.0, tau)
+            ht, hc, nh, nbp = _store(model, p, t, h, y, F7, n, tmp, bp, nbp, 1.0, tau,
+                                     ht, hc, nh)
             t = next_break(bp, nbp) if land else t + h
-            for i in range(n):
-                y[i] = ynew[i]
-                f0[i] = K[NS, i]
+            _take(y, ynew, f0, K, n)
             F, g, dfm_prev = F_new, gnew, dfm
             if land:  # a derivative jumps here: f from the right, not FSAL
                 nbp = pop_break(bp, nbp)
@@ -349,14 +391,8 @@ def stance(model, p, vs, y0, rtol, atol, out, traj, work):
         code, reason = _after_step(out, y, F)
         if code != OK:
             return _finish(out, steps, code, reason), t
-        fac = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / ORDER_EXP))
-        if rejected:
-            fac = min(1.0, fac)
         free = x_sw > 1.0 and not land  # a step not truncated by an event or breakpoint
-        if free and free_prev and err > 0.0 and err_prev > 0.0:
-            # Gustafsson's predictive control: follow the trend of the last two errors, so
-            # a solution growing steadily harder (the knee locking) costs no rejections
-            fac = min(fac, fac * (h / h_prev) * (err_prev / err) ** (1.0 / ORDER_EXP))
+        fac = _growth(err, rejected, free, free_prev, h, h_prev, err_prev)
         free_prev, h_prev, err_prev = free, h, err
         rejected = False
         if x_sw > 1.0:
