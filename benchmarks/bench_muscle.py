@@ -33,16 +33,18 @@ from bipedmj.reference.map import DEFAULT_RTOL
 #: the last revision with the previous muscle kernel
 LEGACY = "baab6c7"
 DEG = math.pi / 180
-PRE = dict(stim0=0.3, feedback_gain=1.0, knee_ref_angle=math.radians(163.78))
+PRE = dict(stim0=0.3, feedback_gain=1.0, knee_ref_angle=math.radians(163.78),
+           activation_time=0.01, delay=0.015)
 #: name: (parameters, phi0, v, delta) -- touchdown states on (or next to) periodic orbits
 CASES = {
+    "default muscle, its orbit at 7.5 deg": (dict(), 7.5 * DEG, 6.045, 5.24 * DEG),
     "hop, Geyer 2003": (dict(knee_ref_angle=math.radians(110.0), stim0=0.01,
-                             feedback_gain=2.64), 0.0, 1.7828, 90 * DEG),
+                             feedback_gain=2.64, activation_time=0.01, delay=0.015),
+                        0.0, 1.7828, 90 * DEG),
     "run 7.5 deg, pre-activated": (PRE, 7.5 * DEG, 6.304, 6.97 * DEG),
-    "run 7.25 deg, pre-activated": (PRE, 7.25 * DEG, 7.29, 6.97 * DEG),
 }
-#: the fields the previous parameter set had
-OLD_FIELDS = ("stim0", "feedback_gain", "knee_ref_angle")
+#: the fields the previous parameter set had (its psi_ref given, not derived)
+OLD_FIELDS = ("stim0", "feedback_gain", "activation_time", "delay")
 
 
 @nb.njit
@@ -93,8 +95,11 @@ def main() -> None:
     print(f"{'case':<30} {'kernel':<18} {'us/stride':>9} {'steps':>6} {'|dv|/v':>8} "
           f"{'|d delta|':>9} {'|d t_st|':>8}")
     for name, (kw, phi0, v, d) in CASES.items():
-        _, p = P.pack_params(MuscleParams(**kw))
-        _, po = OP.pack_params(OPAR.MuscleParams(**{k: kw[k] for k in OLD_FIELDS if k in kw}))
+        params = MuscleParams(**kw)
+        _, p = P.pack_params(params)
+        _, po = OP.pack_params(OPAR.MuscleParams(
+            knee_ref_angle=params.reference_knee_angle,
+            **{k: getattr(params, k) for k in OLD_FIELDS}))
         fine = p.copy()
         fine[P.P_MAXSTEP] = p[P.P_DELAY] / 16
         ref = _stride(new_k, new_work(), fine, v, d, phi0, 1e-13)

@@ -23,8 +23,10 @@ FIGURES = {"fig3": fig3, "fig4": fig4, "fig5": fig5, "multipliers": multipliers,
            "robustness": robustness, "basins": basins}
 
 
-def make_figure(name: str, data: Sequence[str], out: str, *, keep: bool = False):
-    """Render figure ``name`` from the sweep files ``data`` into ``out`` (.png, .pdf, .svg).
+def make_figure(name: str, data: Sequence[str], out: str, *, keep: bool = False,
+                dpi: float | None = None):
+    """Render figure ``name`` from the sweep files ``data`` into ``out`` (.png, .pdf, .svg),
+    at ``dpi`` (default the house style's 200).
 
     Returns ``out``, or with ``keep`` the matplotlib Figure (for tests and notebooks).
     """
@@ -37,6 +39,6 @@ def make_figure(name: str, data: Sequence[str], out: str, *, keep: bool = False)
     parent = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(parent):
         raise InputError(f"output directory {parent} does not exist")
-    with matplotlib.rc_context(STYLE):
+    with matplotlib.rc_context({**STYLE, **({"savefig.dpi": dpi} if dpi else {})}):
         fig = FIGURES[name](out, list(data))
     return fig if keep else out

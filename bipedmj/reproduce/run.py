@@ -35,6 +35,8 @@ from .report import Findings, summary_rows, write
 log = logging.getLogger(__name__)
 
 REPORT = "REPRODUCTION.md"
+#: resolution of the quick run's figures (the full run's: the house style's 200 dpi)
+QUICK_DPI = 100
 
 
 @dataclass(frozen=True)
@@ -213,7 +215,7 @@ def _figures(out: str, plan, paths: dict[str, str]) -> dict[str, str]:
     figs = {}
     for name, files in groups.items():
         make_figure("fig5" if name == "muscle-band" else name, files,
-                    os.path.join(out, f"{name}.png"))
+                    os.path.join(out, f"{name}.png"), dpi=QUICK_DPI if plan.quick else None)
         figs[name] = f"{name}.png"
     return figs
 
