@@ -11,6 +11,7 @@ Usage: python benchmarks/bench_engine.py [--repeat 7] [--legacy REV | --no-legac
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib
 import math
 import os
@@ -26,12 +27,11 @@ from bipedmj.params import MuscleParams, SegmentedParams, SlipParams, params_for
 DEG = math.pi / 180
 #: the last revision with the first-generation engine
 LEGACY = "c00fa94"
-PRE = dict(stim0=0.3, feedback_gain=1.0, knee_ref_angle=math.radians(163.78))
 CASES = {
     "slip": (SlipParams(), 22 * DEG, 5.0, 6.687 * DEG),
     "segmented": (SegmentedParams(), 22 * DEG, 5.0, 16.82 * DEG),
     "muscle hop (Geyer 2003)": (params_for("muscle", "geyer2003"), 0.0, 1.78, 90 * DEG),
-    "muscle run (pre-activated)": (MuscleParams(**PRE), 7.5 * DEG, 6.304, 6.97 * DEG),
+    "muscle run (default, 7.5 deg)": (MuscleParams(), 7.5 * DEG, 6.045209, 5.244289 * DEG),
 }
 
 
@@ -51,6 +51,16 @@ def legacy_engine(rev: str):
     legacy_package(rev)
     return importlib.import_module("bipedmj_legacy.engine"), \
         importlib.import_module("bipedmj_legacy.params")
+
+
+def legacy_params(par, params):
+    """The old revision's parameter set equal to ``params``: its own fields only, the
+    muscle's derived psi_ref given explicitly (the old one had no touchdown operating point)."""
+    names = {f.name for f in dataclasses.fields(getattr(par, type(params).__name__))}
+    values = {k: v for k, v in params.as_dict().items() if k in names}
+    if "knee_ref_angle" in values:
+        values["knee_ref_angle"] = params.reference_knee_angle
+    return getattr(par, type(params).__name__)(**values)
 
 
 def main() -> None:
@@ -73,8 +83,7 @@ def main() -> None:
                 f"{t_new / t_ref:9.0f}x")
         if old is not None:
             eng, par = old
-            op = getattr(par, type(params).__name__)(**{k: getattr(params, k)
-                                                         for k in params.as_dict()})
+            op = legacy_params(par, params)
             om = eng.MujocoMap(op, phi0, v_scale=v)
             t_old = median_time(lambda: om.step(v, d), 1, max(3, a.repeat // 2))
             line += f" {t_old * 1e3:9.1f}ms {t_old / t_new:7.0f}x"

@@ -84,3 +84,30 @@ def test_the_derived_reference_angle_puts_the_ce_at_its_touchdown_length():
         assert isometric_ce_length(p) / p.ce_opt_length == pytest.approx(lam, abs=1e-12)
     geyer = MuscleParams(knee_ref_angle=math.radians(110.0), stim0=0.01, feedback_gain=2.64)
     assert isometric_ce_length(geyer) / geyer.ce_opt_length == pytest.approx(0.6195, abs=1e-3)
+
+
+def test_the_fastest_stable_orbit_counts_survivors_next_to_a_floquet_stable_fixed_point():
+    # The default muscle's runs approach its orbits with multipliers of 0.98-0.99, so a 100 s
+    # run ends next to the orbit without converging to 1e-8. The score must count that orbit
+    # (a fixed point of the map, stable by its multipliers) and nothing that is not one.
+    import math
+
+    from bipedmj import ReferenceMap
+    from bipedmj.params import MuscleParams
+
+    params = MuscleParams()
+    c = O.evaluate(params, v0=(5.5,), phi0=(7.5,))
+    assert c.n_periodic == 0 and c.n_near == 1  # a survivor, not converged
+    assert c.vmax_converged == 0.0
+    assert 0.0 < c.vmax_lambda < 1.0
+    # independent fact: the counted orbit is a fixed point of one stride of the map
+    m = ReferenceMap(params, math.radians(7.5))
+    g = O.run_grid(params, (5.5,), (7.5,))
+    v, d = c.vmax, math.radians(float(g["orbit_delta_deg"][0, 0]))
+    code, v1, d1 = m(v, d)
+    assert abs(v1 - v) < 1e-8 * v and abs(d1 - d) < 1e-8  # the search's residual tolerance
+    # the same survivor next to an unstable fixed point is not a stable orbit
+    g["orbit_stable"][:] = 0
+    stable = g["outcome"] == int(O.Outcome.PERIODIC)
+    near = O.is_near_orbit(g["outcome"] == int(O.Outcome.RUNNING), g["orbit_distance"])
+    assert O.fastest_stable_orbit(params, g, (7.5,), stable, near)[0] == 0.0

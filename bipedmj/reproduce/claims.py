@@ -307,9 +307,11 @@ class TuningClaim:
     stably faster than ~7.5 m/s."""
 
     evaluations: int
-    n_with_stable: int            #: evaluated sets with a stable point on the search's grid
+    n_with_stable: int            #: evaluated sets with a stable orbit on the search's grid
     fastest: float                #: fastest stable orbit over every evaluation (m/s)
+    fastest_lambda: float         #: its max |Floquet multiplier|
     fastest_params: dict          #: the set that ran it
+    fastest_converged: float      #: fastest orbit a run converged to within the span (m/s)
     fastest_near: float           #: fastest orbit next to which a survivor ended (m/s)
     coverage: tuple[tuple[str, float, float, float, float], ...]  #: name, lo, hi, min, max
     ok: bool
@@ -326,8 +328,10 @@ def judge_tuning(history) -> TuningClaim | None:
     cover = tuple((b.name, b.lo, b.hi, float(history[b.name].min()),
                    float(history[b.name].max())) for b in SPACE)
     fastest = float(vmax[i]) if vmax[i] > 0 else math.nan
-    return TuningClaim(int(history.sizes["evaluation"]), int((history["n_periodic"] > 0).sum()),
-                       fastest, {b.name: float(history[b.name][i]) for b in SPACE},
+    return TuningClaim(int(history.sizes["evaluation"]), int((history["vmax"] > 0).sum()),
+                       fastest, float(history["vmax_lambda"][i]),
+                       {b.name: float(history[b.name][i]) for b in SPACE},
+                       float(history["vmax_converged"].max()),
                        float(history["vmax_near"].max()), cover,
                        bool(math.isfinite(fastest)
                             and fastest <= LIT["paper_vmax_muscle"] + VMAX_SLACK))

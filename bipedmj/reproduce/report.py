@@ -365,10 +365,13 @@ def _tuning(w, t, plan, figs) -> None:
         return
     w(f"`bipedmj tune muscle --objective vmax --budget {plan.tune_budget}`: differential "
       "evolution over STIM0, a, T, the delay and the CE's touchdown operating point, each "
-      "within its physiological bounds (README), maximising the fastest stable steady "
-      "touchdown speed on a grid of the Fig. 5 speeds and leg angles 0-25 deg (0.25 deg "
-      f"apart), 100 s runs. {t.evaluations} parameter sets evaluated; {t.n_with_stable} of them "
-      "run stably somewhere on the grid.\n")
+      "within its physiological bounds (README), maximising the touchdown speed of the "
+      "fastest stable period-1 orbit on a grid of the Fig. 5 speeds and leg angles 0-25 deg "
+      "(0.25 deg apart), 100 s runs: an orbit a run converges to, or a fixed point with "
+      "Floquet multipliers inside the unit circle that a surviving run ends next to (the "
+      "muscle's multipliers are 0.97-0.995: its stable runs approach for longer than 100 s). "
+      f"{t.evaluations} parameter sets evaluated; {t.n_with_stable} of them have a stable "
+      "orbit somewhere on the grid.\n")
     if "tuning" in figs:
         w(f"![convergence of the search]({figs['tuning']})\n")
     w("| parameter | bounds | sampled |")
@@ -376,13 +379,17 @@ def _tuning(w, t, plan, figs) -> None:
     for name, lo, hi, smin, smax in t.coverage:
         w(f"| {name} | {lo:g}-{hi:g} | {smin:.3g}-{smax:.3g} |")
     w("")
-    w(f"Fastest stable orbit found: **{fmt(t.fastest)} m/s**, with "
+    w(f"Fastest stable orbit found: **{fmt(t.fastest)} m/s** (max abs(lambda) "
+      f"{fmt(t.fastest_lambda, '.4f')}), with "
       + ", ".join(f"{k} = {v:.3g}" for k, v in t.fastest_params.items())
-      + f"; the fastest orbit a survivor ended next to: {fmt(t.fastest_near)} m/s.\n")
+      + f"; the fastest orbit a run converged to within the 100 s: "
+      f"{fmt(t.fastest_converged)} m/s; the fastest fixed point (stable or not) a survivor "
+      f"ended next to: {fmt(t.fastest_near)} m/s.\n")
     w(f"**{verdict(t.ok, tuned=True)}**: " + (
         f"no parameter set within the bounds runs stably faster than "
         f"{LIT['paper_vmax_muscle'] + VMAX_SLACK:g} m/s" if t.ok else
-        f"the search found stable running at {fmt(t.fastest)} m/s, above the paper's limit")
+        f"the search found a stable orbit at {fmt(t.fastest)} m/s, above the paper's limit "
+        f"(weakly attracting: max abs(lambda) {fmt(t.fastest_lambda, '.4f')})")
       + " (paper: \"this limit could not be moved to higher velocities by changing the "
       "parameters of the activation model\"). A search covers what it sampled, not every set "
       "within the bounds.\n")

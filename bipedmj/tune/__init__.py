@@ -14,7 +14,9 @@ OBJECTIVES = {
             "orbit or next to one x cell area (m/s x deg)",
     "stable_area": "stable area: grid cells whose 100 s run converges to a period-1 orbit x "
                    "cell area (m/s x deg)",
-    "vmax": "the fastest stable orbit: largest steady touchdown speed v_TD (m/s)",
+    "vmax": "the fastest stable orbit: largest touchdown speed (m/s) of a period-1 orbit "
+            "that a run converges to, or that a surviving run ends next to with Floquet "
+            "multipliers inside the unit circle",
     "basin": "the widest basin: most initial speeds v0 at one phi0 that reach one and the "
              "same orbit, x the v0 spacing (m/s)",
 }

@@ -5,11 +5,14 @@ search replays the same candidates.
 The muscle's stable bands are narrow in phi0 (about 1 deg), so the grid is coarse in v0 and
 fine in phi0. Like the paper's Fig. 5(e, f), the area counts runs that end on a periodic
 orbit (stable: converged) or next to one after the 100 s (a survivor within 1 % of a fixed
-point of the map: analysis.metrics.is_near_orbit).
+point of the map: analysis.metrics.is_near_orbit). The fastest stable orbit counts both kinds
+of stable orbit: those a run converged to, and Floquet-stable fixed points a survivor ends
+next to (multipliers of 0.99x: real, stable gaits that 100 s do not resolve to 1e-8).
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import asdict, dataclass
 
@@ -28,6 +31,8 @@ GRID_V0 = tuple(float(v) for v in np.arange(1.0, 12.1, 1.5))
 GRID_PHI0 = tuple(float(p) for p in np.arange(0.0, 25.01, 0.25))
 #: two runs reach the same orbit if their steady touchdown states agree this closely
 SAME_ORBIT = 1e-4
+#: version of the scores: a search log written under other definitions is not resumed
+SCORES_VERSION = 2
 
 
 @dataclass(frozen=True)
@@ -36,7 +41,9 @@ class Candidate:
 
     area: float          # m/s x deg: cells stable or next to a periodic orbit at 100 s
     stable_area: float   # m/s x deg: cells whose run converged to a period-1 orbit
-    vmax: float          # m/s: fastest converged orbit (0: none)
+    vmax: float          # m/s: fastest Floquet-stable orbit reached (0: none)
+    vmax_lambda: float   # max |multiplier| of that orbit (nan: none)
+    vmax_converged: float  # m/s: fastest orbit a run converged to (0: none)
     vmax_near: float     # m/s: fastest last touchdown of a survivor next to an orbit
     basin: float         # m/s: most initial speeds at one phi0 reaching one orbit x dv
     n_periodic: int
@@ -55,7 +62,8 @@ class Candidate:
 def run_grid(params: MuscleParams, v0=GRID_V0, phi0=GRID_PHI0, span: float = 100.0):
     """Arrays over the grid (v0 x phi0) of the sweep variables outcome, v_td, delta_td_deg,
     v_last, step_last."""
-    names = ("outcome", "v_td", "delta_td_deg", "v_last", "orbit_distance")
+    names = ("outcome", "v_td", "delta_td_deg", "v_last", "orbit_distance", "orbit_v",
+             "orbit_delta_deg", "orbit_stable")
     out = {k: np.zeros((len(v0), len(phi0))) for k in names}
     for i, v in enumerate(v0):
         for j, phi in enumerate(phi0):
@@ -77,6 +85,27 @@ def widest_basin(periodic: np.ndarray, v_td: np.ndarray, d_td: np.ndarray) -> in
     return best
 
 
+def fastest_stable_orbit(params: MuscleParams, g: dict, phi0, stable, near
+                         ) -> tuple[float, float]:
+    """(v, max |multiplier|) of the fastest Floquet-stable orbit on the grid: one a run
+    converged to (its steady touchdown state) or one a survivor ends next to (the fixed point
+    found from its last touchdown, if stable); (0, nan) if there is none."""
+    from ..analysis.fixed_points import nearest_fixed_point
+
+    v = np.where(stable, g["v_td"], 0.0)
+    d = g["delta_td_deg"]
+    orbit = near & (g["orbit_stable"] == 1) & (g["orbit_v"] > v)
+    v = np.where(orbit, g["orbit_v"], v)
+    d = np.where(orbit, g["orbit_delta_deg"], d)
+    if not (v > 0).any():
+        return 0.0, math.nan
+    i, j = np.unravel_index(int(np.argmax(v)), v.shape)
+    fp = nearest_fixed_point(params, math.radians(phi0[j]), float(v[i, j]),
+                             math.radians(float(d[i, j])))
+    lam = max(abs(m) for m in fp.multipliers) if fp is not None else math.nan
+    return float(v[i, j]), float(lam)
+
+
 def evaluate(params: MuscleParams, v0=GRID_V0, phi0=GRID_PHI0, span: float = 100.0
              ) -> Candidate:
     t = time.perf_counter()
@@ -84,11 +113,13 @@ def evaluate(params: MuscleParams, v0=GRID_V0, phi0=GRID_PHI0, span: float = 100
     stable = g["outcome"] == int(Outcome.PERIODIC)
     running = g["outcome"] == int(Outcome.RUNNING)
     near = is_near_orbit(running, g["orbit_distance"])
+    vmax, lam = fastest_stable_orbit(params, g, phi0, stable, near)
     cell = (v0[1] - v0[0] if len(v0) > 1 else 1.0) * (phi0[1] - phi0[0] if len(phi0) > 1 else 1.0)
     return Candidate(
         area=float((stable | near).sum() * cell),
         stable_area=float(stable.sum() * cell),
-        vmax=float(g["v_td"][stable].max()) if stable.any() else 0.0,
+        vmax=vmax, vmax_lambda=lam,
+        vmax_converged=float(g["v_td"][stable].max()) if stable.any() else 0.0,
         vmax_near=float(g["v_last"][near].max()) if near.any() else 0.0,
         basin=float(widest_basin(stable, g["v_td"], g["delta_td_deg"])
                     * (v0[1] - v0[0] if len(v0) > 1 else 1.0)),

@@ -138,7 +138,8 @@ def _dask_imap(scheduler: str, workers: int | None):
 
 def _run_config(objective, seed, base) -> dict:
     """What fixes the sequence of candidates (the budget only says how far to follow it)."""
-    return {"objective": objective, "seed": seed, "popsize": POPSIZE,
+    return {"objective": objective, "scores_version": O.SCORES_VERSION, "seed": seed,
+            "popsize": POPSIZE,
             "space": [[b.name, b.lo, b.hi] for b in SPACE], "grid_v0": list(O.GRID_V0),
             "grid_phi0_deg": list(O.GRID_PHI0), "base": base.cli_dict()}
 
