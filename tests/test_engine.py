@@ -165,6 +165,26 @@ def test_error_converges_at_fourth_order():
     assert all(3.8 <= q <= 4.2 for q in orders), (errs, orders)
 
 
+@pytest.mark.parametrize("nu", [0.5, 1.5])
+def test_a_spring_that_is_not_smooth_at_rest_length_conserves_energy(nu):
+    """f = (1 - rho)^nu with a non-integer nu has an infinite derivative at touchdown and
+    lift-off, where fixed RK4 steps lose their order (one stride at nu = 0.5 gained 2.6e-5
+    in v). With the steps graded towards both ends (engine.kernel.GRADE) the stride conserves
+    energy, v' = v0 (measured 1e-10 relative; tolerance 2e-9, the reference's own rtol 1e-10
+    times a margin of 20), and agrees with the reference at rtol 1e-12 to 1e-7 deg in delta
+    (measured 2.4e-8 deg)."""
+    from bipedmj.reproduce.plan import nu_values
+
+    params = SlipParams().with_values(**nu_values(nu))
+    phi0, v = 24 * DEG, 5.0
+    ref = ReferenceMap(params, phi0, v_scale=v, rtol=1e-12).step(v, 0.0)
+    eng = MujocoMap(params, phi0, v_scale=v).step(v, 0.0)
+    assert ref.outcome == eng.outcome == Outcome.OK
+    assert abs(eng.v - v) < 2e-9 * v
+    assert abs(eng.delta - ref.delta) < 1e-7 * DEG
+    assert abs(eng.t_stance - ref.t_stance) < 1e-9
+
+
 def test_segmented_leg_converges_at_fourth_order_in_theta():
     """The stiffness-scaled step h = min(dt, theta/omega) is a smooth function of the state,
     so the scheme stays fourth order in theta (the knee is ~80x stiffer near the straight

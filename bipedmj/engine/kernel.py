@@ -47,6 +47,7 @@ from ..laws.packed import (
     P_LREF,
     P_LSLACK,
     P_MASS,
+    P_NU,
     P_PSIREF,
     P_R0,
     P_REG,
@@ -454,6 +455,14 @@ CE_RATE = 50.0
 #: theta of itself in a step (a nearly slack tendon's force changes fastest relative to
 #: itself: right after touchdown, with the CE near the activation floor)
 SE_STEP = 2.5
+#: a SLIP leg with a non-integer exponent nu (eq. 4): f = (1 - rho)^nu is not smooth where
+#: the leg reaches its rest length (a derivative of order ceil(nu) is infinite at touchdown
+#: and at lift-off), and fixed RK4 steps lose their order there (one stride at nu = 0.5
+#: gained 2.6e-5 in v). Steps are graded towards both ends: at most GRADE x the time to the
+#: nearer one (since touchdown; to the lift-off predicted from the leg's lengthening rate),
+#: at least GRADE_MIN s (which lets the last step cross lift-off, re-taken at its root)
+GRADE = 0.05
+GRADE_MIN = 1e-9
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -475,6 +484,21 @@ def _se_step(ia, p, u, qpos, qvel, act, r, theta):
 
 
 @nb.njit(cache=True, error_model="numpy")
+def _graded_step(ia, p, u, qpos, qvel, r, t):
+    """Step bound of a SLIP leg whose force law is not smooth at rest length (GRADE)."""
+    nu = p[P_NU]
+    if nu == math.floor(nu):
+        return 1e300
+    ex = qpos[ia[I_QX]] - u[U_PINX]
+    ez = qpos[ia[I_QZ]] - u[U_PINZ]
+    rdot = (ex * qvel[ia[I_VX]] + ez * qvel[ia[I_VZ]]) / r
+    tau = t  # time since touchdown (the stride's clock starts there)
+    if rdot > 0.0:
+        tau = min(tau, (p[P_R0] - r) / rdot)
+    return max(GRADE * tau, GRADE_MIN)
+
+
+@nb.njit(cache=True, error_model="numpy")
 def _stance_step(ia, model, p, u, qpos, qvel, act, t, dt, theta):
     """Length of the next stance step: dt, with theta > 0 at most theta / omega (omega^2 the
     leg's local stiffness |dF/dr| over the body mass, a smooth function of the state, so the
@@ -487,6 +511,8 @@ def _stance_step(ia, model, p, u, qpos, qvel, act, t, dt, theta):
     lam, a = 0.0, 0.0
     if model == MUSCLE:
         lam, a = act[ia[I_ACT] + 1], act[ia[I_ACT]]
+    if model == SLIP:
+        h = min(h, _graded_step(ia, p, u, qpos, qvel, r, t))
     if theta > 0.0:
         dr = 1e-6 * p[P_R0]
         k = abs(stance_force(model, p, r + dr, lam * p[P_LOPT])
