@@ -324,3 +324,18 @@ def test_reruns_are_bit_identical_and_threads_do_not_interfere():
         t.join()
     assert par == seq
     assert all(mm.warnings == 0 for mm in maps)
+
+
+@pytest.mark.parametrize("nu", [0.5, 1.0])
+def test_a_stride_without_a_flight_phase_fails_alike_in_both_engines(nu):
+    """Leg vertical and a horizontal touchdown (phi0 = 0, delta0 = 0, the first column of
+    Fig. 5): the leg lengthens at once, the stance lasts ~1e-9 s and the body leaves it at
+    touchdown height, descending. No flight phase: STUMBLED (NO_APEX) in both engines (the
+    engine used to touch down again at once and repeat zero-length strides, PERIODIC)."""
+    from bipedmj.reproduce.plan import nu_values
+    from bipedmj.section import Reason
+
+    params = SlipParams().with_values(**nu_values(nu))
+    for rmap in (ReferenceMap(params, 0.0), MujocoMap(params, 0.0)):
+        s = rmap.step(5.0, 0.0)
+        assert (s.outcome, s.reason) == (Outcome.STUMBLED, Reason.NO_APEX), rmap.engine

@@ -675,9 +675,13 @@ def _flight(fn, m, d, ia, st, model, p, u, qpos, qvel, act, save, out, traj):
     out[O_APEX] = z_lo + (vz_lo * vz_lo / (2.0 * p[P_G]) if vz_lo > 0.0 else 0.0)
     g0, gd0 = _g_flight(fn, m, d, ia, model, p, qpos, qvel, phi0)
     _record(traj, out, t_lo, qpos, qvel, ia, u, FLIGHT, 0.0, act)  # the flight's first row
+    if g0 <= 0.0 and gd0 <= 0.0:
+        # the body leaves the stance at or below touchdown height and descending: no flight
+        # phase (the same rule as the reference's, reference.stride)
+        return STUMBLED, R_NO_APEX
     armed = g0 > 0.0
     nfl = 0
-    while not (g0 <= 0.0 and g0 > -1e-15 and gd0 <= 0.0):  # else: touching down right now
+    while True:
         _advance(fn, m, d, save, h)
         nfl += 1
         g1, gd1 = _g_flight(fn, m, d, ia, model, p, qpos, qvel, phi0)

@@ -81,8 +81,9 @@ def flight(p, vs, phi0, out):
     y_lo = rho * math.cos(phi)
     h_td = math.cos(phi0) + p[P_GROUND] / p[P_R0]  # touchdown height over the last ground
     disc = uy * uy + 2.0 * gam * (y_lo - h_td)
-    if disc < 0.0 or (y_lo < h_td and uy <= 0.0):
-        # the apex stays below touchdown height: the leg can't be placed
+    if disc < 0.0 or (y_lo <= h_td and uy <= 0.0):
+        # the apex stays at or below touchdown height (no flight phase): the leg can't be
+        # placed ahead (a zero-length flight, touchdown at lift-off, is not running)
         return _fail(out, STUMBLED, R_NO_APEX)
     t_fl = (uy + math.sqrt(disc)) / gam
     out[O_T_FLIGHT] = t_fl
