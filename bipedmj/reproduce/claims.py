@@ -239,7 +239,7 @@ class BandClaim:
     vmax: float                   #: fastest orbit reached (stable or next to) (m/s)
     #: the same forward runs with the exact force-velocity inverse: (counts, on or next to an
     #: orbit, fastest, points whose outcome differs)
-    exact_fv: tuple[str, int, float, int]
+    exact_fv: tuple[str, int, float, int] | None  #: None: not run (quick)
     ok: bool
 
     @property
@@ -247,18 +247,24 @@ class BandClaim:
         return max((o[1] for o in self.orbits), default=math.nan)
 
 
+def _exact_fv(ds, exact) -> tuple[str, int, float, int]:
+    """(outcomes, runs on or next to an orbit, fastest, points ending differently)."""
+    emask, espeed = _on_or_near(exact)
+    common = ds.sel(v0=exact.v0.values) if ds.sizes["v0"] != exact.sizes["v0"] else ds
+    return (outcome_counts(exact), int(emask.sum()),
+            float(np.nanmax(espeed[emask])) if emask.any() else math.nan,
+            int((common.outcome.values != exact.outcome.values).sum()))
+
+
 def judge_band(ds, exact, fpd, ce: tuple[float, float], v_search: tuple[float, float]
                ) -> BandClaim:
-    """``fpd``: the fixed-point scan along the band (None: not run)."""
+    """``fpd``: the fixed-point scan along the band, ``exact`` the band with the exact
+    force-velocity inverse (either None: not run)."""
     orbits = stable_orbits(fpd) if fpd is not None else []
     mask, speed = _on_or_near(ds)
     phis = np.broadcast_to(ds.phi0_deg.values[None, :], mask.shape)[mask]
     vmax = _fastest([float(np.nanmax(speed[mask])) if mask.any() else math.nan])
-    emask, espeed = _on_or_near(exact)
-    common = ds.sel(v0=exact.v0.values) if ds.sizes["v0"] != exact.sizes["v0"] else ds
-    ex = (outcome_counts(exact), int(emask.sum()),
-          float(np.nanmax(espeed[emask])) if emask.any() else math.nan,
-          int((common.outcome.values != exact.outcome.values).sum()))
+    ex = None if exact is None else _exact_fv(ds, exact)
     acc = _slow_accelerated(ds)
     ok = bool(mask.any() and vmax <= LIT["paper_vmax_muscle"] + VMAX_SLACK and acc.any())
     return BandClaim(

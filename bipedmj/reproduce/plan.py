@@ -88,7 +88,7 @@ def make_plan(quick: bool, engine: str = "reference") -> Plan:
 def _plan(quick: bool) -> Plan:
     if quick:
         return Plan(quick=True, n_main=23, time=100.0, time_muscle=100.0, n_fp=12,
-                    n_fp_muscle=0, n_coarse=14, n_band=451, orbit_phi=(0.0, 20.0, 41),
+                    n_fp_muscle=0, n_coarse=14, n_band=451, orbit_phi=(5.0, 15.0, 21),
                     orbit_phi_fp=None, act_factors=(), n_engine=8, tune_budget=0,
                     nu_engine=False, robust_engines=("reference",), muscle_basin=None)
     return Plan(quick=False, n_main=61, time=100.0, time_muscle=100.0, n_fp=41, n_fp_muscle=5,
@@ -182,9 +182,10 @@ def studies(plan: Plan) -> dict[str, SweepSpec]:
                                       values=preset_values("muscle", name))
     out["muscle-band"] = _spec("muscle", Vc if plan.quick else V,  # 6b. the default's band
                                lin(*plan.orbit_phi), plan.time_muscle)
-    out["muscle-band-exact-fv"] = _spec("muscle", Vc if plan.quick else V,
-                                        lin(*plan.orbit_phi), plan.time_muscle,
-                                        values={"fv_regularization": EXACT_FV})
+    if not plan.quick:  # the band with the exact force-velocity inverse beside it
+        out["muscle-band-exact-fv"] = _spec("muscle", V, lin(*plan.orbit_phi),
+                                            plan.time_muscle,
+                                            values={"fv_regularization": EXACT_FV})
     if plan.orbit_phi_fp is not None:
         out["fp-muscle-band"] = _spec("muscle", (ORBIT_V0,), lin(*plan.orbit_phi_fp),
                                       plan.time_muscle, fixed_points=True, fp_grid=ORBIT_FP_GRID)

@@ -62,7 +62,7 @@ def summary_rows(f: Findings) -> list[tuple[str, str, str]]:
         ("3. muscle: slow starts accelerated, no stable solutions above ~7.5 m/s",
          f"{m.n_stable} stable points, {m.n_near} next to an orbit; fastest {fmt(m.vmax)} / "
          f"{fmt(m.vmax_near)} m/s; {m.slow_accelerated} slow starts accelerated",
-         verdict(m.ok)),
+         verdict(m.ok) if _resolves_band(f.plan) else "NOT DECIDED"),
         ("3b. the same, resolving the muscle's band of leg angles",
          f"{b.n_periodic} stable + {b.n_near} next to an orbit at phi0 "
          f"{fmt(b.band_phi[0], '.3g')}-{fmt(b.band_phi[1], '.3g')} deg, fastest {fmt(b.vmax)} "
@@ -271,12 +271,32 @@ def _muscle(w, f: Findings) -> None:
     for name, n, vm, sv, nr, counts in m.sets:
         w(f"| `{name}` | {n} | {fmt(vm)} | {sv} | {nr} | {counts} |")
     w("")
-    w(f"**{verdict(m.ok)}** on the Fig. 5 grid. Criterion: runs end on or next to a periodic "
+    head = (f"**{verdict(m.ok)}** on the Fig. 5 grid" if _resolves_band(plan) else
+            "**NOT DECIDED** on this grid, whose leg angles lie farther apart than the band of "
+            f"slow starts is wide (it would read {verdict(m.ok)})")
+    w(f"{head}. Criterion: runs end on or next to a periodic "
       f"orbit, none faster than {LIT['paper_vmax_muscle'] + VMAX_SLACK:g} m/s (\"ca. 7.5 m/s\" "
       f"read as +-{VMAX_SLACK:g} m/s), and some slow start is accelerated onto or next to one. "
-      f"The muscle's stable leg angles form a band about a degree wide, which the Fig. 5 grid "
-      f"({(plan.phi_range[1] - plan.phi_range[0]) / (plan.n_main - 1):.2g} deg apart) samples "
-      "at one or two angles; 3b resolves it.\n")
+      "The slow starts that reach an orbit do so in a band of leg angles about "
+      f"{MUSCLE_BAND_DEG:g} deg wide (3b: phi0 6.25-7.5 deg at 2.5 m/s, widening to 6.75 deg at "
+      f"5.4 m/s), which the Fig. 5 grid ({_phi_spacing(plan):.2g} deg apart) samples at one or "
+      "two angles at best; 3b resolves it.\n")
+
+
+#: width of the band of leg angles in which the default muscle's slow starts (v0 < 3 m/s)
+#: reach an orbit (deg; measured in 3b of the full run)
+MUSCLE_BAND_DEG = 1.25
+
+
+def _phi_spacing(plan) -> float:
+    return (plan.phi_range[1] - plan.phi_range[0]) / (plan.n_main - 1)
+
+
+def _resolves_band(plan) -> bool:
+    """Can the Fig. 5 grid decide the muscle's claim? Only if its leg angles are no farther
+    apart than the band is wide: a coarser grid (the quick run's) hits it by chance, and the
+    runs at its edge end by chance too (near-neutral orbits, 1e-7 apart in two engines)."""
+    return _phi_spacing(plan) <= MUSCLE_BAND_DEG
 
 
 def _muscle_values() -> str:
@@ -305,9 +325,14 @@ def _band(w, b, plan, figs) -> None:
     w(f"- {b.n_accelerated} slow starts (v0 < {SLOW_SPEED:g} m/s) are accelerated onto or next "
       f"to an orbit; {b.n_survive - b.n_periodic - b.n_near} other runs survive the span away "
       "from any orbit (slow drifts along a nearly neutral direction of the map)")
-    w(f"- with the exact force-velocity inverse (fv_regularization {EXACT_FV:g}: the CE never "
-      f"reaches the tangent continuation): {b.exact_fv[0]}; {b.exact_fv[1]} on or next to an "
-      f"orbit, fastest {fmt(b.exact_fv[2])} m/s; {b.exact_fv[3]} points end differently")
+    if b.exact_fv is None:
+        w(f"- with the exact force-velocity inverse (fv_regularization {EXACT_FV:g}): run in "
+          "the full reproduction only")
+    else:
+        w(f"- with the exact force-velocity inverse (fv_regularization {EXACT_FV:g}: the CE "
+          f"never reaches the tangent continuation): {b.exact_fv[0]}; {b.exact_fv[1]} on or "
+          f"next to an orbit, fastest {fmt(b.exact_fv[2])} m/s; {b.exact_fv[3]} points end "
+          "differently")
     if not b.phi_fp:
         w("\nThe fixed-point scan along the band runs in the full reproduction only.\n")
     else:

@@ -18,7 +18,7 @@ from ..errors import InputError
 from ..params import MODELS
 from ..sweep.checkpoint import atomic_write_text
 from ..sweep.dataset import load
-from ..sweep.run import run_sweep
+from ..sweep.run import run_and_assemble
 from . import claims as C
 from .plan import (
     GEYER_PRESETS,
@@ -72,22 +72,23 @@ class _Runner:
 
     def __call__(self, name: str, spec):
         path = os.path.join(self.data, f"{name}.nc")
-        reused = False
+        ds = None
         if os.path.exists(path):
             try:
-                reused = load(path).attrs.get("sweep_key") == spec.key()
+                ds = load(path)
             except InputError:
-                reused = False
+                ds = None
+        reused = ds is not None and ds.attrs.get("sweep_key") == spec.key()
         t0 = _time.perf_counter()
-        if not reused:
-            run_sweep(spec, path, workers=self.workers, scheduler=self.scheduler, force=True,
-                      progress=self.progress, command=f"bipedmj reproduce ({name})",
-                      label=f"study {name}")
+        if not reused:  # the dataset as written (reading it back costs ~0.1 s a file)
+            ds = run_and_assemble(spec, path, workers=self.workers, scheduler=self.scheduler,
+                                  force=True, progress=self.progress,
+                                  command=f"bipedmj reproduce ({name})", label=f"study {name}")
         else:
             log.info("reusing %s (same sweep key)", path)
         self.log.append((name, spec.size, _time.perf_counter() - t0, reused))
         self.paths[name] = path
-        return load(path)
+        return ds
 
 
 def reproduce(out: str, *, quick: bool = False, workers: int | None = None,
@@ -114,7 +115,7 @@ def _reproduce(out, report, plan, workers, scheduler, label, progress) -> Reprod
     data = {name: run(name, spec) for name, spec in studies(plan).items()}
     history = _tuning(out, plan, run, workers, scheduler, progress)
     perturb = _perturbations(out, plan, data, run)
-    figs = _figures(out, plan, run.paths)
+    figs = _figures(out, plan, run.paths, workers)
     if history is not None:
         figs["tuning"] = os.path.relpath(os.path.join(out, "tune-vmax", "convergence.png"), out)
     findings = judge(plan, data, history, perturb)
@@ -197,9 +198,9 @@ def _perturbations(out: str, plan, data: dict, run: _Runner) -> dict:
     return {"records": records, "basins": basins, "gaits": gaits}
 
 
-def _figures(out: str, plan, paths: dict[str, str]) -> dict[str, str]:
-    from ..figures import make_figure
-
+def _figures(out: str, plan, paths: dict[str, str], workers: int | None = None
+             ) -> dict[str, str]:
+    """Draw every figure, on ``workers`` local processes (each figure is independent)."""
     groups = {"fig3": [], "fig4": [], "fig5": [paths[f"fig5-{m}"] for m in MODELS_3],
               "engines": [paths[n] for pair in engine_pairs(plan).values() for n in pair],
               "multipliers": [p for n, p in paths.items() if n in ("fp-slip", "fp-segmented",
@@ -212,12 +213,39 @@ def _figures(out: str, plan, paths: dict[str, str]) -> dict[str, str]:
                         for p in glob.glob(os.path.join(out, "data", f"basin-{m}.nc"))]
     groups["nu"] = ([p for n, p in paths.items() if n.startswith("nu-")]
                     + [paths["sens-segmented-c705-psi170"], paths["band-segmented"]])
-    figs = {}
-    for name, files in groups.items():
-        make_figure("fig5" if name == "muscle-band" else name, files,
-                    os.path.join(out, f"{name}.png"), dpi=QUICK_DPI if plan.quick else None)
-        figs[name] = f"{name}.png"
-    return figs
+    jobs = [("fig5" if name == "muscle-band" else name, files, os.path.join(out, f"{name}.png"))
+            for name, files in groups.items()]
+    _draw(jobs, QUICK_DPI if plan.quick else None, min(len(jobs), workers or os.cpu_count() or 1))
+    return {name: f"{name}.png" for name in groups}
+
+
+def _draw(jobs, dpi, workers: int) -> None:
+    """make_figure for each (name, files, out), in this process or on forked workers (as the
+    sweeps' pool: they die with this process and stop with it)."""
+    from ..figures import make_figure
+
+    if workers <= 1:
+        for name, files, path in jobs:
+            make_figure(name, files, path, dpi=dpi)
+        return
+    import multiprocessing as mp
+    import sys
+    from concurrent.futures import ProcessPoolExecutor
+
+    from ..sweep.executors import die_with_parent
+
+    ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+    with ProcessPoolExecutor(workers, mp_context=ctx, initializer=die_with_parent,
+                             initargs=(os.getpid(),)) as pool:
+        futures = [pool.submit(make_figure, name, files, path, dpi=dpi)
+                   for name, files, path in jobs]
+        try:
+            for f in futures:
+                f.result()  # a figure's error is raised here, naming its file
+        except BaseException:
+            for f in futures:
+                f.cancel()
+            raise
 
 
 def judge(plan, data: dict, history=None, perturb=None) -> Findings:
@@ -238,7 +266,7 @@ def judge(plan, data: dict, history=None, perturb=None) -> Findings:
                           {m: data[f"band-{m}"] for m in ("slip", "segmented")}),
         multipliers=C.summarize_multipliers(fp),
         muscle=C.judge_muscle(main["muscle"], main["slip"], presets, fp.get("muscle")),
-        band=C.judge_band(data["muscle-band"], data["muscle-band-exact-fv"],
+        band=C.judge_band(data["muscle-band"], data.get("muscle-band-exact-fv"),
                           data.get("fp-muscle-band"), C.default_ce_state(muscle),
                           (0.3 * ORBIT_V0, 2.5 * ORBIT_V0)),
         activation=C.judge_activation(runs, (0.3 * ORBIT_V0, 2.5 * ORBIT_V0)),

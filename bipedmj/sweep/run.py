@@ -46,7 +46,20 @@ def run_sweep(spec: SweepSpec, out: str, *, workers: int | None = None,
               scheduler: str | None = None, force: bool = False, progress: bool = True,
               chunk_size: int | None = None, stop_after_chunks: int | None = None,
               command: str | None = None, label: str | None = None) -> str | None:
-    """Run (or resume) the sweep and write ``out``; returns ``out``.
+    """Run (or resume) the sweep and write ``out``; returns ``out`` (None if stopped early,
+    see ``stop_after_chunks``). Arguments as :func:`run_and_assemble`."""
+    ds = run_and_assemble(spec, out, workers=workers, scheduler=scheduler, force=force,
+                          progress=progress, chunk_size=chunk_size,
+                          stop_after_chunks=stop_after_chunks, command=command, label=label)
+    return None if ds is None else out
+
+
+def run_and_assemble(spec: SweepSpec, out: str, *, workers: int | None = None,
+                     scheduler: str | None = None, force: bool = False, progress: bool = True,
+                     chunk_size: int | None = None, stop_after_chunks: int | None = None,
+                     command: str | None = None, label: str | None = None):
+    """Run (or resume) the sweep and write ``out``; returns the dataset written (so a caller
+    need not read it back), or None if stopped early.
 
     ``workers``: local processes (default: all cores; 1 runs in this process).
     ``scheduler``: a Dask scheduler address, or ``"local"`` for a LocalCluster.
@@ -95,10 +108,10 @@ def run_sweep(spec: SweepSpec, out: str, *, workers: int | None = None,
             bar.close()
     if not ckpt.done_mask(chunks_done).all():
         return None
-    write(assemble(spec, chunks_done, command=command, wall_time=_time.perf_counter() - t_start),
-          out)
+    ds = assemble(spec, chunks_done, command=command, wall_time=_time.perf_counter() - t_start)
+    write(ds, out)
     ckpt.remove()
-    return out
+    return ds
 
 
 def sweep_dataset(spec: SweepSpec, *, workers: int | None = 1, scheduler: str | None = None,

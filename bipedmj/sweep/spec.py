@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
@@ -55,6 +56,7 @@ PHYSICS_SOURCES = ("params.py", "section.py", "convergence.py", "maps.py", "laws
                    "engine", "analysis", "models", "sweep/point.py")
 
 
+@functools.lru_cache(maxsize=1)  # the sources are fixed for the life of a process
 def code_fingerprint() -> str:
     here = Path(__file__).resolve().parent.parent
     files: list[Path] = []
