@@ -98,7 +98,7 @@ def write(f: Findings, figs: dict, log: list, wall: float, *, workers, scheduler
     """The whole report as markdown."""
     L: list[str] = []
     w = L.append
-    _header(w, f, figs, wall, workers, scheduler)
+    _header(w, f, figs, wall, workers, scheduler, log)
     w("## Summary\n")
     w("| claim (paper, Sect. 3) | measured | verdict |")
     w("|---|---|---|")
@@ -126,7 +126,7 @@ def write(f: Findings, figs: dict, log: list, wall: float, *, workers, scheduler
     return "\n".join(L)
 
 
-def _header(w, f: Findings, figs, wall, workers, scheduler) -> None:
+def _header(w, f: Findings, figs, wall, workers, scheduler, log) -> None:
     plan = f.plan
     mode = "quick" if plan.quick else "full"
     n_workers = workers or os.cpu_count()
@@ -138,7 +138,10 @@ def _header(w, f: Findings, figs, wall, workers, scheduler) -> None:
       f"{plan.engine} engine, {mode} run) from the datasets in `data/`; every number below is "
       f"computed from those files. Wall time of this run: **{wall:.1f} s** on "
       f"{n_workers} worker process(es){' via Dask ' + scheduler if scheduler else ''} "
-      f"({platform.machine()}, {os.cpu_count()} cores).\n")
+      f"({platform.machine()}, {os.cpu_count()} cores)"
+      + (f"; {sum(r for *_, r in log)} of {len(log)} datasets reused from an earlier run with "
+         "the same sweep keys, so the wall time of each is in the table of runs below"
+         if any(r for *_, r in log) else "") + ".\n")
     w("Stable = the forward simulation from the touchdown state (v0, delta0 = 0) converged to a "
       "period-1 orbit (outcome PERIODIC, successive touchdowns within 1e-8) inside the time "
       f"span: {plan.time:g} s for the conservative models, {plan.time_muscle:g} s for the muscle "
