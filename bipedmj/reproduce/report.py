@@ -130,6 +130,7 @@ def _header(w, f: Findings, figs, wall, workers, scheduler, log) -> None:
     plan = f.plan
     mode = "quick" if plan.quick else "full"
     n_workers = workers or os.cpu_count()
+    sweeps = [row for row in log if " " not in row[0] and not row[0].startswith("tune")]
     w("# Reproduction report: Bauer et al., \"Do Non-linearities Enhance Stability of Bipedal "
       "Locomotion?\"\n")
     flags = (" --quick" if plan.quick else "") + (f" --engine {plan.engine}"
@@ -139,9 +140,9 @@ def _header(w, f: Findings, figs, wall, workers, scheduler, log) -> None:
       f"computed from those files. Wall time of this run: **{wall:.1f} s** on "
       f"{n_workers} worker process(es){' via Dask ' + scheduler if scheduler else ''} "
       f"({platform.machine()}, {os.cpu_count()} cores)"
-      + (f"; {sum(r for *_, r in log)} of {len(log)} datasets reused from an earlier run with "
-         "the same sweep keys, so the wall time of each is in the table of runs below"
-         if any(r for *_, r in log) else "") + ".\n")
+      + (f"; {sum(r for *_, r in sweeps)} of {len(sweeps)} datasets reused from an earlier "
+         "run with the same sweep keys (their wall times are in the table of runs below)"
+         if any(r for *_, r in sweeps) else "") + ".\n")
     w("Stable = the forward simulation from the touchdown state (v0, delta0 = 0) converged to a "
       "period-1 orbit (outcome PERIODIC, successive touchdowns within 1e-8) inside the time "
       f"span: {plan.time:g} s for the conservative models, {plan.time_muscle:g} s for the muscle "
