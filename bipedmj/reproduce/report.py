@@ -141,7 +141,7 @@ def _header(w, f: Findings, figs, wall, workers, scheduler, log) -> None:
       f"{n_workers} worker process(es){' via Dask ' + scheduler if scheduler else ''} "
       f"({platform.machine()}, {os.cpu_count()} cores)"
       + (f"; {sum(r for *_, r in sweeps)} of {len(sweeps)} datasets reused from an earlier "
-         "run with the same sweep keys (their wall times are in the table of runs below)"
+         "run with the same sweep keys (the time each took then is its file's wall_time_s)"
          if any(r for *_, r in sweeps) else "") + ".\n")
     w("Stable = the forward simulation from the touchdown state (v0, delta0 = 0) converged to a "
       "period-1 orbit (outcome PERIODIC, successive touchdowns within 1e-8) inside the time "
