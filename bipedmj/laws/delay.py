@@ -12,18 +12,29 @@ from __future__ import annotations
 import numba as nb
 
 
-@nb.njit(cache=True, error_model="numpy")
-def history_value(ht, hf, hdf, n, tq):
-    """Cubic Hermite interpolation of the stored force history at time tq (ht[0] <= tq)."""
-    if tq >= ht[n - 1]:
-        return hf[n - 1]
+@nb.njit(cache=True)
+def row_at(ht, n, tq):
+    """Index of the last of the ascending times ht[:n] at or before tq (0 if none is):
+    bisection, so a read of a long delay line costs log n."""
     lo, hi = 0, n - 1
+    if tq >= ht[hi]:
+        return hi
     while hi - lo > 1:
         mid = (lo + hi) >> 1
         if ht[mid] <= tq:
             lo = mid
         else:
             hi = mid
+    return lo
+
+
+@nb.njit(cache=True, error_model="numpy")
+def history_value(ht, hf, hdf, n, tq):
+    """Cubic Hermite interpolation of the stored force history at time tq (ht[0] <= tq)."""
+    lo = row_at(ht, n, tq)
+    if lo == n - 1:
+        return hf[n - 1]
+    hi = lo + 1
     h = ht[hi] - ht[lo]
     s = (tq - ht[lo]) / h
     s2 = s * s

@@ -19,11 +19,12 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from ..laws.delay import row_at
 from ..laws.muscle import FLOORED
 from ..laws.packed import MUSCLE, P_GAIN, P_STIM0
 from .dop853 import interp
 from .layout import W_Y0, Y_SIG
-from .rhs import HC_H, HC_SIG, N_HC, branch_switch, natural_mode, switch_value
+from .rhs import HC_H, HC_SIG, N_HC, branch_switch, liftoff_g, natural_mode, switch_value
 
 #: initial delay-line capacity (steps); grown by doubling
 _HISTORY = 256
@@ -68,16 +69,7 @@ def window(ht, hc, nh, t_from, on):
     none while the feedback is off."""
     if not on or nh == 0:
         return ht[:0], hc[:0], 0
-    lo, hi = 0, nh - 1
-    if t_from >= ht[hi]:
-        lo = hi
-    else:
-        while hi - lo > 1:
-            mid = (lo + hi) >> 1
-            if ht[mid] <= t_from:
-                lo = mid
-            else:
-                hi = mid
+    lo = row_at(ht, nh, t_from)
     return ht[lo:nh], hc[lo:nh], nh - lo
 
 
@@ -109,21 +101,32 @@ def next_break(bp, nbp):
     return bp[0] if nbp > 0 else NO_BREAK
 
 
+#: the event of :func:`dense_root` that is the lift-off event function, not a CE switch
+LIFTOFF = -1
+
+
 @nb.njit(cache=True, error_model="numpy")
-def _root(p, y, F7, n, tmp, kind, xa, ga, xb, gb):
-    """Fraction in (xa, xb] where switch_value(kind) changes sign on the dense output
-    (Illinois); the result lies on the far side of the boundary."""
+def _event_value(model, p, y, kind):
+    return liftoff_g(model, p, y) if kind == LIFTOFF else switch_value(p, y, kind)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def dense_root(model, p, y, F7, n, tmp, kind, xa, ga, xb, gb):
+    """Fraction in (xa, xb] of the step where the event ``kind`` (LIFTOFF, or a CE switch
+    of switch_value) changes sign on the step's dense output, given its values ga, gb at the
+    ends: Illinois iteration, the bracket shrinking from both ends; the result lies on the
+    far side of the sign change (for lift-off: unloaded)."""
     side = 0
     for _ in range(100):
         xc = xb - gb * (xb - xa) / (gb - ga) if gb != ga else 0.5 * (xa + xb)
         if not (xa < xc < xb):
             xc = 0.5 * (xa + xb)
         interp(y, F7, xc, n, tmp)
-        gc = switch_value(p, tmp, kind)
+        gc = _event_value(model, p, tmp, kind)
         if (gc > 0.0) == (ga > 0.0):
             xa, ga = xc, gc
             if side == 1:
-                gb *= 0.5
+                gb *= 0.5  # Illinois: keep the bracket shrinking from both ends
             side = 1
         else:
             xb, gb = xc, gc
@@ -144,7 +147,7 @@ def _crossing(p, y, F7, n, tmp, kind, xa, xb):
     gb = switch_value(p, tmp, kind)
     if (ga > 0.0) == (gb > 0.0):
         return 2.0
-    return _root(p, y, F7, n, tmp, kind, xa, ga, xb, gb)
+    return dense_root(MUSCLE, p, y, F7, n, tmp, kind, xa, ga, xb, gb)
 
 
 @nb.njit(cache=True, error_model="numpy")

@@ -22,6 +22,7 @@ import math
 
 import numba as nb
 
+from ..laws.delay import row_at
 from ..laws.legs import knee_angle, knee_lever, segmented_force_continued, spring_force_continued
 from ..laws.muscle import (
     FLOORED,
@@ -113,16 +114,7 @@ def delayed_force(p, ht, hc, nh, tq):
     dense output (7th order) of the SE elongation stored for every accepted step (times of
     the steps' starts ``ht``, rows ``hc``), so the delayed force is as accurate as the
     integration for any step up to the delay (read only in the past: tq <= t)."""
-    lo, hi = 0, nh - 1
-    if tq >= ht[hi]:
-        lo = hi
-    else:
-        while hi - lo > 1:
-            mid = (lo + hi) >> 1
-            if ht[mid] <= tq:
-                lo = mid
-            else:
-                hi = mid
+    lo = row_at(ht, nh, tq)
     row = hc[lo]
     x = min(max((tq - ht[lo]) / row[HC_H], 0.0), 1.0)
     return _se_force_of(p, _dense_value(row, HC_SIG, x))

@@ -34,9 +34,11 @@ from ..section import (
 )
 from .dop853 import DENSE_ROWS, NS, ORDER_EXP, dense, interp, step
 from .history import (
+    LIFTOFF,
     N_BREAKS,
     append,
     clip_echo,
+    dense_root,
     mode_switch,
     new_history,
     next_break,
@@ -92,34 +94,6 @@ def _finish(out, steps, code, reason):
     out[O_STEPS] = steps
     out[O_REASON] = reason
     return code
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _event_fraction(model, p, y, F7, n, tmp, g, xb, gb):
-    """Fraction of the last step in (0, xb] where the lift-off event function crosses zero
-    (g > 0 at 0, gb <= 0 at xb), by Illinois iteration on the dense output; the result lies
-    on the unloaded side of the event."""
-    xa, ga = 0.0, g
-    side = 0
-    for _ in range(100):
-        xc = xb - gb * (xb - xa) / (gb - ga) if gb != ga else 0.5 * (xa + xb)
-        if not (xa < xc < xb):
-            xc = 0.5 * (xa + xb)
-        interp(y, F7, xc, n, tmp)
-        gc = liftoff_g(model, p, tmp)
-        if gc > 0.0:
-            xa, ga = xc, gc
-            if side == 1:
-                gb *= 0.5  # Illinois: keep the bracket shrinking from both ends
-            side = 1
-        else:
-            xb, gb = xc, gc
-            if side == -1:
-                ga *= 0.5
-            side = -1
-        if gc == 0.0 or xb - xa <= 1e-15:
-            break
-    return xb
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -220,7 +194,7 @@ def _liftoff_fraction(model, p, vs, md, t, y, h, n, K, ynew, F7, tmp, ht, hc, nv
     if not have_dense:
         dense(model, p, vs, md, t, y, h, n, K, ynew, F7, tmp, ht, hc, nv)
         have_dense = True
-    return _event_fraction(model, p, y, F7, n, tmp, g, xb, gb), have_dense
+    return dense_root(model, p, y, F7, n, tmp, LIFTOFF, 0.0, g, xb, gb), have_dense
 
 
 @nb.njit(cache=True, error_model="numpy")
