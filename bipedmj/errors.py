@@ -3,6 +3,11 @@
 * :class:`InputError` -- a value given by the user is unusable (a parameter out of range, an
   unparsable grid, a missing file). The command line prints its message in one line and exits
   with status 2. It subclasses ValueError, so library callers can catch either.
+* :class:`RunError` -- a run could not finish for a cause outside its input and outside
+  bipedmj's code: a worker process died (the OOM killer, a crash in a native library) more
+  often than it is retried, the disk filled up, the Dask scheduler went away. The command
+  line prints its message in one line and exits with status 1; a sweep's checkpoints are
+  kept, so the same command resumes once the cause is gone.
 * :class:`GridPointError` -- an unexpected exception while a sweep evaluated one grid point: a
   bug, never a classified outcome. It names the grid point and chains the original error.
 
@@ -23,6 +28,10 @@ class ParameterError(InputError):
     def __init__(self, field: str, message: str) -> None:
         super().__init__(message)
         self.field = field
+
+
+class RunError(RuntimeError):
+    """A run stopped by its environment (a dead worker, a full disk); resumable."""
 
 
 class GridPointError(RuntimeError):

@@ -3,9 +3,11 @@
 Each command lives in its own module (``register(subparsers)`` and ``run(args)``) and imports
 the scientific stack only inside ``run``, so ``--help`` and ``--version`` stay fast.
 
-Exit statuses: 0 success; 2 bad input (one line on stderr naming what was typed); 130
-interrupted (Ctrl-C); 143 terminated (SIGTERM). Anything else is a bug and ends with its
-traceback (status 1). A sweep's checkpoints survive 130 and 143.
+Exit statuses: 0 success; 1 with one line on stderr: the run was stopped by its environment
+(a worker that kept dying, a full disk, a lost scheduler; :class:`~bipedmj.errors.RunError`);
+2 bad input (one line on stderr naming what was typed); 130 interrupted (Ctrl-C); 143
+terminated (SIGTERM). Anything else is a bug and ends with its traceback (status 1). A
+sweep's checkpoints survive 1, 130 and 143.
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import sys
 from collections.abc import Sequence
 
 from .. import __version__
-from ..errors import InputError
+from ..errors import InputError, RunError
 from . import (
     figure,
     fixed_points,
@@ -79,6 +81,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except InputError as e:
         print(f"bipedmj: error: {e}", file=sys.stderr)
         return 2
+    except RunError as e:
+        print(f"bipedmj: error: {e}", file=sys.stderr)
+        return 1
     except Terminated:
         print("bipedmj: terminated", file=sys.stderr)
         return 143
