@@ -238,3 +238,139 @@ def test_fig5_marks_the_survivors_next_to_an_orbit_and_the_accelerated_starts(tm
     assert "2 next to an orbit" in ax.get_title() and "1 slow starts accelerated" in ax.get_title()
     triangles = [ln for ln in ax.lines if ln.get_marker() == "^"]
     assert len(triangles) == 1 and triangles[0].get_xdata()[0] == ds.v0.values[2]
+
+
+# ---------------------------------------------------------------------------------------
+# every documented figure from the command line
+
+from pathlib import Path  # noqa: E402
+
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+
+def _synopsis_figures() -> list[str]:
+    """The figure names of the README's command-line synopsis, ``bipedmj figure A|B|...``."""
+    (line,) = [ln for ln in README.read_text().splitlines()
+               if re.match(r"bipedmj figure\s", ln)]
+    return line.split()[2].split("|")
+
+
+@pytest.fixture(scope="module")
+def cli_data(data, tmp_path_factory):
+    """--data of each figure: the module's tiny sweeps; a robustness sweep made from the SLIP
+    sweep with known step heights; a real (coarse, 5 s) SLIP basin."""
+    import math as m
+
+    from bipedmj.analysis.basins import basin_dataset
+    from bipedmj.analysis.robustness import stable_orbit
+
+    d = tmp_path_factory.mktemp("cli-data")
+    ds = load(data["slip"]).load()
+    shape = ds["outcome"].shape
+    ds["max_step_down"] = (ds["outcome"].dims, np.arange(ds["outcome"].size).reshape(shape)
+                           * 0.01)
+    ds["max_step_up"] = (ds["outcome"].dims, np.full(shape, 0.02))
+    ds.to_netcdf(d / "robust.nc")
+    eng = load(data["slip"]).load()
+    eng.attrs["engine"] = "mujoco"
+    eng.to_netcdf(d / "eng.nc")
+    p, phi = params_for("slip"), m.radians(22.0)
+    basin_dataset(p, 5.0, phi, stable_orbit(p, 5.0, phi), time=5.0,
+                  n_delta=7).to_netcdf(d / "basin.nc")
+    return {"fig3": [], "fig4": [],
+            "fig5": [data["slip"], data["segmented"], data["muscle"]],
+            "multipliers": [data["fp"]],
+            "sensitivity": [data["slip"], data["segmented"], data["seg-stiff"]],
+            "mass": [data["mass"]],
+            "engines": [data["slip"], str(d / "eng.nc")],
+            "nu": [data["slip"], data["segmented"]],
+            "robustness": [str(d / "robust.nc")],
+            "basins": [str(d / "basin.nc")]}
+
+
+def test_the_readme_synopsis_lists_every_figure():
+    from bipedmj.cli.figure import NAMES
+    from bipedmj.figures import FIGURES
+
+    names = _synopsis_figures()
+    assert len(names) == len(set(names)) >= 10
+    assert set(names) == set(NAMES) == set(FIGURES)
+
+
+@pytest.mark.skipif(not README.exists(), reason="README not shipped")
+@pytest.mark.parametrize("name", _synopsis_figures() if README.exists() else [])
+def test_every_documented_figure_renders_from_the_command_line(tmp_path, capsys, cli_data,
+                                                              name):
+    out = tmp_path / f"{name}.png"
+    args = ["figure", name, "--out", str(out)]
+    for f in cli_data[name]:
+        args += ["--data", f]
+    assert main(args) == 0, capsys.readouterr().err
+    assert capsys.readouterr().out.strip() == str(out)
+    _png(out)
+    assert [p.name for p in tmp_path.iterdir()] == [out.name]  # no temporary left behind
+
+
+def test_robustness_and_basin_figures_draw_their_data(tmp_path, cli_data):
+    # the robustness panels show each stable point's step heights in cm and nothing
+    # elsewhere; the basin panel shows the attracted directions of the file
+    import xarray as xr
+
+    fig = make_figure("robustness", cli_data["robustness"], str(tmp_path / "r.png"), keep=True)
+    ds = load(cli_data["robustness"][0])
+    st = periodic(ds).T
+    assert st.any() and not st.all()
+    for ax, var in zip(fig.axes[:2], ("max_step_down", "max_step_up")):
+        drawn = _meshes(ax)[1].get_array().reshape(st.shape)
+        assert np.array_equal(~np.ma.getmaskarray(drawn), st)
+        np.testing.assert_allclose(drawn[st], 100.0 * ds[var].values.T[st], rtol=1e-12)
+    fig = make_figure("basins", cli_data["basins"], str(tmp_path / "b.png"), keep=True)
+    b = xr.load_dataset(cli_data["basins"][0])
+    (fill,) = fig.axes[0].collections
+    assert b["attracted"].values.any()  # the orbit's own neighbourhood at least
+    assert f"{b.attrs['basin_size']:.3g} deg" in fig.axes[0].get_title()
+    assert fill.get_paths()  # the attracted directions are filled
+
+
+@pytest.mark.parametrize("out, needle", [("f.xyz", "'.xyz'"), ("f.PGF", "'.PGF'"),
+                                         ("DIR", "is a directory"),
+                                         ("missing/f.png", "does not exist")])
+def test_a_bad_figure_output_is_refused_before_drawing(tmp_path, capsys, monkeypatch, out,
+                                                       needle):
+    import bipedmj.figures as F
+
+    def boom(*a, **k):
+        raise AssertionError("drawing started despite a bad output")
+
+    monkeypatch.setitem(F.FIGURES, "fig3", boom)
+    (tmp_path / "DIR").mkdir()
+    target = str(tmp_path / out)
+    assert main(["figure", "fig3", "--out", target]) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert captured.out == "" and len(lines) == 1 and needle in lines[0], captured.err
+    assert lines[0].startswith("bipedmj: error:") and "Traceback" not in captured.err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["DIR"]
+
+
+def test_an_output_without_extension_is_written_as_png_and_named(tmp_path, capsys):
+    assert main(["figure", "fig4", "--out", str(tmp_path / "f")]) == 0
+    assert capsys.readouterr().out.strip() == str(tmp_path / "f.png")
+    assert [p.name for p in tmp_path.iterdir()] == ["f.png"]
+    _png(tmp_path / "f.png")
+    assert main(["figure", "fig4", "--out", str(tmp_path / "g.pdf")]) == 0
+    assert (tmp_path / "g.pdf").read_bytes()[:5] == b"%PDF-"
+
+
+def test_a_figure_that_fails_while_drawing_leaves_no_file(tmp_path, monkeypatch):
+    import bipedmj.figures as F
+
+    def half(out, data):
+        with open(out, "wb") as fh:
+            fh.write(b"\x89PNG half")
+        raise RuntimeError("failed while saving")
+
+    monkeypatch.setitem(F.FIGURES, "fig3", half)
+    with pytest.raises(RuntimeError, match="failed while saving"):
+        make_figure("fig3", [], str(tmp_path / "f.png"))
+    assert list(tmp_path.iterdir()) == []

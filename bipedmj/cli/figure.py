@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import argparse
 
-NAMES = ("fig3", "fig4", "fig5", "multipliers", "sensitivity", "mass", "engines")
+#: every figure of bipedmj.figures.FIGURES (named here so that --help imports no plotting)
+NAMES = ("fig3", "fig4", "fig5", "multipliers", "sensitivity", "mass", "engines", "nu",
+         "robustness", "basins")
 HELP = "render a figure from saved sweep data"
 
 
@@ -13,16 +15,19 @@ def register(sub) -> None:
     p.add_argument("name", metavar="NAME", help=", ".join(NAMES))
     p.add_argument("--data", action="append", default=None, metavar="PATH",
                    help="sweep file(s), or a directory of them; fig5 takes one sweep per model "
-                        "(slip/segmented/muscle) and refuses two of one model")
-    p.add_argument("--out", required=True, help="image file (.png, .pdf, .svg)")
+                        "(slip/segmented/muscle) and refuses two of one model; basins takes "
+                        "the basin files of reproduce (DIR/data/basin-MODEL.nc)")
+    p.add_argument("--out", required=True,
+                   help="image file (.png, .pdf, .svg, ...; no extension: .png is added)")
 
 
 def run(args: argparse.Namespace) -> int:
     from ..errors import InputError
-    from ..figures import make_figure
 
     if args.name not in NAMES:
         raise InputError(f"unknown figure {args.name!r}; choose one of {', '.join(NAMES)}")
-    make_figure(args.name, args.data or [], args.out)
-    print(args.out)
+    from ..figures import make_figure
+
+    # make_figure refuses a bad output before reading any data; it returns the file written
+    print(make_figure(args.name, args.data or [], args.out))
     return 0

@@ -96,7 +96,8 @@ def nu(out: str, data: Sequence[str]) -> Figure:
     for ax in (a, b):
         ax.axvline(1.0, color="0.6", lw=0.8)
         ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
+        if ax.get_legend_handles_labels()[0]:  # a panel without data has no legend
+            ax.legend(fontsize=7)
     fig.suptitle(r"Degressive ($\nu < 1$) and progressive ($\nu > 1$) legs, same force at 10 % "
                  "compression", fontsize=9)
     fig.savefig(out)
