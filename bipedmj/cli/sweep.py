@@ -35,6 +35,9 @@ def register(sub) -> None:
     add_workers(p)
     p.add_argument("--out", default=None, help="output netCDF file (default MODEL-sweep.nc)")
     p.add_argument("--force", action="store_true", help="overwrite a finished output")
+    p.add_argument("--clean-partials", action="store_true",
+                   help="delete the checkpoints OUT.partial-*/ of sweeps with other settings "
+                        "(-v lists them)")
     p.add_argument("--chunk-size", type=int, default=None, metavar="N",
                    help="grid points per task and checkpoint (default: ~8 tasks per worker, "
                         "4-256 points each)")
@@ -53,10 +56,10 @@ def run(args: argparse.Namespace) -> int:
                           delta0_deg=args.delta0, time=args.time, engine=args.engine,
                           fixed_points=args.fixed_points, robustness=args.robustness,
                           basins=args.basins)
-    out = args.out or f"{args.model}-sweep.nc"
+    out = args.out if args.out is not None else f"{args.model}-sweep.nc"
     command = shlex.join(["bipedmj"] + sys.argv[1:]) if sys.argv else None
     run_sweep(spec, out, workers=args.workers, scheduler=args.scheduler, force=args.force,
               progress=not (args.no_progress or args.quiet), command=command,
-              chunk_size=args.chunk_size)
+              chunk_size=args.chunk_size, clean_partials=args.clean_partials)
     print(out)
     return 0

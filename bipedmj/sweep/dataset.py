@@ -17,9 +17,17 @@ import numpy as np
 
 from .. import __version__
 from ..convergence import CONVERGENCE_TOL
-from ..errors import InputError
+from ..errors import InputError, RunError
 from ..section import OUTCOME_NAMES, REASON_NAMES
-from .point import EXTRA_VARS, FP_SEARCH_VARS, FP_VARS, MULT_VARS, N_MULT, POINT_VARS
+from .point import (
+    EXTRA_VARS,
+    FP_SEARCH_VARS,
+    FP_VARS,
+    MULT_VARS,
+    N_MULT,
+    POINT_VARS,
+    point_variables,
+)
 from .spec import SweepSpec
 
 
@@ -38,11 +46,7 @@ def netcdf_engine() -> str:
 def _flat(spec: SweepSpec, chunks: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
     """Every variable over the flattened grid, filled from the chunks (in any order)."""
     n = spec.size
-    table = dict(POINT_VARS)
-    if spec.robustness:
-        table.update({k: EXTRA_VARS[k] for k in ("max_step_down", "max_step_up")})
-    if spec.basins:
-        table["basin_deg"] = EXTRA_VARS["basin_deg"]
+    table = point_variables(spec)
     flat = {k: np.full(n, s[1], dtype=s[0]) for k, s in table.items()}
     if spec.fixed_points:
         nfp = max([c["fp_v"].shape[1] for c in chunks] + [1])
@@ -120,14 +124,28 @@ def _attributes(spec: SweepSpec, command: str | None) -> dict:
 
 
 def write(ds, out: str) -> str:
-    """Write the dataset under a temporary name, then rename it to ``out`` (atomic)."""
+    """Write the dataset under a temporary name, flush it to the disk, then rename it to
+    ``out`` (atomic). The file is serialised in memory first, so the only writes to the disk
+    are plain ones: HDF5 writing a file of its own on a full disk can crash the process;
+    here a full disk is a RunError and leaves no temporary file."""
     tmp = f"{out}.tmp{os.getpid()}"
     engine = netcdf_engine()
     encoding = ({k: {"zlib": True, "complevel": 4} for k in ds.data_vars}
                 if engine in ("h5netcdf", "netcdf4") else None)
     try:
-        ds.to_netcdf(tmp, engine=engine, encoding=encoding)
+        if engine == "netcdf4":  # the netCDF4 library can't serialise to memory
+            ds.to_netcdf(tmp, engine=engine, encoding=encoding)
+        else:
+            data = memoryview(ds.to_netcdf(engine=engine, encoding=encoding))
+            with open(tmp, "wb") as fh:
+                fh.write(data)
+                fh.flush()
+                os.fsync(fh.fileno())
         os.replace(tmp, out)
+    except OSError as e:
+        raise RunError(f"cannot write {out}: {e.strerror or e}; every grid point is computed "
+                       f"and kept in its checkpoint: free space and run the same command "
+                       f"again to write it") from None
     finally:
         if os.path.exists(tmp):
             os.remove(tmp)

@@ -1,14 +1,17 @@
 """Where a sweep's chunks run: in this process, on a local process pool, or on a Dask cluster.
 
-Every executor yields finished chunks (dicts of arrays) in completion order and runs the same
+Every executor is a generator of finished chunks (dicts of arrays) in completion order and runs the same
 deterministic code, so the dataset is bit for bit the same whichever ran it. Workers never
 outlive the sweep: they ignore Ctrl-C (the parent handles it and terminates them), they die
-with their parent (``prctl(PR_SET_PDEATHSIG)`` on Linux, a watchdog thread elsewhere), and a
-stopped iteration terminates the pool at once.
+with their parent (``prctl(PR_SET_PDEATHSIG)`` on Linux, a watchdog thread elsewhere), a
+stopped iteration terminates the pool at once, and a worker that dies is seen at once and its
+chunk retried (:mod:`.pool`; on Dask, by the scheduler) before the sweep stops with a
+:class:`~bipedmj.errors.RunError` naming the chunk's grid points.
 """
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import functools
 import logging
@@ -21,7 +24,7 @@ import time
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, RunError
 from .point import evaluate_point, run_chunk
 from .spec import SweepSpec
 
@@ -45,10 +48,13 @@ def default_chunk_size(n_todo: int, workers: int) -> int:
 
 
 def check_scheduler(scheduler: str | None) -> None:
-    if scheduler is None or scheduler == "local" or scheduler.startswith(SCHEMES):
+    """Refuse a ``--scheduler`` that is neither 'local' nor a Dask address (no connection)."""
+    if scheduler is None or scheduler == "local":
         return
-    raise InputError(f"--scheduler must be 'local' or an address like tcp://HOST:PORT, "
-                     f"got {scheduler!r}")
+    if not scheduler.startswith(SCHEMES):
+        raise InputError(f"--scheduler must be 'local' or an address like tcp://HOST:PORT, "
+                         f"got {scheduler!r}")
+    check_scheduler_address(scheduler)
 
 
 def warm_up(spec: SweepSpec) -> None:
@@ -89,19 +95,28 @@ def iter_serial(spec: SweepSpec, chunks):
         yield run_chunk(spec, c)
 
 
+def describe_chunk(spec: SweepSpec, indices) -> str:
+    """A chunk's grid points as a user would find them again."""
+    first, last = int(indices[0]), int(indices[-1])
+    where = spec.describe_point(first)
+    if len(indices) > 1:
+        where += f" ... {spec.describe_point(last)}"
+    return f"the chunk of {len(indices)} grid point(s) {where}"
+
+
 def iter_pool(spec: SweepSpec, chunks, workers: int):
-    """Chunks on a pool of forked worker processes (spawned where fork is unavailable)."""
-    import multiprocessing as mp
+    """Chunks on forked worker processes (spawned where fork is unavailable); a worker that
+    dies is noticed at once and its chunk retried (:mod:`.pool`)."""
+    from .pool import imap_unordered
 
     warm_up(spec)  # forked workers inherit the loaded kernels
-    ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-    pool = ctx.Pool(processes=workers, initializer=_worker_init, initargs=(spec, os.getpid()))
-    try:
-        yield from pool.imap_unordered(functools.partial(run_chunk, spec), chunks)
-        pool.close()
-    finally:
-        pool.terminate()  # at once when stopped early (an interrupt, an error): no stragglers
-        pool.join()
+    yield from imap_unordered(functools.partial(_run_chunk, spec), chunks, workers=workers,
+                              initializer=_worker_init, initargs=(spec, os.getpid()),
+                              describe=functools.partial(describe_chunk, spec))
+
+
+def _run_chunk(spec: SweepSpec, indices):  # pragma: no cover - in workers
+    return run_chunk(spec, indices)  # looked up at call time (tests replace it)
 
 
 def _die_with_nanny() -> None:  # pragma: no cover - runs in Dask workers
@@ -109,8 +124,66 @@ def _die_with_nanny() -> None:  # pragma: no cover - runs in Dask workers
     die_with_parent(os.getppid())
 
 
+def check_scheduler_address(scheduler: str) -> None:
+    """Refuse an address that can't name a Dask scheduler (InputError, one line)."""
+    from distributed.comm import parse_address, parse_host_port
+
+    try:
+        scheme, loc = parse_address(scheduler)
+        if scheme in ("tcp", "tls", "ws", "wss", "ucx"):
+            host, port = parse_host_port(loc)
+            if not host:
+                raise ValueError("no host")
+    except (ValueError, TypeError) as e:
+        raise InputError(f"--scheduler {scheduler!r} is not a Dask scheduler address like "
+                         f"tcp://HOST:PORT ({e})") from None
+
+
+def _probe_scheduler(scheduler: str, timeout: float) -> str | None:
+    """Ask ``scheduler`` who it is, within ``timeout`` seconds in all: its type ("Scheduler"),
+    or None when nothing answers like a Dask server. ``Client(timeout=...)`` bounds only the
+    connect: a server that accepts the connection but speaks another protocol (an HTTP
+    server) keeps it waiting for ever."""
+    import asyncio
+
+    from distributed.comm import connect
+
+    async def ask():
+        comm = await connect(scheduler, timeout=timeout)
+        try:
+            await comm.write({"op": "identity"})
+            return await comm.read()
+        finally:
+            comm.abort()
+
+    try:
+        answer = asyncio.run(asyncio.wait_for(ask(), timeout))
+    except Exception:  # noqa: BLE001 - refused, closed, timed out, garbled: not a scheduler
+        return None
+    return answer.get("type") if isinstance(answer, dict) else None
+
+
+def connect_client(scheduler: str):
+    """A Dask client of the scheduler at ``scheduler``; InputError within about
+    ``CONNECT_TIMEOUT`` seconds if no Dask scheduler answers there."""
+    from dask.distributed import Client
+
+    check_scheduler_address(scheduler)
+    kind = _probe_scheduler(scheduler, CONNECT_TIMEOUT)
+    if kind != "Scheduler":
+        what = "nothing that speaks Dask" if kind is None else f"a Dask {kind}, not a scheduler"
+        raise InputError(f"no Dask scheduler at {scheduler} ({what} answered within "
+                         f"{CONNECT_TIMEOUT} s)")
+    try:
+        return Client(scheduler, timeout=CONNECT_TIMEOUT)
+    except (OSError, TimeoutError) as e:
+        raise InputError(f"cannot reach the Dask scheduler at {scheduler} "
+                         f"within {CONNECT_TIMEOUT} s ({type(e).__name__})") from None
+
+
 def iter_dask(spec: SweepSpec, chunks, scheduler: str, workers: int | None):
     from dask.distributed import Client, LocalCluster, as_completed
+    from distributed import KilledWorker
 
     cluster = None
     if scheduler == "local":
@@ -119,20 +192,26 @@ def iter_dask(spec: SweepSpec, chunks, scheduler: str, workers: int | None):
         client = Client(cluster)
         client.run(_die_with_nanny)
     else:
-        try:
-            client = Client(scheduler, timeout=CONNECT_TIMEOUT)
-        except (OSError, TimeoutError) as e:
-            raise InputError(f"cannot reach the Dask scheduler at {scheduler} "
-                             f"within {CONNECT_TIMEOUT} s ({type(e).__name__})") from None
+        client = connect_client(scheduler)
     try:
-        futures = [client.submit(run_chunk, spec, c, pure=False) for c in chunks]
+        futures = {client.submit(run_chunk, spec, c, pure=False): c for c in chunks}
         try:
             for f in as_completed(futures):
-                yield f.result()
+                try:
+                    yield f.result()
+                except KilledWorker as e:  # Dask retried the task on new workers already
+                    raise RunError(f"Dask workers died on every try at "
+                                   f"{describe_chunk(spec, futures[f])} ({e})") from None
+                except (OSError, TimeoutError, asyncio.CancelledError) as e:  # not Ctrl-C
+                    raise RunError(f"lost the Dask scheduler at {scheduler} while waiting for "
+                                   f"{describe_chunk(spec, futures[f])} "
+                                   f"({type(e).__name__})") from None
         finally:
-            client.cancel(futures)
+            with contextlib.suppress(Exception):
+                client.cancel(list(futures))
     finally:
-        client.close()
+        with contextlib.suppress(Exception):
+            client.close()
         if cluster is not None:
             with contextlib.suppress(Exception):
                 cluster.close()
@@ -140,8 +219,8 @@ def iter_dask(spec: SweepSpec, chunks, scheduler: str, workers: int | None):
 
 def executor(spec: SweepSpec, chunks, *, workers: int, scheduler: str | None):
     """The iterator of finished chunks for this run's executor."""
-    if not chunks:
-        return iter(())
+    if not chunks:  # a generator, as every other executor returns (it has .close())
+        return (c for c in ())
     if scheduler is not None:
         log.info("running %d chunks on Dask (%s)", len(chunks), scheduler)
         return iter_dask(spec, chunks, scheduler, workers if scheduler == "local" else None)

@@ -155,18 +155,31 @@ def _around_orbit(spec: SweepSpec, params: ModelParams, v0: float, phi0_deg: flo
     return out
 
 
+def point_variables(spec: SweepSpec) -> dict[str, tuple[str, float, str, str]]:
+    """The per-point scalar variables a sweep of ``spec`` records (name -> spec)."""
+    names = dict(POINT_VARS)
+    if spec.robustness:
+        names.update({k: EXTRA_VARS[k] for k in ("max_step_down", "max_step_up")})
+    if spec.basins:
+        names["basin_deg"] = EXTRA_VARS["basin_deg"]
+    return names
+
+
+def chunk_variables(spec: SweepSpec) -> set[str]:
+    """Every array a finished chunk of ``spec`` holds (``index`` included)."""
+    names = set(point_variables(spec)) | {"index"}
+    if spec.fixed_points:
+        names |= set(FP_VARS) | set(FP_SEARCH_VARS)
+    return names
+
+
 def run_chunk(spec: SweepSpec, indices: Sequence[int]) -> dict[str, np.ndarray]:
     """Evaluate the flat grid indices; returns arrays keyed by variable (plus ``index``).
 
     Raises GridPointError, naming the grid point, for any unexpected exception.
     """
     idx = np.asarray(indices, dtype=np.int64)
-    names = dict(POINT_VARS)
-    if spec.robustness:
-        names.update({k: EXTRA_VARS[k] for k in ("max_step_down", "max_step_up")})
-    if spec.basins:
-        names["basin_deg"] = EXTRA_VARS["basin_deg"]
-    out = {k: np.full(len(idx), s[1], dtype=s[0]) for k, s in names.items()}
+    out = {k: np.full(len(idx), s[1], dtype=s[0]) for k, s in point_variables(spec).items()}
     searches: list[FixedPointSearch] = []
     for j, i in enumerate(idx):
         try:

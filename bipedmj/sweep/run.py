@@ -1,14 +1,17 @@
 """Run or resume a sweep: check the output, load the checkpoint, run the missing chunks, write.
 
-A killed or interrupted sweep (Ctrl-C, SIGTERM, SIGKILL) leaves its checkpoint directory
-``<out>.partial-<key>/`` and no output; a rerun with the same arguments computes only the
-missing points. The finished dataset is written to a temporary name and atomically renamed,
-then the checkpoint is removed.
+A killed or interrupted sweep (Ctrl-C, SIGTERM, SIGKILL, a full disk, a worker that kept
+dying) leaves its checkpoint directory ``<out>.partial-<key>/`` and no output; a rerun with
+the same arguments computes only the missing points, and a rerun after the last chunk was
+saved only writes the file. The finished dataset is written to a temporary name and
+atomically renamed, then the checkpoint is removed. A run holds the lock ``<out>.lock`` for
+its whole life: a second run on the same output is refused at once.
 """
 
 from __future__ import annotations
 
 import contextlib
+import glob
 import logging
 import os
 import sys
@@ -18,9 +21,10 @@ import time as _time
 import numpy as np
 
 from ..errors import InputError
-from .checkpoint import Checkpoint
+from .checkpoint import Checkpoint, other_partials, remove_partial
 from .dataset import assemble, write
 from .executors import check_scheduler, chunks_of, default_chunk_size, executor
+from .lock import output_lock
 from .spec import SweepSpec
 
 log = logging.getLogger(__name__)
@@ -30,9 +34,14 @@ def output_exists_error(out: str) -> str:
 
 
 def check_output(out: str, *, force: bool) -> None:
-    """Refuse an output that is a directory, exists (without force) or can't be written."""
+    """Refuse an output that is empty, not a regular file (a directory, a device, a pipe),
+    exists (without force) or can't be written."""
+    if not out or not os.path.basename(out):
+        raise InputError(f"--out must name a file, got {out!r}")
     if os.path.isdir(out):
         raise InputError(f"--out {out} is a directory; give a file name")
+    if os.path.exists(out) and not os.path.isfile(out):
+        raise InputError(f"--out {out} exists and is not a regular file; not replacing it")
     if os.path.exists(out) and not force:
         raise InputError(output_exists_error(out))
     parent = os.path.dirname(os.path.abspath(out))
@@ -45,19 +54,22 @@ def check_output(out: str, *, force: bool) -> None:
 def run_sweep(spec: SweepSpec, out: str, *, workers: int | None = None,
               scheduler: str | None = None, force: bool = False, progress: bool = True,
               chunk_size: int | None = None, stop_after_chunks: int | None = None,
-              command: str | None = None, label: str | None = None) -> str | None:
+              command: str | None = None, label: str | None = None,
+              clean_partials: bool = False) -> str | None:
     """Run (or resume) the sweep and write ``out``; returns ``out`` (None if stopped early,
     see ``stop_after_chunks``). Arguments as :func:`run_and_assemble`."""
     ds = run_and_assemble(spec, out, workers=workers, scheduler=scheduler, force=force,
                           progress=progress, chunk_size=chunk_size,
-                          stop_after_chunks=stop_after_chunks, command=command, label=label)
+                          stop_after_chunks=stop_after_chunks, command=command, label=label,
+                          clean_partials=clean_partials)
     return None if ds is None else out
 
 
 def run_and_assemble(spec: SweepSpec, out: str, *, workers: int | None = None,
                      scheduler: str | None = None, force: bool = False, progress: bool = True,
                      chunk_size: int | None = None, stop_after_chunks: int | None = None,
-                     command: str | None = None, label: str | None = None):
+                     command: str | None = None, label: str | None = None,
+                     clean_partials: bool = False):
     """Run (or resume) the sweep and write ``out``; returns the dataset written (so a caller
     need not read it back), or None if stopped early.
 
@@ -66,13 +78,53 @@ def run_and_assemble(spec: SweepSpec, out: str, *, workers: int | None = None,
     ``label``: the progress bar's title (default "<model> sweep").
     ``stop_after_chunks``: stop after saving that many chunks, leaving the checkpoint as a
     killed run would (returns None) -- for tests and for splitting work by hand.
+    ``clean_partials``: delete the checkpoints of ``out`` left by sweeps of other specs.
+
+    Raises InputError for unusable arguments and when another run holds ``out``'s lock;
+    RunError when the run is stopped by its environment (a worker dying on every retry, a
+    full disk), with every finished chunk kept for the rerun.
     """
     check_output(out, force=force)
     check_scheduler(scheduler)
     if workers is not None and workers < 1:
         raise InputError(f"--workers must be >= 1, got {workers}")
-    workers = workers or os.cpu_count() or 1
+    if chunk_size is not None and chunk_size < 1:
+        raise InputError(f"--chunk-size must be >= 1, got {chunk_size}")
+    with output_lock(out):
+        check_output(out, force=force)  # again: another run may have finished meanwhile
+        _partials(out, spec.key(), clean=clean_partials)
+        return _run_locked(spec, out, workers=workers or os.cpu_count() or 1,
+                           scheduler=scheduler, progress=progress, chunk_size=chunk_size,
+                           stop_after_chunks=stop_after_chunks, command=command, label=label)
+
+
+def _partials(out: str, key: str, *, clean: bool) -> None:
+    """Mention (or, with ``clean``, delete) the checkpoints of other specs of ``out``."""
+    for path in other_partials(out, key):
+        if clean:
+            remove_partial(path)
+            log.info("removed %s (the checkpoint of a sweep with other settings)", path)
+        else:
+            n = len(glob.glob(os.path.join(path, "chunk-*.npz")))
+            log.info("%s holds %d chunk(s) of a sweep with other settings (not this one's); "
+                     "--clean-partials deletes it", path, n)
+
+
+def _remove_stale_temporaries(out: str) -> None:
+    """Delete ``<out>.tmp<pid>`` files of a final write cut short (SIGKILL, a power loss):
+    only the holder of the output's lock writes them, and that is this run."""
+    for tmp in glob.glob(f"{glob.escape(out)}.tmp*"):
+        if tmp[len(out) + 4:].isdigit():
+            log.info("removing %s (a write cut short)", tmp)
+            with contextlib.suppress(OSError):
+                os.remove(tmp)
+
+
+def _run_locked(spec: SweepSpec, out: str, *, workers: int, scheduler: str | None,
+                progress: bool, chunk_size: int | None, stop_after_chunks: int | None,
+                command: str | None, label: str | None):
     t_start = _time.perf_counter()
+    _remove_stale_temporaries(out)
     ckpt = Checkpoint(out, spec)
     ckpt.create()
     chunks_done = ckpt.load()

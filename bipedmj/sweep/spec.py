@@ -16,6 +16,11 @@ from ..errors import InputError
 from ..maps import ENGINES
 from ..params import MODELS, ModelParams, check_gait
 
+#: the largest grid a sweep accepts (points over all axes): its assembled dataset, about
+#: 150 bytes a point without fixed points, stays well inside a laptop's memory, and a study
+#: beyond it is better split along an axis into several sweeps
+MAX_GRID_POINTS = 1_000_000
+
 
 def parse_range(text: str, name: str) -> np.ndarray:
     """``START:STOP:N`` -> N evenly spaced values from START to STOP inclusive.
@@ -42,11 +47,20 @@ def parse_range(text: str, name: str) -> np.ndarray:
         raise InputError(f"--{name}: START and STOP must be finite, got {text!r}")
     if n < 1:
         raise InputError(f"--{name}: N must be >= 1, got {n}")
+    if n > MAX_GRID_POINTS:
+        raise InputError(f"--{name}: N = {n} is more than a sweep may hold "
+                         f"({MAX_GRID_POINTS} points); split the study")
     if start > stop:
         raise InputError(f"--{name}: START must be <= STOP, got {start:g} > {stop:g}")
     if n == 1 and start != stop:
         raise InputError(f"--{name}: N = 1 needs START == STOP, got {text!r}")
-    return np.linspace(start, stop, n)
+    if n > 1 and start == stop:
+        raise InputError(f"--{name}: N = {n} values from {start:g} to {stop:g} are all the "
+                         f"same point; give START < STOP or N = 1")
+    values = np.linspace(start, stop, n)
+    if len(np.unique(values)) != n:  # steps below the resolution of a double
+        raise InputError(f"--{name}: {text!r} gives repeated values; use fewer points")
+    return values
 
 
 #: the files whose content determines a grid point's result (relative to the package): a
@@ -98,6 +112,20 @@ class SweepSpec:
             object.__setattr__(self, "mass", tuple(float(x) for x in self.mass))
         if not self.v0 or not self.phi0_deg or (self.mass is not None and not self.mass):
             raise InputError("every grid axis needs at least one value")
+        for axis in ("v0", "phi0_deg", "mass"):
+            values = getattr(self, axis)
+            if values is not None and len(set(values)) != len(values):
+                raise InputError(f"the {axis} axis repeats a value: {list(values)!r}")
+        if self.size > MAX_GRID_POINTS:
+            raise InputError(f"the grid has {self.size} points, more than a sweep may hold "
+                             f"({MAX_GRID_POINTS}); split the study")
+        if self.fp_grid is not None:
+            grid = tuple(self.fp_grid)
+            if len(grid) != 2 or not all(isinstance(n, (int, np.integer)) and n >= 2
+                                         for n in grid):
+                raise InputError(f"fp_grid must be two integers >= 2 (n_v, n_delta), got "
+                                 f"{self.fp_grid!r}")
+            object.__setattr__(self, "fp_grid", tuple(int(n) for n in grid))
         for v in self.v0:
             if not v > 0:
                 raise InputError(f"--v0: speeds must be > 0 m/s, got {v:g}")

@@ -16,7 +16,6 @@ import json
 import math
 import os
 import signal
-import sys
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -102,21 +101,23 @@ class _Evaluator:
 
 
 def _local_imap(workers: int):
-    """imap(fn, items, base) on a pool of forked processes that die with this one."""
-    import multiprocessing as mp
+    """imap(fn, items, base) on forked processes that die with this one; a worker that dies
+    is seen at once and its candidate retried (bipedmj.sweep.pool)."""
     from functools import partial
+
+    from ..sweep.pool import imap_unordered
 
     if workers == 1:
         def serial(fn, items, base):
             for x in items:
                 yield fn(x, base)
         return serial, None
-    ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-    pool = ctx.Pool(workers, initializer=_worker_init, initargs=(os.getpid(),))
 
     def imap(fn, items, base):
-        yield from pool.imap_unordered(partial(fn, base=base), items)
-    return imap, pool
+        yield from imap_unordered(partial(fn, base=base), list(items), workers=workers,
+                                  initializer=_worker_init, initargs=(os.getpid(),),
+                                  describe=lambda x: f"the candidate {list(x)}")
+    return imap, None
 
 
 def _dask_imap(scheduler: str, workers: int | None):
@@ -127,7 +128,9 @@ def _dask_imap(scheduler: str, workers: int | None):
                                processes=True, dashboard_address=None, silence_logs=50)
         client = Client(cluster)
     else:
-        client = Client(scheduler, timeout=10)
+        from ..sweep.executors import connect_client
+
+        client = connect_client(scheduler)
 
     def imap(fn, items, base):
         futures = client.map(fn, list(items), base=base, pure=False)
