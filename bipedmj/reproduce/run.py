@@ -18,6 +18,7 @@ from ..errors import InputError
 from ..params import MODELS
 from ..sweep.checkpoint import atomic_write_text
 from ..sweep.dataset import load
+from ..sweep.dataset import write as write_dataset
 from ..sweep.run import run_and_assemble
 from . import claims as C
 from .plan import (
@@ -188,7 +189,7 @@ def _perturbations(out: str, plan, data: dict, run: _Runner) -> dict:
             orbit = stable_orbit(params, v0, math.radians(phi))
             basins[m] = basin_dataset(params, v0, math.radians(phi), orbit, time=plan.time,
                                       n_v=nv, n_delta=None if m != "muscle" else nd)
-            basins[m].to_netcdf(os.path.join(out, "data", f"basin-{m}.nc"))
+            write_dataset(basins[m], os.path.join(out, "data", f"basin-{m}.nc"))
     doc = [{"model": m, "engine": e, "kind": k, "v0": r.v0, "phi0_deg": math.degrees(r.phi0),
             "orbit_v": r.orbit.v, "orbit_delta_deg": r.orbit.delta_deg,
             "max_step_down_m": r.max_step_down, "max_step_up_m": r.max_step_up}

@@ -202,11 +202,11 @@ def tune(objective: str = "area", *, budget: int = 200, seed: int = 0, out: str 
 
 def _write_outputs(result: TuneResult, ev: _Evaluator, base: MuscleParams) -> dict[str, str]:
     from ..figures.tune import convergence
+    from ..sweep.dataset import write as write_dataset
 
     files = {name: os.path.join(result.out, name) for name in (BEST, HISTORY, CONVERGENCE)}
     ds = history_dataset(ev, result.objective)
-    ds.to_netcdf(files[HISTORY] + ".part")
-    os.replace(files[HISTORY] + ".part", files[HISTORY])
+    write_dataset(ds, files[HISTORY])  # atomic; a full disk is a RunError
     best = result.best_params(base)
     doc = {"objective": result.objective, "description": O.OBJECTIVES[result.objective],
            "value": result.best.score(result.objective),
