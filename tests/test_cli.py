@@ -187,3 +187,98 @@ def test_quiet_and_verbose(tmp_path, capsys):
     assert code == 0 and stdout.strip() == str(out) and err == ""
     code, stdout, err = run(capsys, "-v", *args, "--force", "--chunk-size", "1")
     assert code == 0 and stdout.strip() == str(out) and "%" in err  # the progress bar
+
+
+# ---------------------------------------------------------------------------------------
+# a closed pipe, and -q/-v wherever they stand
+
+
+def _pipe_closed_early(argv):
+    """Run bipedmj with stdout into a pipe of one page (4 KiB), read one line, close the
+    pipe. The outputs used are longer than the pipe holds, so the child is still writing
+    when the reader goes away, whatever the timing."""
+    import fcntl
+    import os
+
+    if not hasattr(fcntl, "F_SETPIPE_SZ"):
+        pytest.skip("needs Linux's F_SETPIPE_SZ")
+    r, w = os.pipe()
+    fcntl.fcntl(w, fcntl.F_SETPIPE_SZ, 4096)
+    assert fcntl.fcntl(w, fcntl.F_GETPIPE_SZ) == 4096
+    p = subprocess.Popen([sys.executable, "-m", "bipedmj", *argv], stdout=w,
+                         stderr=subprocess.PIPE)
+    os.close(w)
+    with os.fdopen(r, "rb", buffering=0) as f:
+        first = f.readline()
+    err = p.stderr.read().decode()
+    p.stderr.close()
+    return first, p.wait(timeout=120), err
+
+
+@pytest.mark.parametrize("argv", [
+    ["params", "muscle", "--json"],
+    ["simulate", "slip", "--v0", "5", "--phi0", "21.2", "--json"],
+])
+def test_a_closed_pipe_ends_quietly_with_status_141(capsys, argv):
+    # the output really is longer than the pipe and the line read (~8 and 12 kB), so the
+    # child meets the closed pipe
+    code, out, _ = run(capsys, *argv)
+    assert code == 0 and len(out) > 4096 + 100
+    first, status, err = _pipe_closed_early(argv)
+    assert first == b"{\n"
+    assert status == 141 and err == ""  # 128 + SIGPIPE; no traceback, no "Exception ignored"
+
+
+def test_another_broken_pipe_is_a_bug_with_its_traceback(tmp_path):
+    # a BrokenPipeError that is not stdout's (here raised by the command, stdout a file)
+    code = ("import importlib, sys\nM = importlib.import_module('bipedmj.cli.main')\n"
+            "def boom(args):\n    raise BrokenPipeError('a worker pipe')\n"
+            "M.COMMANDS['params'].run = boom\nsys.exit(M.main(['params', 'slip']))\n")
+    with open(tmp_path / "out.txt", "w") as fh:
+        p = subprocess.run([sys.executable, "-c", code], stdout=fh, stderr=subprocess.PIPE,
+                           text=True, timeout=120)
+    assert p.returncode == 1 and "Traceback" in p.stderr and "a worker pipe" in p.stderr
+
+
+def test_every_command_takes_q_and_v_after_it():
+    from bipedmj.cli.main import COMMANDS, build_parser
+
+    ap = build_parser()
+    (sub,) = [a for a in ap._actions if a.dest == "command"]
+    assert set(sub.choices) == set(COMMANDS)
+    for name, p in sub.choices.items():
+        for flag in ("-q", "--quiet", "-v", "--verbose"):
+            assert flag in p._option_string_actions, (name, flag)
+
+
+@pytest.mark.parametrize("before, after, level", [
+    ([], [], "WARNING"), (["-v"], [], "INFO"), ([], ["-v"], "INFO"), ([], ["-vv"], "DEBUG"),
+    (["-v"], ["-v"], "DEBUG"), (["-q"], [], "ERROR"), ([], ["-q"], "ERROR"),
+    (["-q"], ["-q"], "ERROR"),
+])
+def test_q_and_v_before_or_after_the_command_set_the_log_level(capsys, before, after, level):
+    import logging
+
+    code, out, err = run(capsys, *before, "simulate", "slip", "--v0", "5", "--phi0", "22",
+                         "--strides", "1", *after)
+    assert code == 0 and "RUNNING" in out
+    assert logging.getLevelName(logging.getLogger("bipedmj").level) == level
+
+
+@pytest.mark.parametrize("before, after", [
+    (["-q"], ["-v"]), (["-v"], ["-q"]), ([], ["-q", "-v"]), ([], ["-v", "-q"]),
+])
+def test_q_and_v_exclude_each_other_wherever_they_stand(capsys, before, after):
+    code, out, err = run(capsys, *before, "simulate", "slip", "--v0", "5", "--phi0", "22",
+                         "--strides", "1", *after)
+    lines = err.strip().splitlines()
+    assert code == 2 and out == "" and len(lines) == 1, err
+    assert "-q/--quiet" in lines[0] and "-v/--verbose" in lines[0]
+
+
+def test_quiet_after_the_sweep_command(tmp_path, capsys):
+    """The issue's case: ``bipedmj sweep ... -q`` prints no progress bar."""
+    out = tmp_path / "s.nc"
+    code, stdout, err = run(capsys, "sweep", "slip", "--v0", "5:6:2", "--phi0", "20:24:2",
+                            "--time", "1", "--workers", "1", "--out", str(out), "-q")
+    assert code == 0 and stdout.strip() == str(out) and err == ""
