@@ -410,11 +410,26 @@ def use_bundled_ffmpeg() -> str:
     return exe
 
 
+#: default frame rates by output format (fps): a GIF's frame delays are whole centiseconds,
+#: so its rates are 100 / n; 50 is the one nearest the video default
+DEFAULT_FPS = {".mp4": 60.0, ".gif": 50.0}
+#: the longest GIF frame delay (centiseconds: a 16-bit field)
+GIF_MAX_DELAY = 65535
+
+
+def default_fps(path: str | os.PathLike) -> float:
+    """The frame rate of a video written to ``path`` when none is asked for."""
+    return DEFAULT_FPS.get(Path(path).suffix.lower(), 60.0)
+
+
 def playback_fps(path: str | os.PathLike, fps: float) -> float:
-    """The frame rate the file will really play at: GIF delays are whole centiseconds."""
-    if Path(path).suffix.lower() == ".gif":
-        return 100.0 / max(1, round(100.0 / fps))
-    return fps
+    """The frame rate the file will really play at: for a GIF, whose frame delays are whole
+    centiseconds, the rate 100 / n nearest ``fps`` (the higher of two equally near)."""
+    if Path(path).suffix.lower() != ".gif":
+        return fps
+    n = 100.0 / fps
+    delays = {min(max(1, k), GIF_MAX_DELAY) for k in (math.floor(n), math.ceil(n))}
+    return min((100.0 / k for k in delays), key=lambda r: (abs(r - fps), -r))
 
 
 def check_output(path: str | os.PathLike) -> Path:

@@ -349,3 +349,61 @@ def test_mujoco_engine_fills_the_same_record_as_the_reference():
     np.testing.assert_allclose(b.x - b.x[0], a.x - a.x[0], atol=1e-4)
     np.testing.assert_allclose(b.leg_angle, a.leg_angle, atol=1e-4)
     np.testing.assert_allclose(b.leg_force, a.leg_force, atol=2e-3 * a.leg_force.max())
+
+
+def _gif_delays_ms(path):
+    """Every frame's delay in a GIF (ms), as Pillow reads the file."""
+    from PIL import Image
+
+    delays = []
+    with Image.open(path) as im:
+        for k in range(im.n_frames):
+            im.seek(k)
+            delays.append(im.info["duration"])
+    return delays
+
+
+@pytest.mark.parametrize("fps_args, delay_cs", [
+    ([], 2),                 # the GIF default: 50 fps
+    (["--fps", "60"], 2),    # 60 fps is no GIF rate; 50 is the nearest (100 is 40 away)
+    (["--fps", "70"], 2),    # 50 (20 away), not 100 (30 away)
+    (["--fps", "30"], 3),    # 33.3 fps (3.3 away), not 25 (5 away)
+    (["--fps", "25"], 4),    # a GIF rate itself
+])
+def test_gif_plays_at_the_nearest_rate_it_can_without_a_warning(tmp_path, capsys, fps_args,
+                                                                delay_cs):
+    import logging
+
+    records = []
+    handler = logging.Handler()
+    handler.emit = records.append
+    logger = logging.getLogger("bipedmj.cli.render")
+    logger.addHandler(handler)
+    out = tmp_path / "slip.gif"
+    try:
+        rc = main(["-v", "render", "slip", "--v0", "5", "--phi0", "22", "--delta0", "6.687",
+                   "--strides", "1", "--width", str(W), "--height", str(H), "--out", str(out),
+                   *fps_args])
+    finally:
+        logger.removeHandler(handler)
+    assert rc == 0
+    assert not [r for r in records if r.levelno >= logging.WARNING]
+    fps = 100.0 / delay_cs
+    asked = float(fps_args[1]) if fps_args else 50.0
+    infos = [r.getMessage() for r in records if r.levelno == logging.INFO]
+    assert (f"{fps:g} fps" in " ".join(infos)) is (fps != asked)  # says the rate it used
+    assert f"at {fps:g} fps" in capsys.readouterr().out
+    delays = _gif_delays_ms(out)
+    assert set(delays) == {10 * delay_cs}
+    # and the gait was sampled at that rate: one frame per 1/fps simulated seconds
+    expect = sample_reference(SlipParams(), 5.0, PHI0, delta0=SLIP_DELTA, dt=1 / fps, strides=1)
+    assert len(delays) == len(expect)
+
+
+def test_nearest_gif_rate():
+    assert render.playback_fps("a.gif", 60.0) == 50.0
+    assert render.playback_fps("a.gif", 75.0) == 100.0  # equally near 50 and 100: the higher
+    assert render.playback_fps("a.gif", 1000.0) == 100.0
+    assert render.playback_fps("a.gif", 1e-9) == 100.0 / render.GIF_MAX_DELAY
+    assert render.playback_fps("a.mp4", 60.0) == 60.0
+    assert render.default_fps("a.GIF") == 50.0 and render.default_fps("a.mp4") == 60.0

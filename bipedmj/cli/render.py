@@ -36,7 +36,9 @@ def register(sub) -> None:
                    help="a saved sweep (netCDF) to take the gait from, with --at")
     p.add_argument("--at", metavar="V,PHI0", help="grid point of --from: speed (m/s), angle (deg)")
     p.add_argument("--out", required=True, metavar="FILE", help="output FILE.mp4 or FILE.gif")
-    p.add_argument("--fps", type=float, default=60.0, help="video frame rate (default 60)")
+    p.add_argument("--fps", type=float, default=None,
+                   help="video frame rate (default 60 for .mp4, 50 for .gif); a GIF plays at "
+                        "a rate 100/n (frame delays are whole centiseconds): the nearest is used")
     p.add_argument("--width", type=int, default=640, help="pixels (default 640)")
     p.add_argument("--height", type=int, default=360, help="pixels (default 360)")
     p.add_argument("--slowmo", type=float, default=1.0,
@@ -65,7 +67,7 @@ def _parse_at(text: str | None) -> tuple[float, float]:
 
 
 def _check_numbers(args: argparse.Namespace) -> None:
-    if not (math.isfinite(args.fps) and args.fps > 0):
+    if args.fps is not None and not (math.isfinite(args.fps) and args.fps > 0):
         raise UsageError(f"--fps must be > 0, got {args.fps:g}")
     if not (math.isfinite(args.slowmo) and args.slowmo > 0):
         raise UsageError(f"--slowmo must be > 0, got {args.slowmo:g}")
@@ -114,10 +116,11 @@ def run(args: argparse.Namespace) -> int:
         print(f"bipedmj: error: {e}", file=sys.stderr)
         return 2
     try:
-        fps = render.playback_fps(out, args.fps)
-        if fps != args.fps:
-            log.warning("GIF frame delays are whole centiseconds: %g fps instead of %g", fps,
-                        args.fps)
+        asked = render.default_fps(out) if args.fps is None else args.fps
+        fps = render.playback_fps(out, asked)
+        if fps != asked:
+            log.info("GIF frame delays are whole centiseconds: %g fps, the nearest to %g",
+                     fps, asked)
         dt = 1.0 / (fps * args.slowmo)  # simulated seconds between frames
         strides = args.strides if args.time is None and args.strides is not None else None
         if args.time is None and strides is None:
