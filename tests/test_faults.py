@@ -207,6 +207,9 @@ def test_a_chunk_whose_worker_always_dies_stops_the_sweep_naming_it(tmp_path, mo
 
     def crash(spec, idx):
         if 0 in idx:
+            import faulthandler
+
+            faulthandler.disable()  # pytest's would print the crash's stack: the crash is meant
             os.kill(os.getpid(), signal.SIGSEGV)
         return real(spec, idx)
 
