@@ -14,6 +14,7 @@ use as well (numba reads them as constants).
 from __future__ import annotations
 
 import enum
+import math
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -65,6 +66,14 @@ class Reason(enum.IntEnum):
 #: outcome name by code, the table every dataset stores in its attributes
 OUTCOME_NAMES: dict[int, str] = {int(o): o.name for o in Outcome}
 REASON_NAMES: dict[int, str] = {int(r): r.name for r in Reason}
+
+def touchdown_velocity(v: float, delta: float) -> tuple[float, float]:
+    """(horizontal, vertical) velocity of the touchdown state (v, delta), vertical up; NaN
+    for a non-finite delta (math.cos would raise), which the strides classify NONFINITE."""
+    if not math.isfinite(delta):
+        return math.nan, math.nan
+    return v * math.cos(delta), -v * math.sin(delta)
+
 
 #: stance longer than this (s) is a collapse: the leg holds the mass and never lifts off
 MAX_STANCE_TIME = 5.0

@@ -63,6 +63,11 @@ def simulate_map(rmap: ReturnMap, v0: float, delta0: float, *, time: float = 100
             outcome, reason = s.outcome, s.reason
             break
         duration = s.t_stance + s.t_flight
+        if not (math.isfinite(s.v) and math.isfinite(s.delta) and math.isfinite(duration)):
+            # an engine's stride that returned a state beyond the floating-point range
+            outcome, reason = Outcome.NUMERICAL, Reason.NONFINITE
+            events[-1] = (*events[-1][:4], int(Outcome.NUMERICAL))
+            break
         if is_zero_stride(duration, time_unit):
             outcome, reason = Outcome.STUMBLED, Reason.ZERO_STRIDE
             events[-1] = (*events[-1][:4], int(Outcome.STUMBLED))

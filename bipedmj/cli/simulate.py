@@ -90,5 +90,6 @@ def _table(args, res) -> None:
         if i != last + 1:
             print(f"{'...':>6}")
         t, v, d = rows[i]
-        print(f"{i:6d}  {t:10.4f}  {v:12.8f}  {math.degrees(d):12.8f}")
+        speed = f"{v:12.8f}" if abs(v) < 1e6 else f"{v:12.6e}"  # 1e300 m/s: one column
+        print(f"{i:6d}  {t:10.4f}  {speed}  {math.degrees(d):12.8f}")
         last = i

@@ -50,6 +50,10 @@ def function_table() -> np.ndarray:
 
 FN = function_table()
 STATE_FULLPHYSICS = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+#: MuJoCo's bound on |qpos|, |qvel| (mjMAXVAL): mj_step meets a state beyond it (or NaN)
+#: with a warning that libmujoco's default handler prints and appends to MUJOCO_LOG.TXT in
+#: the working directory, and resets the data
+MAXVAL = float(mujoco.mjMAXVAL)
 
 _I64, _I32, _F64 = ir.IntType(64), ir.IntType(32), ir.DoubleType()
 

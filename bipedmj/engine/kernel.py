@@ -86,6 +86,7 @@ from .ffi import (
     F_SET_STATE,
     F_STEP,
     M_TIMESTEP,
+    MAXVAL,
     STATE_FULLPHYSICS,
     call_geom_distance,
     call_md,
@@ -189,6 +190,24 @@ def _views(d, ia):
 @nb.njit(cache=True, inline="always")
 def _time(d):
     return f64view(d + D_TIME, 1)[0]
+
+
+@nb.njit(cache=True, inline="always")
+def _steppable(ia, model, qpos, qvel, act):
+    """Can MuJoCo step this state? Every qpos and qvel finite and within MAXVAL (the test
+    of mj_step's mj_checkPos/mj_checkVel, which would warn into MUJOCO_LOG.TXT and reset
+    the data), and the muscle's activation states finite."""
+    for i in range(ia[I_NQ]):
+        if not abs(qpos[i]) <= MAXVAL:  # also NaN
+            return False
+    for i in range(ia[I_NV]):
+        if not abs(qvel[i]) <= MAXVAL:
+            return False
+    if model == MUSCLE:
+        a = ia[I_ACT]
+        if not (math.isfinite(act[a]) and math.isfinite(act[a + 1])):
+            return False
+    return True
 
 
 @nb.njit(cache=True)
@@ -616,6 +635,10 @@ def _stance(fn, m, d, ia, st, model, p, u, full, qpos, qvel, act, save, out, tra
             out[O_NSTEP_ST] = nst
             out[O_T_STANCE] = _time(d)
             return NUMERICAL, R_STEP_LIMIT
+        if not _steppable(ia, model, qpos, qvel, act):
+            out[O_NSTEP_ST] = nst
+            out[O_T_STANCE] = _time(d)
+            return NUMERICAL, R_NONFINITE
         t = _time(d)
         h = _stance_step(ia, model, p, u, qpos, qvel, act, t, st[S_DT_STANCE], st[S_THETA])
         if model == MUSCLE:
@@ -682,6 +705,9 @@ def _flight(fn, m, d, ia, st, model, p, u, qpos, qvel, act, save, out, traj):
     armed = g0 > 0.0
     nfl = 0
     while True:
+        if not _steppable(ia, model, qpos, qvel, act):
+            out[O_NSTEP_FL] = nfl
+            return NUMERICAL, R_NONFINITE
         _advance(fn, m, d, save, h)
         nfl += 1
         g1, gd1 = _g_flight(fn, m, d, ia, model, p, qpos, qvel, phi0)
@@ -747,6 +773,9 @@ def stride(fn, m, d, ia, st, save, vx0, vz0, out, traj):
     f64view(d + D_TIME, 1)[0] = 0.0
     _touchdown(ia, model, p, u, full, qpos, qvel, act, vx0, vz0, st[S_PHI0])
     out[O_R_MIN] = p[P_R0]
+    if not _steppable(ia, model, qpos, qvel, act):  # NaN, or a speed beyond MuJoCo's range
+        out[O_REASON] = R_NONFINITE
+        return NUMERICAL
     if vx0 < 0.0:
         out[O_REASON] = R_BACKWARD_TOUCHDOWN
         return BACKDROPPED
@@ -755,5 +784,8 @@ def stride(fn, m, d, ia, st, save, vx0, vz0, out, traj):
                            traj)
     if code == OK:
         code, reason = _flight(fn, m, d, ia, st, model, p, u, qpos, qvel, act, save, out, traj)
+    if code == OK and not (math.isfinite(out[O_VX]) and math.isfinite(out[O_VZ])
+                           and math.isfinite(out[O_T_FLIGHT])):
+        code, reason = NUMERICAL, R_NONFINITE
     out[O_REASON] = reason
     return code

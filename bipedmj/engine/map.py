@@ -25,7 +25,7 @@ import numpy as np
 from ..errors import InputError
 from ..laws.packed import MUSCLE, N_PARAMS, P_R0, pack_params
 from ..params import ModelParams, check_gait
-from ..section import OK, LiftoffState, Outcome, Reason, Stride
+from ..section import OK, LiftoffState, Outcome, Reason, Stride, touchdown_velocity
 from . import ffi
 from .callback import installed
 from .kernel import stride
@@ -187,7 +187,7 @@ class MujocoMap:
     def _run(self, v: float, delta: float, traj: np.ndarray) -> int:
         with installed():
             return stride(ffi.FN, *self._addr, self.ia, self.st, self.save,
-                          v * math.cos(delta), -v * math.sin(delta), self.out, traj)
+                          *touchdown_velocity(v, delta), self.out, traj)
 
     def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
         """Fast path: (outcome code, v', delta')."""
@@ -211,7 +211,7 @@ class MujocoMap:
             rdot = (ex * o[O_LO_VX] + ez * o[O_LO_VZ]) / r
             phidot = (o[O_LO_VX] * ez - o[O_LO_VZ] * ex) / (r * r)
             lo = LiftoffState(r / r0, math.atan2(ex, ez), rdot / vs, phidot * r0 / vs)
-        vx, vz, phi = v * math.cos(delta), -v * math.sin(delta), -self.phi0
+        (vx, vz), phi = touchdown_velocity(v, delta), -self.phi0
         return Stride(
             outcome=Outcome(code),
             v=math.hypot(o[O_VX], o[O_VZ]) if ok else math.nan,

@@ -20,6 +20,7 @@ from ..section import (
     Reason,
     SimulationResult,
     Stride,
+    touchdown_velocity,
 )
 from .dop853 import new_work
 from .iterate import SIMULATE, STRIDE
@@ -78,10 +79,9 @@ class ReferenceMap:
         return self.p[P_R0] / self.v_scale
 
     def _run(self, v: float, delta: float, traj: np.ndarray) -> int:
-        u = v / self.v_scale
-        return self._stride(self.p, self.v_scale, u * math.cos(delta),
-                            -u * math.sin(delta), self.phi0, self.rtol, self.atol, self._out,
-                            traj, self._work)
+        ux, uy = touchdown_velocity(v / self.v_scale, delta)
+        return self._stride(self.p, self.v_scale, ux, uy, self.phi0, self.rtol, self.atol,
+                            self._out, traj, self._work)
 
     def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
         """Fast path: (outcome code, v', delta')."""

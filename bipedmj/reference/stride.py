@@ -10,10 +10,12 @@ import numba as nb
 from ..laws.packed import MUSCLE, P_G, P_GROUND, P_LCE_TD, P_R0, P_STIM0
 from ..section import (
     BACKDROPPED,
+    NUMERICAL,
     OK,
     R_BACKWARD_LIFTOFF,
     R_BACKWARD_TOUCHDOWN,
     R_NO_APEX,
+    R_NONFINITE,
     STUMBLED,
 )
 from .layout import (
@@ -54,6 +56,19 @@ def touchdown_state(vx, vy, phi0, sig_td, y):
     y[Y_DPHI] = vx * math.cos(phi) - vy * math.sin(phi)
     y[Y_ACT] = 0.0
     y[Y_SIG] = sig_td
+
+
+#: the smallest normal float64: a dimensionless gravity below it has lost its precision
+FLOAT_MIN_NORMAL = 2.2250738585072014e-308
+
+
+@nb.njit(cache=True, error_model="numpy")
+def representable(p, vs, vx, vy):
+    """Can the dimensionless stride hold this touchdown velocity (units of v_s)? Its square
+    finite, and the dimensionless gravity g r0 / v_s^2 a normal float: at v_s > ~2e154 m/s
+    it underflows to 0 and the flight never returns to touchdown height (inf, nan)."""
+    gam = p[P_G] * p[P_R0] / (vs * vs)
+    return math.isfinite(vx * vx + vy * vy) and FLOAT_MIN_NORMAL <= gam < math.inf
 
 
 @nb.njit(cache=True)
@@ -109,10 +124,17 @@ def stride(model, p, vs, vx, vy, phi0, rtol, atol, out, traj, work):
         y0[Y_ACT] = p[P_STIM0]
     out[O_DRHO_TD] = y0[Y_DRHO]
     out[O_DPHI_TD] = y0[Y_DPHI]
+    if not representable(p, vs, vx, vy):
+        return _fail(out, NUMERICAL, R_NONFINITE)
     if vx < 0.0:
         return _fail(out, BACKDROPPED, R_BACKWARD_TOUCHDOWN)
     code, t_st = stance(model, p, vs, y0, rtol, atol, out, traj, work)
     out[O_T_STANCE] = t_st
     if code != OK:
         return code
-    return flight(p, vs, phi0, out)
+    code = flight(p, vs, phi0, out)
+    # a state beyond the floating-point range on the way (an overflow, a NaN)
+    if code == OK and not (math.isfinite(out[O_VX]) and math.isfinite(out[O_VY])
+                           and math.isfinite(out[O_T_FLIGHT]) and math.isfinite(t_st)):
+        return _fail(out, NUMERICAL, R_NONFINITE)
+    return code
