@@ -339,3 +339,56 @@ def test_a_stride_without_a_flight_phase_fails_alike_in_both_engines(nu):
     for rmap in (ReferenceMap(params, 0.0), MujocoMap(params, 0.0)):
         s = rmap.step(5.0, 0.0)
         assert (s.outcome, s.reason) == (Outcome.STUMBLED, Reason.NO_APEX), rmap.engine
+
+
+@pytest.mark.parametrize("engine", ["mujoco", "reference"])
+def test_one_map_shared_by_two_threads_gives_every_stride_of_a_serial_run(engine):
+    """Two threads taking strides of one map at once (400 touchdown states at 2-8 m/s and
+    0-60 deg, a quarter of them failing, through step() and the fast path alike): every result is
+    bit-identical to the same stride of a fresh map run serially, and MuJoCo raised no
+    warning (unguarded, the threads stepped one mjData at once: NaN states, wrong strides, a
+    crash). The reference's kernel holds the GIL, so there a race needs a thread switch
+    between a stride and the read-out of its results: the test asks for switches every
+    microsecond, and catches an unguarded reference map in some runs only."""
+    import os
+    import sys
+
+    params, phi0 = SlipParams(), 22 * DEG
+    states = [(2.0 + 0.015 * i, 0.15 * ((37 * i) % 400) * DEG) for i in range(400)]
+
+    def make():
+        return MujocoMap(params, phi0, v_scale=5.0) if engine == "mujoco" else \
+            ReferenceMap(params, phi0, v_scale=5.0)
+
+    def record(rmap, i):
+        v, d = states[i]
+        s = rmap.step(v, d) if i % 2 else None
+        return repr((s, rmap(v, d)))  # repr: NaN fields of failed strides compare equal
+
+    serial_map = make()
+    serial = [record(serial_map, i) for i in range(len(states))]
+    shared = make()
+    got = [None] * len(states)
+    start = threading.Barrier(2)
+
+    def work(k):
+        start.wait()
+        for i in range(k, len(states), 2):
+            got[i] = record(shared, i)
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(2)]
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)
+    try:
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(interval)
+    outcomes = {Outcome(serial_map(*s)[0]) for s in states}
+    assert outcomes == {Outcome.OK, Outcome.STUMBLED, Outcome.BACKDROPPED}
+    assert [i for i in range(len(states)) if got[i] != serial[i]] == []
+    if engine == "mujoco":
+        assert shared.warnings == 0
+        assert "MUJOCO_LOG.TXT" not in os.listdir(".")

@@ -17,6 +17,7 @@ exact for ballistic flight).
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field
 
 import mujoco
@@ -122,7 +123,12 @@ class EngineRecord:
 
 
 class MujocoMap:
-    """The return map P(v, delta) simulated with MuJoCo (ReturnMap protocol)."""
+    """The return map P(v, delta) simulated with MuJoCo (ReturnMap protocol).
+
+    Thread-safe: threads sharing one map take its strides one at a time (a lock), each with
+    the result it would have alone; for strides in parallel, give each thread its own map
+    (the kernel releases the GIL, and maps do not share state).
+    """
 
     engine = "mujoco"
 
@@ -148,6 +154,9 @@ class MujocoMap:
         self.out = np.zeros(N_OUT)
         self._no_traj = np.zeros((0, N_TRAJ))
         self._addr = (m._address, d._address)
+        #: one stride at a time: it steps this engine's mjData, sets its mjModel's timestep
+        #: before every step and leaves its results in self.out (see the class docstring)
+        self._lock = threading.Lock()
 
     def _index_table(self, m: mujoco.MjModel) -> np.ndarray:
         ia = np.full(N_IA, -1, dtype=np.int64)
@@ -185,21 +194,24 @@ class MujocoMap:
 
     # -- one stride ---------------------------------------------------------------------
     def _run(self, v: float, delta: float, traj: np.ndarray) -> int:
+        """One stride on this engine's model and data (the caller holds ``self._lock``)."""
         with installed():
             return stride(ffi.FN, *self._addr, self.ia, self.st, self.save,
                           *touchdown_velocity(v, delta), self.out, traj)
 
     def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
         """Fast path: (outcome code, v', delta')."""
-        code = self._run(v, delta, self._no_traj)
-        o = self.out
-        if code != OK:
-            return code, math.nan, math.nan
-        return code, math.hypot(o[O_VX], o[O_VZ]), math.atan2(-o[O_VZ], o[O_VX])
+        with self._lock:
+            code = self._run(v, delta, self._no_traj)
+            o = self.out
+            if code != OK:
+                return code, math.nan, math.nan
+            return code, math.hypot(o[O_VX], o[O_VZ]), math.atan2(-o[O_VZ], o[O_VX])
 
     def step(self, v: float, delta: float) -> Stride:
-        code = self._run(v, delta, self._no_traj)
-        return self._stride_from_out(code, v, delta)
+        with self._lock:
+            code = self._run(v, delta, self._no_traj)
+            return self._stride_from_out(code, v, delta)
 
     def _stride_from_out(self, code: int, v: float, delta: float) -> Stride:
         o, r0, vs = self.out, self.p[P_R0], self.v_scale
@@ -229,6 +241,11 @@ class MujocoMap:
         continuous and x counts from the first touchdown."""
         if strides < 1:
             raise InputError(f"strides must be >= 1, got {strides!r}")
+        with self._lock:
+            return self._record(v, delta, strides, rows_per_stride)
+
+    def _record(self, v: float, delta: float, strides: int, rows_per_stride: int
+                ) -> EngineRecord:
         chunks, result = [], []
         t0 = x0 = 0.0
         for _ in range(strides):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import threading
 
 import numpy as np
 
@@ -51,7 +52,11 @@ DEFAULT_RTOL = {SLIP: 1e-10, SEGMENTED: 1e-10, MUSCLE: 1e-9}
 
 
 class ReferenceMap:
-    """The reference engine's return map (compiled stance, analytic flight)."""
+    """The reference engine's return map (compiled stance, analytic flight).
+
+    Thread-safe: threads sharing one map take its strides one at a time (a lock around the
+    kernel and the read-out of its results).
+    """
 
     engine = "reference"
 
@@ -72,6 +77,9 @@ class ReferenceMap:
         self._out = np.zeros(N_OUT)
         self._traj = np.zeros((0, 7))
         self._work = new_work()
+        #: one stride at a time: the kernel leaves its results in self._out, works in
+        #: self._work, and step() sets the ground height in self.p
+        self._lock = threading.Lock()
 
     @property
     def time_unit(self) -> float:
@@ -85,29 +93,33 @@ class ReferenceMap:
 
     def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
         """Fast path: (outcome code, v', delta')."""
-        code = self._run(v, delta, self._traj)
-        o = self._out
-        if code != OK:
-            return code, math.nan, math.nan
-        return code, math.hypot(o[O_VX], o[O_VY]) * self.v_scale, math.atan2(-o[O_VY], o[O_VX])
+        with self._lock:
+            code = self._run(v, delta, self._traj)
+            o = self._out
+            if code != OK:
+                return code, math.nan, math.nan
+            return (code, math.hypot(o[O_VX], o[O_VY]) * self.v_scale,
+                    math.atan2(-o[O_VY], o[O_VX]))
 
     def step(self, v: float, delta: float, ground: float = 0.0) -> Stride:
         """One stride; ``ground``: height (m) of the ground at its closing touchdown above
         the ground it started on (a step or an obstacle)."""
-        self.p[P_GROUND] = ground
-        try:
-            code = self._run(v, delta, self._traj)
-        finally:
-            self.p[P_GROUND] = 0.0
-        return self._stride_from_out(code)
+        with self._lock:
+            self.p[P_GROUND] = ground
+            try:
+                code = self._run(v, delta, self._traj)
+            finally:
+                self.p[P_GROUND] = 0.0
+            return self._stride_from_out(code)
 
     def stance_trajectory(self, v: float, delta: float, n_max: int = 20000
                           ) -> tuple[Stride, np.ndarray]:
         """The stride and its accepted stance steps: rows (t [s], rho, phi, rho', phi', act,
         l_ce/l_opt)."""
         traj = np.zeros((n_max, 7))
-        code = self._run(v, delta, traj)
-        stride = self._stride_from_out(code)
+        with self._lock:
+            code = self._run(v, delta, traj)
+            stride = self._stride_from_out(code)
         rows = traj[:, 0]
         n = 1 + int(np.argmax(~(rows[1:] > 0))) if n_max > 1 else 1
         out = traj[:n].copy()
@@ -148,9 +160,10 @@ class ReferenceMap:
         t_max = time / self.time_unit
         cap = min(strides, stride_cap(self.params, v0, time))
         td = np.zeros((cap + 1, 5))
-        code, reason, k, period, t_fail, lifted = SIMULATE[self.code](
-            self.p, v0, math.cos(delta0), -math.sin(delta0), self.phi0, t_max, cap, tol,
-            max_period, self.rtol, self.atol, td)
+        with self._lock:  # the loop reads self.p, which step() changes while it runs
+            code, reason, k, period, t_fail, lifted = SIMULATE[self.code](
+                self.p, v0, *touchdown_velocity(1.0, delta0), self.phi0, t_max, cap, tol,
+                max_period, self.rtol, self.atol, td)
         td = td[:k + 1]
         tu = self.time_unit
         rows = np.column_stack([td[:, 0] * tu, td[:, 1] * v0, td[:, 2]])
