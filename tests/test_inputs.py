@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from bipedmj import Outcome, simulate, simulate_map
+from bipedmj.errors import InputError
 from bipedmj.params import MODELS
 from bipedmj.section import Reason, Stride
 
@@ -102,3 +103,88 @@ def test_a_nonfinite_speed_is_refused_on_the_command_line(capsys, value):
     assert main(["simulate", "slip", f"--v0={value}", "--phi0", "22"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "v0" in err and value.lstrip("-") in err
+
+
+# ---------------------------------------------------------------------------------------
+# library arguments: refused at the call, naming the value
+
+SLIP = MODELS["slip"]()
+
+
+@pytest.mark.parametrize("kwargs, error, needle", [
+    ({"bogus": 1}, TypeError, "'bogus'"),
+    ({"atol": 1e-2}, InputError, "atol must lie in (0, 1e-2), got 0.01"),
+    ({"atol": -1.0}, InputError, "atol"),
+    ({"rtol": 0.5}, InputError, "rtol must lie in (0, 1e-2), got 0.5"),
+    ({"engine": "mujoco", "rtol": 1e-9}, TypeError, "'rtol'"),
+    ({"engine": "mujoco", "atol": 1e-9}, TypeError, "'atol'"),
+    ({"engine": "mujoco", "bogus": 1}, TypeError, "'bogus'"),
+    ({"engine": "bullet"}, InputError, "'bullet'"),
+    ({"tol": -1}, InputError, "tol must lie in (0, 1), got -1"),
+    ({"tol": math.nan}, InputError, "got nan"),
+    ({"tol": "1e-8"}, InputError, "got '1e-8'"),
+    ({"max_period": 0}, InputError, "max_period must be a whole number >= 1, got 0"),
+    ({"max_period": 2.5}, InputError, "got 2.5"),
+    ({"strides": 2.5}, InputError, "strides must be a whole number >= 1, got 2.5"),
+    ({"strides": 0}, InputError, "got 0"),
+    ({"strides": True}, InputError, "got True"),
+    ({"time": math.inf}, InputError, "time must be a finite number of seconds > 0, got inf"),
+    ({"time": math.nan}, InputError, "got nan"),
+    ({"time": -1.0}, InputError, "got -1.0"),
+])
+def test_simulate_refuses_an_unusable_argument_naming_it(kwargs, error, needle, monkeypatch):
+    # nothing may run before the refusal: the engines' maps are out of reach
+    import bipedmj.engine.map as E
+    import bipedmj.reference.map as R
+
+    def boom(*a, **k):
+        raise AssertionError("a stride ran despite the bad argument")
+
+    monkeypatch.setattr(R.ReferenceMap, "_run", boom)
+    monkeypatch.setattr(E.MujocoMap, "_run", boom)
+    with pytest.raises(error) as e:
+        simulate(SLIP, 5.0, PHI0, **kwargs)
+    assert needle in str(e.value)
+
+
+def test_a_model_name_instead_of_its_parameters_is_a_type_error():
+    from bipedmj import fixed_points
+
+    for call in (lambda: simulate("slip", 5.0, PHI0),
+                 lambda: fixed_points("slip", 5.0, PHI0)):
+        with pytest.raises(TypeError, match=r"got 'slip'; use params_for\('slip'\)"):
+            call()
+
+
+def test_the_integrator_tolerances_reach_the_reference_map():
+    # atol used to be dropped on the way: a looser one gives other touchdowns (integrated
+    # at that tolerance, within ~1e-4 of the default run), exactly those of a map built
+    # with it
+    from bipedmj import ReferenceMap
+    from bipedmj.convergence import CONVERGENCE_TOL, MAX_PERIOD
+
+    default = simulate(SLIP, 5.0, PHI0, strides=5)
+    loose = simulate(SLIP, 5.0, PHI0, strides=5, atol=1e-4)
+    by_hand = ReferenceMap(SLIP, PHI0, v_scale=5.0, atol=1e-4).iterate(
+        5.0, 0.0, time=100.0, strides=5, tol=CONVERGENCE_TOL, max_period=MAX_PERIOD)
+    np.testing.assert_array_equal(loose.touchdowns, by_hand.touchdowns)
+    assert not np.array_equal(loose.touchdowns, default.touchdowns)
+    np.testing.assert_allclose(loose.touchdowns[:, 1:], default.touchdowns[:, 1:], atol=1e-3)
+
+
+def test_fixed_points_pass_their_options_or_refuse_them():
+    from bipedmj import fixed_points
+
+    with pytest.raises(TypeError, match="'bogus'"):
+        fixed_points(SLIP, 5.0, PHI0, bogus=1)
+    with pytest.raises(InputError, match="n_delta must be a whole number >= 3, got 2"):
+        fixed_points(SLIP, 5.0, PHI0, n_delta=2)
+    with pytest.raises(InputError, match="n_v must be a whole number >= 1, got 0"):
+        fixed_points(MODELS["muscle"](), 5.0, PHI0, n_v=0)
+
+
+def test_a_sweep_refuses_an_empty_fixed_point_grid():
+    from bipedmj import SweepSpec
+
+    with pytest.raises(InputError, match="fp_grid"):
+        SweepSpec(params=SLIP, v0=(5.0,), phi0_deg=(22.0,), fixed_points=True, fp_grid=(0, 0))

@@ -17,6 +17,7 @@ the fine map fails, a Newton seed that is abandoned -- each is counted in the
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -90,8 +91,8 @@ def nearest_fixed_point(params: ModelParams, phi0: float, v: float, delta: float
     energy level (the conservative legs), with its multipliers; None if there is none
     within reach (the iteration fails or leaves the section)."""
     check_gait(v, phi0, min(max(delta, 0.0), 0.5 * math.pi))
-    if engine == "reference":
-        coarse = make_map(params, phi0, v_scale=v)
+    if engine == "reference":  # the options (rtol, atol) tune the coarse map
+        coarse = make_map(params, phi0, v_scale=v, **engine_options)
         fine = make_map(params, phi0, v_scale=v, rtol=FD_RTOL)
     else:
         coarse = fine = make_map(params, phi0, engine=engine, v_scale=v, **engine_options)
@@ -163,16 +164,23 @@ def search(params: ModelParams, v0: float, phi0: float, *, engine: str = "refere
         return _search(params, v0, phi0, engine, n_delta, v_range, n_v, bar, engine_options)
 
 
+def check_grid(n_v: int, n_delta: int) -> None:
+    """InputError unless the search grid is usable: ``n_v`` >= 1 speeds (the muscle's 2-D
+    search) and ``n_delta`` >= 3 directions, whole numbers."""
+    for name, n, least in (("n_v", n_v, 1), ("n_delta", n_delta, 3)):
+        if not (isinstance(n, numbers.Integral) and not isinstance(n, bool) and n >= least):
+            raise InputError(f"{name} must be a whole number >= {least}, got {n!r}")
+
+
 def _search(params, v0, phi0, engine, n_delta, v_range, n_v, bar, engine_options
             ) -> FixedPointSearch:
     check_gait(v0, phi0)
-    if n_delta < 3:
-        raise InputError(f"n_delta must be >= 3, got {n_delta!r}")
+    check_grid(n_v, n_delta)
     lo, hi = v_range if v_range is not None else (0.3 * v0, 2.5 * v0)
     if not 0 < lo < hi:
         raise InputError(f"v_range must satisfy 0 < lo < hi, got {v_range!r}")
-    if engine == "reference":
-        coarse = make_map(params, phi0, v_scale=v0)
+    if engine == "reference":  # the options (rtol, atol) tune the coarse map
+        coarse = make_map(params, phi0, v_scale=v0, **engine_options)
         fine = make_map(params, phi0, v_scale=v0, rtol=FD_RTOL)
     else:
         coarse = fine = make_map(params, phi0, engine=engine, v_scale=v0, **engine_options)

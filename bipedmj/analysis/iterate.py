@@ -8,13 +8,14 @@ compiled loop offers it as ``rmap.iterate(...)`` and is used through it.
 from __future__ import annotations
 
 import math
+import numbers
 
 import numpy as np
 
 from ..convergence import CONVERGED, CONVERGENCE_TOL, CYCLE, MAX_PERIOD, is_zero_stride, verdict
 from ..errors import InputError
 from ..maps import make_map
-from ..params import ModelParams, check_gait
+from ..params import ModelParams, check_gait, check_params
 from ..section import Outcome, Reason, ReturnMap, SimulationResult
 
 
@@ -28,11 +29,9 @@ def simulate(params: ModelParams, v0: float, phi0: float, *, delta0: float = 0.0
     whose apex is the touchdown height) is the paper's "given initial speed v0" with no
     vertical component.
     """
+    check_params(params)
     check_gait(v0, phi0, delta0)
-    if not time > 0:
-        raise InputError(f"time must be > 0 s, got {time!r}")
-    if strides is not None and strides < 1:
-        raise InputError(f"strides must be >= 1, got {strides!r}")
+    check_run(time=time, strides=strides, tol=tol, max_period=max_period)
     max_strides = strides if strides is not None else 1_000_000
     rmap = make_map(params, phi0, engine=engine, v_scale=v0, rtol=rtol, **engine_options)
     if stop_when_periodic and hasattr(rmap, "iterate"):
@@ -42,11 +41,35 @@ def simulate(params: ModelParams, v0: float, phi0: float, *, delta0: float = 0.0
                         max_period=max_period, stop_when_periodic=stop_when_periodic)
 
 
+def check_run(*, time: float, strides: int | None, tol: float, max_period: int) -> None:
+    """InputError naming the first unusable setting of a forward iteration: the time span a
+    finite number of seconds > 0, ``strides`` (None: no limit) and ``max_period`` whole
+    numbers >= 1, the convergence tolerance ``tol`` in (0, 1)."""
+    if not (_real(time) and math.isfinite(time) and time > 0):
+        raise InputError(f"time must be a finite number of seconds > 0, got {time!r}")
+    if strides is not None and not (_whole(strides) and strides >= 1):
+        raise InputError(f"strides must be a whole number >= 1, got {strides!r}")
+    if not (_real(tol) and 0.0 < tol < 1.0):
+        raise InputError(f"tol must lie in (0, 1), got {tol!r}")
+    if not (_whole(max_period) and max_period >= 1):
+        raise InputError(f"max_period must be a whole number >= 1, got {max_period!r}")
+
+
+def _real(x) -> bool:
+    return isinstance(x, numbers.Real) and not isinstance(x, bool)
+
+
+def _whole(x) -> bool:
+    return isinstance(x, numbers.Integral) and not isinstance(x, bool)
+
+
 def simulate_map(rmap: ReturnMap, v0: float, delta0: float, *, time: float = 100.0,
                  strides: int = 1_000_000, tol: float = CONVERGENCE_TOL,
                  max_period: int = MAX_PERIOD, stop_when_periodic: bool = True
                  ) -> SimulationResult:
     """Forward iteration of any engine's map in Python (the rules of bipedmj.convergence)."""
+    check_gait(v0, rmap.phi0, delta0)
+    check_run(time=time, strides=strides, tol=tol, max_period=max_period)
     rows = np.zeros((64, 3))
     rows[0] = (0.0, v0, delta0)
     n, t, v, d = 0, 0.0, v0, delta0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 import threading
 
 import numpy as np
@@ -66,8 +67,9 @@ class ReferenceMap:
         self.code, self.p = pack_params(params)
         if rtol is None:
             rtol = DEFAULT_RTOL[self.code]
-        if not 0.0 < rtol < 1e-2:
-            raise InputError(f"rtol must lie in (0, 1e-2), got {rtol!r}")
+        for name, tol in (("rtol", rtol), ("atol", atol)):
+            if tol is not None and not (isinstance(tol, numbers.Real) and 0.0 < tol < 1e-2):
+                raise InputError(f"{name} must lie in (0, 1e-2), got {tol!r}")
         self.params = params
         self.phi0 = float(phi0)
         self.v_scale = float(v_scale)
