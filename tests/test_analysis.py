@@ -240,3 +240,51 @@ def test_a_bracket_interrupted_by_a_failed_stride_is_counted():
     toy = _Toy(hole=(0.29, 0.31))
     assert F._fixed_points_1d(toy, toy, 5.0, 31, rec) == []
     assert rec.failed_brackets == 1
+
+
+def test_muscle_multipliers_have_the_sign_of_forward_iteration():
+    """The 2-D map's multipliers with their signs, against forward iteration: the README's
+    default muscle orbit at phi0 = 7.5 deg (v ~ 6.045 m/s, delta ~ 5.24 deg, multipliers
+    ~ +0.983 and -0.918). Along each eigen-direction of P's Jacobian (central differences
+    of one stride here, in (v, delta)) a deviation of 1e-5 (relative in v, rad in delta)
+    comes back after one stride multiplied by lambda -- the -0.918 one on the other side --
+    and after two by lambda^2. The quadratic term is ~1e-4 of the linear one and the
+    integration noise at rtol 1e-12 ~1e-7, so the ratios hold to 1e-3; the signs differ by
+    1.8."""
+    from bipedmj.analysis.fixed_points import nearest_fixed_point
+    from bipedmj.params import MuscleParams
+
+    params, phi0 = MuscleParams(), math.radians(7.5)
+    fp = nearest_fixed_point(params, phi0, 6.045, math.radians(5.24))
+    assert fp is not None and fp.stable
+    assert fp.v == pytest.approx(6.045, abs=1e-3)
+    assert fp.delta_deg == pytest.approx(5.244, abs=1e-3)
+    rmap = ReferenceMap(params, phi0, v_scale=fp.v, rtol=1e-12)
+    x = np.array([fp.v, fp.delta])
+
+    def P(y):
+        code, v1, d1 = rmap(y[0], y[1])
+        assert code == Outcome.OK
+        return np.array([v1, d1])
+
+    scale = np.array([fp.v, 1.0])  # deviations relative in v, absolute in delta
+    J = np.zeros((2, 2))
+    for j in range(2):
+        e = np.zeros(2)
+        e[j] = 1e-5 * scale[j]
+        J[:, j] = (P(x + e) - P(x - e)) / (2 * e[j])
+    lam, vecs = np.linalg.eig(J)
+    assert np.isreal(lam).all()
+    lam, vecs = lam.real, vecs.real
+    for k in range(2):
+        w = vecs[:, k] / np.linalg.norm(vecs[:, k] / scale)
+        e0 = 1e-5 * w
+        e1 = P(x + e0) - x
+        e2 = P(x + e1) - x
+        np.testing.assert_allclose(e1 / e0, [lam[k]] * 2, atol=1e-3)
+        np.testing.assert_allclose(e2 / e0, [lam[k] ** 2] * 2, atol=2e-3)
+    # the search's multipliers, signed, are forward iteration's
+    got = sorted(z.real for z in fp.multipliers)
+    assert all(abs(z.imag) < 1e-12 for z in fp.multipliers)
+    np.testing.assert_allclose(got, sorted(lam), atol=1e-3)
+    assert got[0] == pytest.approx(-0.918, abs=2e-3) and got[1] == pytest.approx(0.983, abs=2e-3)
