@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import glob
 import logging
+import math
 import os
 import signal
 import socket
@@ -419,5 +420,11 @@ def test_an_output_that_is_no_file_or_an_oversized_grid_is_refused(tmp_path):
         parse_range("5:5:3", "v0")
     with pytest.raises(InputError, match="repeats a value"):
         SweepSpec(params=params_for("slip"), v0=(5.0, 5.0), phi0_deg=(20.0,))
-    with pytest.raises(InputError, match="fp_grid"):
-        SweepSpec(params=params_for("slip"), v0=(5.0,), phi0_deg=(20.0,), fp_grid=(0, 0))
+    for grid in ((0, 0), (2, 2), (4.5, 9), (True, 9)):  # the 1-D search needs n_delta >= 3
+        with pytest.raises(InputError, match="fp_grid"):
+            SweepSpec(params=params_for("slip"), v0=(5.0,), phi0_deg=(20.0,), fp_grid=grid)
+    for time_span in (math.inf, math.nan, 0.0, -1.0):
+        with pytest.raises(InputError, match="--time"):
+            SweepSpec(params=params_for("slip"), v0=(5.0,), phi0_deg=(20.0,), time=time_span)
+    with pytest.raises(TypeError, match="params_for"):
+        SweepSpec(params="slip", v0=(5.0,), phi0_deg=(20.0,))

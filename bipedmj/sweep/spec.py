@@ -14,7 +14,7 @@ import numpy as np
 from .. import __version__
 from ..errors import InputError
 from ..maps import ENGINES
-from ..params import MODELS, ModelParams, check_gait
+from ..params import MODELS, ModelParams, check_gait, check_params
 
 #: the largest grid a sweep accepts (points over all axes): its assembled dataset, about
 #: 150 bytes a point without fixed points, stays well inside a laptop's memory, and a study
@@ -106,6 +106,7 @@ class SweepSpec:
     basins: bool = False
 
     def __post_init__(self) -> None:
+        check_params(self.params)
         object.__setattr__(self, "v0", tuple(float(x) for x in self.v0))
         object.__setattr__(self, "phi0_deg", tuple(float(x) for x in self.phi0_deg))
         if self.mass is not None:
@@ -121,10 +122,11 @@ class SweepSpec:
                              f"({MAX_GRID_POINTS}); split the study")
         if self.fp_grid is not None:
             grid = tuple(self.fp_grid)
-            if len(grid) != 2 or not all(isinstance(n, (int, np.integer)) and n >= 2
-                                         for n in grid):
-                raise InputError(f"fp_grid must be two integers >= 2 (n_v, n_delta), got "
-                                 f"{self.fp_grid!r}")
+            if len(grid) != 2 or not all(
+                    isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= least
+                    for n, least in zip(grid, (1, 3))):
+                raise InputError(f"fp_grid must be two integers, n_v >= 1 and n_delta >= 3, "
+                                 f"got {self.fp_grid!r}")
             object.__setattr__(self, "fp_grid", tuple(int(n) for n in grid))
         for v in self.v0:
             if not v > 0:
@@ -137,8 +139,9 @@ class SweepSpec:
                 raise InputError(f"--mass: masses must be > 0 kg, got {m:g}")
             self.params.with_values(mass=m)  # validates
         check_gait(self.v0[0], math.radians(self.phi0_deg[0]), self.delta0)
-        if not self.time > 0:
-            raise InputError(f"--time must be > 0 s, got {self.time!r}")
+        if not (isinstance(self.time, (int, float)) and math.isfinite(self.time)
+                and self.time > 0):
+            raise InputError(f"--time must be a finite number of seconds > 0, got {self.time!r}")
         if self.engine not in ENGINES:
             raise InputError(f"unknown engine {self.engine!r}; choose one of {', '.join(ENGINES)}")
 
