@@ -365,6 +365,13 @@ PRESETS: dict[str, dict[str, tuple[str, dict[str, float]]]] = {
         "geyer2003-stim0.145": ("Geyer et al. 2003's geometry with the published set "
                                 "(STIM0, G) = (0.145, 1.84/F_max)",
                                 {**_GEYER, "stim0": 0.145, "feedback_gain": 1.84}),
+        # full precision: the orbit's multiplier 1 - 1.3e-3 moves it ~750x any change of the
+        # map, so the 2-4 digits the README rounds to would shift it by ~0.1 m/s
+        "vmax": ("the fastest stable orbit of `tune muscle --objective vmax` (seed 0, 400 "
+                 "evaluations; renders/tune-vmax/best.json): 11.535 m/s at phi0 9.25 deg",
+                 {"stim0": 0.36910393536947506, "feedback_gain": 0.9403743909477652,
+                  "activation_time": 0.008209994234031199, "delay": 0.0055191509319079245,
+                  "ce_touchdown_length": 1.0223533976528956}),
     },
 }
 

@@ -1,4 +1,6 @@
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -125,3 +127,33 @@ def test_a_force_step_reaches_stim_exactly_one_delay_later():
                                  P.stim0, P.feedback_gain)
     assert stim(ts + delay - 1e-9) == pytest.approx(P.stim0, abs=1e-12)
     assert stim(ts + delay + 1e-9) == pytest.approx(P.stim0 + P.feedback_gain * f1, abs=1e-12)
+
+
+BEST_VMAX = Path(__file__).resolve().parents[1] / "renders" / "tune-vmax" / "best.json"
+
+
+@pytest.mark.skipif(not BEST_VMAX.exists(), reason="the committed search results are not here")
+def test_the_vmax_preset_is_the_search_result_and_reproduces_its_orbit():
+    """The preset holds the committed search's best set to the last bit, and the orbit the
+    search scored is a fixed point of the preset's map: same speed (the search located it on
+    its coarse map, 1e-4 m/s), same leading multiplier (1e-5; it is 1 - 1.3e-3, so the
+    orbit moves ~750x any change of the map: a rounded preset would miss it by ~0.1 m/s)."""
+    from bipedmj.analysis.fixed_points import nearest_fixed_point
+    from bipedmj.maps import make_map
+
+    best = json.loads(BEST_VMAX.read_text())
+    p = params_for("muscle", "vmax")
+    assert {k: getattr(p, k) for k in best["params"]} == best["params"]
+    phi0 = math.radians(9.25)
+    fp = nearest_fixed_point(p, phi0, best["value"], math.radians(3.9))
+    assert fp is not None and fp.stable
+    assert fp.v == pytest.approx(best["value"], abs=1e-4)
+    assert max(abs(complex(z)) for z in fp.multipliers) == pytest.approx(
+        best["best"]["vmax_lambda"], abs=1e-5)
+    s = make_map(p, phi0, v_scale=fp.v, rtol=1e-12).step(fp.v, fp.delta)
+    assert abs(s.v - fp.v) / fp.v < 1e-8 and abs(s.delta - fp.delta) < 1e-8
+    # rounded to the README's old 2-4 digits, the orbit is elsewhere
+    rounded = p.with_values(stim0=0.37, feedback_gain=0.94, activation_time=0.0082,
+                            delay=0.0055, ce_touchdown_length=1.02)
+    other = nearest_fixed_point(rounded, phi0, fp.v, fp.delta)
+    assert other is None or abs(other.v - fp.v) > 0.05

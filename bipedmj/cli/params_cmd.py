@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-from ..params import MODELS, PRESETS
+from ..params import MODELS, PRESETS, preset_values
 from .common import add_model, dump_json, params_from
 
 HELP = "list a model's parameters, units, defaults, sources and named presets"
@@ -27,16 +27,26 @@ def _derived(params) -> dict[str, float]:
     return out
 
 
+def _shortest(x: float) -> str:
+    """The shortest text that reads back as exactly ``x`` (a printed value reproduces)."""
+    text = repr(float(x))
+    return text[:-2] if text.endswith(".0") else text
+
+
 def run(args: argparse.Namespace) -> int:
     cls = MODELS[args.model]
     params = params_from(args.model, None, args.preset)
     values = params.cli_dict()
     derived = _derived(params)
     rows = cls.describe()
+    preset = ({cls.cli_name(k) for k in preset_values(args.model, args.preset)}
+              if args.preset else set())
     for r in rows:
         r["value"] = values[r["name"]]
         if r["name"] in derived and not math.isfinite(r["value"]):
             r["value"], r["derived"] = derived[r["name"]], True
+        if r["name"] in preset:  # the preset's value, not the default's source
+            r["source"] = f"preset {args.preset}"
     presets = {name: {"description": desc, "values": cls().with_values(**vals).cli_dict()}
                for name, (desc, vals) in PRESETS.get(args.model, {}).items()}
     if args.json:
@@ -45,10 +55,11 @@ def run(args: argparse.Namespace) -> int:
         return 0
     w = max(len(r["name"]) for r in rows)
     head = "value" if args.preset else "default"
-    print(f"{'name':<{w}}  {head:>12}  {'unit':<8}  description [source]")
-    for r in rows:
-        value = f"{r['value']:.6g}" + ("*" if r.get("derived") else "")
-        print(f"{r['name']:<{w}}  {value:>12}  {r['unit']:<8}  {r['doc']} [{r['source']}]")
+    texts = [_shortest(r["value"]) + ("*" if r.get("derived") else "") for r in rows]
+    wv = max([12] + [len(t) for t in texts])
+    print(f"{'name':<{w}}  {head:>{wv}}  {'unit':<8}  description [source]")
+    for r, value in zip(rows, texts):
+        print(f"{r['name']:<{w}}  {value:>{wv}}  {r['unit']:<8}  {r['doc']} [{r['source']}]")
     if any(r.get("derived") for r in rows):
         print("* derived from the other parameters (give a value to fix it)")
     if presets:
