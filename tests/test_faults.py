@@ -269,11 +269,18 @@ def _corrupt(kind: str, files: list[str], key: str) -> None:
         _rewrite(f, _with_digest("0" * 16, arrays))
     elif kind == "no checksum":
         _rewrite(f, arrays)
+    elif kind == "a directory":
+        os.remove(f)
+        os.mkdir(f)
+        Path(f, "x").touch()
+    elif kind == "a fifo":  # would block a plain read for ever
+        os.remove(f)
+        os.mkfifo(f)
 
 
 @pytest.mark.parametrize("kind", ["truncated", "flipped", "changed values", "missing variable",
                                   "index out of range", "overlapping", "other sweep",
-                                  "no checksum"])
+                                  "no checksum", "a directory", "a fifo"])
 def test_a_corrupted_chunk_is_named_discarded_and_recomputed(tmp_path, one_go, caplog, kind):
     out = str(tmp_path / "s.nc")
     assert run_sweep(SPEC, out, workers=1, chunk_size=4, progress=False,
@@ -428,3 +435,91 @@ def test_an_output_that_is_no_file_or_an_oversized_grid_is_refused(tmp_path):
             SweepSpec(params=params_for("slip"), v0=(5.0,), phi0_deg=(20.0,), time=time_span)
     with pytest.raises(TypeError, match="params_for"):
         SweepSpec(params="slip", v0=(5.0,), phi0_deg=(20.0,))
+
+
+def test_a_worker_that_dies_right_after_its_result_costs_nothing(tmp_path, monkeypatch, one_go):
+    """Killed between its result and its next task: the parent may find its pipe closed
+    when it hands over the next chunk (BrokenPipeError), which is a death like any other."""
+    import bipedmj.sweep.executors as ex
+
+    real = ex.run_chunk
+
+    def die_after(spec, idx):
+        result = real(spec, idx)
+        if idx[0] == 0:
+            threading.Thread(target=lambda: (time.sleep(0.001),
+                                             os.kill(os.getpid(), signal.SIGKILL))).start()
+        return result
+
+    monkeypatch.setattr(ex, "run_chunk", die_after)
+    out = str(tmp_path / "s.nc")
+    run_sweep(SPEC, out, workers=2, chunk_size=4, progress=False)
+    assert _same(load(out), one_go)
+
+
+def test_stops_are_held_over_a_step_that_must_not_be_cut():
+    from bipedmj.sweep.pool import deferred_stops
+
+    done = []
+    with pytest.raises(KeyboardInterrupt):
+        with deferred_stops():
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # the handler has run by now: it only noted the signal
+            done.append(True)
+    assert done == [True]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_ctrl_c_ends_a_run_whose_worker_is_stopped(tmp_path):
+    """A worker stopped by SIGSTOP (a debugger, a job-control accident) does not keep a
+    Ctrl-C from ending the run at once, and is not left behind."""
+    out = tmp_path / "s.nc"
+    proc, gate = _held(tmp_path, "worker", out)
+    _wait_holding(proc, gate, 2)
+    workers = _children(proc.pid)
+    os.kill(workers[0], signal.SIGSTOP)
+    t0 = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=FAULT_LIMIT) == 130, proc.communicate()
+    assert time.monotonic() - t0 < 5
+    time.sleep(0.2)
+    assert not [w for w in workers if _alive(w)]
+
+
+def test_an_output_name_with_glob_characters_resumes(tmp_path, one_go):
+    out = str(tmp_path / "gl[1]*.nc")
+    assert run_sweep(SPEC, out, workers=1, chunk_size=4, progress=False,
+                     stop_after_chunks=2) is None
+    ck = Checkpoint(out, SPEC)
+    assert len(ck.files()) == 2 and len(ck.load()) == 2
+    run_sweep(SPEC, out, workers=1, chunk_size=4, progress=False)
+    assert _same(load(out), one_go)
+    assert not os.path.exists(ck.path)
+
+
+def test_the_checkpoint_removes_only_its_own_files(tmp_path, caplog):
+    out = str(tmp_path / "s.nc")
+    run_sweep(SPEC, out, workers=1, chunk_size=4, progress=False, stop_after_chunks=1)
+    ck = Checkpoint(out, SPEC)
+    notes = Path(ck.path, "NOTES.txt")
+    notes.write_text("mine")
+    with caplog.at_level(logging.WARNING, logger="bipedmj"):
+        run_sweep(SPEC, out, workers=1, chunk_size=4, progress=False)
+    assert notes.read_text() == "mine" and os.listdir(ck.path) == ["NOTES.txt"]
+    assert "not the checkpoint's" in caplog.text
+
+
+def test_a_lock_file_that_is_a_link_or_foreign_is_refused(tmp_path):
+    out = tmp_path / "s.nc"
+    precious = tmp_path / "precious.txt"
+    precious.write_text("keep me")
+    lock = Path(f"{out}.lock")
+    lock.symlink_to(precious)
+    with pytest.raises(InputError, match="lock file"):
+        run_sweep(SPEC, str(out), workers=1, progress=False)
+    assert precious.read_text() == "keep me"
+    lock.unlink()
+    lock.write_text("someone's notes")
+    with pytest.raises(InputError, match="not a bipedmj lock file"):
+        run_sweep(SPEC, str(out), workers=1, progress=False)
+    assert lock.read_text() == "someone's notes" and not out.exists()

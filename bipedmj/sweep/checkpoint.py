@@ -16,6 +16,8 @@ import hashlib
 import json
 import logging
 import os
+import shutil
+import stat
 from collections.abc import Iterable
 
 import numpy as np
@@ -28,6 +30,8 @@ log = logging.getLogger(__name__)
 
 #: the name of the digest stored beside a chunk's arrays
 DIGEST = "__sha256__"
+#: the beginnings of the names of the files a checkpoint directory holds
+OWN_FILES = ("chunk-", "tmp-", "spec.json")
 
 
 def chunk_digest(key: str, arrays: dict[str, np.ndarray]) -> str:
@@ -54,7 +58,7 @@ class Checkpoint:
         (no other run writes here: the caller holds the output's lock)."""
         try:
             os.makedirs(self.path, exist_ok=True)
-            for tmp in glob.glob(os.path.join(self.path, "tmp-*")):
+            for tmp in glob.glob(os.path.join(glob.escape(self.path), "tmp-*")):
                 os.remove(tmp)
             meta = os.path.join(self.path, "spec.json")
             if not os.path.exists(meta):
@@ -63,7 +67,7 @@ class Checkpoint:
             raise RunError(f"cannot create the checkpoint {self.path}: {e.strerror}") from None
 
     def files(self) -> list[str]:
-        return sorted(glob.glob(os.path.join(self.path, "chunk-*.npz")))
+        return sorted(glob.glob(os.path.join(glob.escape(self.path), "chunk-*.npz")))
 
     def load(self) -> list[dict[str, np.ndarray]]:
         """The chunks that pass every check, in file order; the others are discarded."""
@@ -75,16 +79,19 @@ class Checkpoint:
             except _Rejected as why:
                 log.warning("discarding checkpoint chunk %s (%s); its points are recomputed",
                             f, why)
-                try:
-                    os.remove(f)
-                except OSError:
-                    pass
+                _discard(f)
                 continue
             done[chunk["index"]] = True
             chunks.append(chunk)
         return chunks
 
     def _read(self, path: str, done: np.ndarray) -> dict[str, np.ndarray]:
+        try:
+            regular = stat.S_ISREG(os.lstat(path).st_mode)
+        except OSError as e:
+            raise _Rejected(f"unreadable: {e.strerror}") from None
+        if not regular:  # a directory, a FIFO (which would block the read), a link
+            raise _Rejected("not a regular file")
         try:
             with np.load(path, allow_pickle=False) as z:
                 arrays = {k: z[k] for k in z.files}
@@ -141,16 +148,44 @@ class Checkpoint:
         return name
 
     def remove(self) -> None:
-        for f in glob.glob(os.path.join(self.path, "*")):
-            os.remove(f)
+        """Delete the checkpoint's own files (chunks, temporaries, spec.json) and the
+        directory if that empties it; what can't be removed is a warning, not an error (the
+        sweep's result is safe by then)."""
+        try:
+            names = os.listdir(self.path)
+        except FileNotFoundError:
+            return
+        except OSError as e:
+            log.warning("cannot clean up the checkpoint %s: %s", self.path, e.strerror)
+            return
+        for n in names:
+            if n.startswith(OWN_FILES):
+                try:
+                    os.remove(os.path.join(self.path, n))
+                except OSError as e:
+                    log.warning("cannot remove %s: %s", os.path.join(self.path, n), e.strerror)
         try:
             os.rmdir(self.path)
         except OSError:
-            pass
+            if os.path.isdir(self.path):
+                log.warning("kept %s: it holds files that are not the checkpoint's", self.path)
 
 
 class _Rejected(Exception):
     """A checkpoint chunk that fails a check (the message says which)."""
+
+
+def _discard(path: str) -> None:
+    """Remove a rejected chunk entry of any kind; RunError if it can't be (it would be
+    rejected, and its points recomputed and their save refused, on every rerun)."""
+    try:
+        if os.path.isdir(path) and not os.path.islink(path):
+            shutil.rmtree(path)
+        else:
+            os.remove(path)
+    except OSError as e:
+        raise RunError(f"cannot remove the rejected checkpoint chunk {path}: {e.strerror}; "
+                       f"remove it by hand and run the same command again") from None
 
 
 def _remove_quietly(path: str) -> None:
@@ -169,7 +204,7 @@ def other_partials(out: str, key: str) -> list[str]:
 def remove_partial(path: str) -> None:
     """Delete a checkpoint directory of this package (its chunks, spec.json, temporaries)."""
     names = os.listdir(path)
-    foreign = [n for n in names if not (n.startswith(("spec.json", "chunk-", "tmp-")))]
+    foreign = [n for n in names if not n.startswith(OWN_FILES)]
     if foreign:
         raise RunError(f"{path} holds files that are not checkpoints ({foreign[0]}); "
                        f"not removed")

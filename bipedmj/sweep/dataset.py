@@ -7,6 +7,7 @@ are named in the attributes (``outcome_names``, ``reason_names``).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -123,11 +124,16 @@ def _attributes(spec: SweepSpec, command: str | None) -> dict:
     }
 
 
-def write(ds, out: str) -> str:
+def write(ds, out: str, *, then=None) -> str:
     """Write the dataset under a temporary name, flush it to the disk, then rename it to
     ``out`` (atomic). The file is serialised in memory first, so the only writes to the disk
     are plain ones: HDF5 writing a file of its own on a full disk can crash the process;
-    here a full disk is a RunError and leaves no temporary file."""
+    here a full disk is a RunError and leaves no temporary file.
+
+    ``then``: a context manager the rename runs in, with whatever must go with it (the
+    sweep removes its checkpoint there, with Ctrl-C held); the writing before it can be
+    interrupted, leaving nothing.
+    """
     tmp = f"{out}.tmp{os.getpid()}"
     engine = netcdf_engine()
     encoding = ({k: {"zlib": True, "complevel": 4} for k in ds.data_vars}
@@ -141,7 +147,8 @@ def write(ds, out: str) -> str:
                 fh.write(data)
                 fh.flush()
                 os.fsync(fh.fileno())
-        os.replace(tmp, out)
+        with then if then is not None else contextlib.nullcontext():
+            os.replace(tmp, out)
     except OSError as e:
         raise RunError(f"cannot write {out}: {e.strerror or e}; every grid point is computed "
                        f"and kept in its checkpoint: free space and run the same command "

@@ -193,6 +193,10 @@ def iter_dask(spec: SweepSpec, chunks, scheduler: str, workers: int | None):
         client.run(_die_with_nanny)
     else:
         client = connect_client(scheduler)
+        with contextlib.suppress(Exception):
+            if not client.scheduler_info().get("workers"):
+                log.warning("the Dask scheduler at %s has no workers yet; the sweep waits for "
+                            "them (Ctrl-C stops it, its checkpoints kept)", scheduler)
     try:
         futures = {client.submit(run_chunk, spec, c, pure=False): c for c in chunks}
         try:
@@ -224,7 +228,7 @@ def executor(spec: SweepSpec, chunks, *, workers: int, scheduler: str | None):
     if scheduler is not None:
         log.info("running %d chunks on Dask (%s)", len(chunks), scheduler)
         return iter_dask(spec, chunks, scheduler, workers if scheduler == "local" else None)
-    if workers == 1 or len(chunks) == 1:
+    if workers == 1:  # in this process: a crash in native code ends the sweep
         return iter_serial(spec, chunks)
     log.info("running %d chunks on %d worker processes", len(chunks), min(workers, len(chunks)))
     return iter_pool(spec, chunks, min(workers, len(chunks)))

@@ -14,6 +14,7 @@ import contextlib
 import fcntl
 import os
 import socket
+import stat
 import sys
 import time
 
@@ -22,6 +23,12 @@ from ..errors import InputError
 
 def lock_path(out: str) -> str:
     return f"{out}.lock"
+
+
+def _is_lock_note(fd: int) -> bool:
+    """Whether the open file holds a note of this module's (``pid N on HOST ...``)."""
+    head = os.pread(fd, 64, 0)
+    return head.startswith(b"pid ") or head == b""
 
 
 def _holder(path: str) -> str:
@@ -38,10 +45,14 @@ def output_lock(out: str):
     """Hold the lock of ``out`` for the ``with`` block; InputError if another run holds it."""
     path = lock_path(out)
     while True:
-        try:
-            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:  # never through a link: the file is written and removed
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_NONBLOCK, 0o644)
         except OSError as e:
             raise InputError(f"cannot create the lock file {path}: {e.strerror}") from None
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) or (st.st_size and not _is_lock_note(fd)):
+            os.close(fd)
+            raise InputError(f"{path} exists and is not a bipedmj lock file; move it away")
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:

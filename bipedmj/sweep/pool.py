@@ -13,10 +13,12 @@ parent ends every worker before the generator returns.
 from __future__ import annotations
 
 import collections
+import contextlib
 import logging
 import multiprocessing as mp
 import signal
 import sys
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from multiprocessing.connection import wait
 from typing import Any
@@ -27,8 +29,8 @@ log = logging.getLogger(__name__)
 
 #: how often a task whose worker died is given to a new worker before the run stops
 RETRIES = 2
-#: seconds a worker has to exit after SIGTERM before it is killed
-TERMINATE_GRACE = 2.0
+#: seconds without any news from the workers after which they are checked for being stopped
+STOPPED_CHECK = 10.0
 
 
 def _describe_exit(code: int | None) -> str:
@@ -40,7 +42,37 @@ def _describe_exit(code: int | None) -> str:
     return f"exited with status {code}"
 
 
+#: the signals that stop a run (Ctrl-C, SIGTERM)
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+@contextlib.contextmanager
+def deferred_stops():
+    """Hold Ctrl-C and SIGTERM until the block is done, then deliver the first that came.
+
+    For steps that must not be cut in two: forking a worker (a KeyboardInterrupt raised
+    inside the fork's bookkeeping is swallowed there, and the run would go on), writing the
+    output and removing its checkpoint. Python-level (a blocked signal mask would not do:
+    another thread can take the signal). Outside the main thread, a no-op.
+    """
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    pending: list[int] = []
+    old = {s: signal.signal(s, lambda signum, frame: pending.append(signum))
+           for s in STOP_SIGNALS}
+    try:
+        yield
+    finally:
+        for s, handler in old.items():
+            signal.signal(s, handler)
+        if pending:
+            signal.raise_signal(pending[0])
+
+
 def _serve(conn, fn, initializer, initargs) -> None:  # pragma: no cover - in workers
+    signal.signal(signal.SIGINT, signal.SIG_IGN)   # the parent handles Ctrl-C
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's handler (inherited)
     if initializer is not None:
         initializer(*initargs)
     while True:
@@ -64,22 +96,43 @@ class _Worker:
         self.conn, child = ctx.Pipe()
         self.proc = ctx.Process(target=_serve, args=(child, fn, initializer, initargs),
                                 daemon=True, name="bipedmj-worker")
-        self.proc.start()
-        child.close()
+        try:
+            with deferred_stops():
+                self.proc.start()
+        except OSError as e:  # no memory, no process slots, no file descriptors
+            self.conn.close()
+            raise RunError(f"cannot start a worker process: {e.strerror or e}") from None
+        finally:
+            child.close()
         self.job: tuple[int, Any] | None = None
 
-    def give(self, key: int, task: Any) -> None:
+    def give(self, key: int, task: Any) -> bool:
+        """Hand over a task; False if the worker is gone (its pipe closed)."""
         self.job = (key, task)
-        self.conn.send(self.job)
+        try:
+            self.conn.send(self.job)
+        except OSError:  # died after its last result: seen as a death with this job
+            return False
+        return True
 
-    def stop(self) -> None:
-        if self.proc.is_alive():
-            self.proc.terminate()
-        self.proc.join(TERMINATE_GRACE)
+    def kill(self) -> None:
+        """End the worker at once: it holds nothing to save (the parent writes every
+        result), and SIGKILL also ends a stopped (SIGSTOP) worker."""
         if self.proc.is_alive():
             self.proc.kill()
-            self.proc.join()
+
+    def reap(self) -> None:
+        self.proc.join()
         self.conn.close()
+
+
+def _stopped(pid: int) -> bool:
+    """Whether the process is stopped (SIGSTOP, a debugger): Linux only, else False."""
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] in ("T", "t")
+    except (OSError, IndexError):
+        return False
 
 
 def imap_unordered(fn: Callable[[Any], Any], tasks: Sequence[Any], *, workers: int,
@@ -95,6 +148,7 @@ def imap_unordered(fn: Callable[[Any], Any], tasks: Sequence[Any], *, workers: i
     queue = collections.deque(enumerate(tasks))
     deaths: collections.Counter[int] = collections.Counter()
     pool: list[_Worker] = []
+    warned_stopped: set[int] = set()
     try:
         while queue or any(w.job is not None for w in pool):
             busy = sum(w.job is not None for w in pool)
@@ -102,8 +156,16 @@ def imap_unordered(fn: Callable[[Any], Any], tasks: Sequence[Any], *, workers: i
                 pool.append(_Worker(ctx, fn, initializer, initargs))
             for w in pool:
                 if w.job is None and queue:
-                    w.give(*queue.popleft())
-            ready = set(wait([w.conn for w in pool] + [w.proc.sentinel for w in pool]))
+                    w.give(*queue.popleft())  # a failed hand-over shows as the death below
+            ready = set(wait([w.conn for w in pool] + [w.proc.sentinel for w in pool],
+                             timeout=STOPPED_CHECK))
+            if not ready:
+                for w in pool:
+                    if w.proc.pid not in warned_stopped and _stopped(w.proc.pid):
+                        warned_stopped.add(w.proc.pid)
+                        log.warning("worker process %d is stopped (SIGSTOP?); the run waits for "
+                                    "it: SIGCONT resumes it, Ctrl-C ends the run", w.proc.pid)
+                continue
             for w in list(pool):
                 if w.conn in ready or (w.proc.sentinel in ready and w.conn.poll()):
                     try:
@@ -118,6 +180,7 @@ def imap_unordered(fn: Callable[[Any], Any], tasks: Sequence[Any], *, workers: i
                         continue
                 if w.proc.sentinel in ready or not w.proc.is_alive():
                     pool.remove(w)
+                    w.kill()
                     w.proc.join()
                     if w.job is not None:
                         key, task = w.job
@@ -130,8 +193,8 @@ def imap_unordered(fn: Callable[[Any], Any], tasks: Sequence[Any], *, workers: i
                                     why, describe(task), deaths[key], retries)
                         queue.appendleft((key, task))
                     w.conn.close()
-        for w in pool:
-            w.conn.send(None)
     finally:
+        for w in pool:  # every one first: a second Ctrl-C can't leave some running
+            w.kill()
         for w in pool:
-            w.stop()
+            w.reap()

@@ -25,6 +25,7 @@ from .checkpoint import Checkpoint, other_partials, remove_partial
 from .dataset import assemble, write
 from .executors import check_scheduler, chunks_of, default_chunk_size, executor
 from .lock import output_lock
+from .pool import deferred_stops
 from .spec import SweepSpec
 
 log = logging.getLogger(__name__)
@@ -161,9 +162,19 @@ def _run_locked(spec: SweepSpec, out: str, *, workers: int, scheduler: str | Non
     if not ckpt.done_mask(chunks_done).all():
         return None
     ds = assemble(spec, chunks_done, command=command, wall_time=_time.perf_counter() - t_start)
-    write(ds, out)
-    ckpt.remove()
+    write(ds, out, then=_and_remove(ckpt))
     return ds
+
+
+@contextlib.contextmanager
+def _and_remove(ckpt: Checkpoint):
+    """The output's rename and the checkpoint's removal as one step, Ctrl-C and SIGTERM
+    held: a stop between them would leave both, and the rerun refuse the output. (SIGKILL
+    can't be held: then a rerun with --force rewrites the file from the complete
+    checkpoint.)"""
+    with deferred_stops():
+        yield
+        ckpt.remove()
 
 
 def sweep_dataset(spec: SweepSpec, *, workers: int | None = 1, scheduler: str | None = None,
