@@ -2,6 +2,10 @@
 clean refusal: signals at every phase of a sweep, a killed worker, corrupted checkpoint
 chunks, two runs on one output, a full disk (a real tmpfs), a scheduler that is not Dask.
 
+Every command runs in a folder outside the checkout (``cwd``), so that ``python -m bipedmj``
+imports the installed package, as the tests' own process does: the checkout's copy hashes
+to another sweep key (its MJCF files live beside the package, not in it).
+
 The sweeps are small (4 x 4 SLIP points, 5 s each, ~1 s of compute) so that each fault's
 whole story -- run, fault, rerun, compare -- takes seconds. The command-line runs are real
 ``bipedmj sweep`` processes; where a fault must strike at a given moment, a hook script
@@ -112,7 +116,7 @@ def one_go(tmp_path_factory):
     """The sweep run in one go, undisturbed (the CLI's, so its attrs are the CLI's too)."""
     out = tmp_path_factory.mktemp("one-go") / "s.nc"
     r = subprocess.run([sys.executable, "-m", "bipedmj", *ARGS, "--out", str(out)],
-                       capture_output=True, text=True, timeout=300)
+                       capture_output=True, text=True, timeout=300, cwd=out.parent)
     assert r.returncode == 0, r.stderr
     return load(str(out))
 
@@ -121,7 +125,8 @@ def _held(tmp_path: Path, phase: str, out: Path, extra=()):
     gate = tmp_path / "gate"
     env = dict(os.environ, BIPEDMJ_TEST_HOLD=phase, BIPEDMJ_TEST_GATE=str(gate))
     proc = subprocess.Popen([sys.executable, "-c", HOOK, *ARGS, *extra, "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            cwd=tmp_path)
     return proc, gate
 
 
@@ -135,7 +140,8 @@ def _wait_holding(proc, gate: Path, n: int) -> None:
 
 def _rerun(out: Path, *extra) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "bipedmj", "-v", *ARGS, *extra,
-                           "--out", str(out)], capture_output=True, text=True, timeout=300)
+                           "--out", str(out)], capture_output=True, text=True, timeout=300,
+                          cwd=out.parent)
 
 
 def _leftovers(out: Path) -> list[str]:
@@ -303,7 +309,8 @@ def test_a_second_run_on_the_same_output_is_refused_at_once(tmp_path, one_go):
     for other in (ARGS, [*ARGS[:3], "4:6:3", *ARGS[4:]]):  # the same spec, another spec
         t0 = time.monotonic()
         r = subprocess.run([sys.executable, "-m", "bipedmj", *other, "--out", str(out),
-                            "--force"], capture_output=True, text=True, timeout=FAULT_LIMIT)
+                            "--force"], capture_output=True, text=True, timeout=FAULT_LIMIT,
+                           cwd=tmp_path)
         assert r.returncode == 2, r.stderr
         assert f"being written by another run (pid {proc.pid}" in r.stderr
         assert r.stderr.count("\n") == 1 and time.monotonic() - t0 < 10
@@ -408,7 +415,7 @@ def test_a_scheduler_that_is_not_dask_is_refused_in_one_line(tmp_path, address):
     t0 = time.monotonic()
     r = subprocess.run([sys.executable, "-m", "bipedmj", *ARGS[:8], "--no-progress",
                         "--scheduler", address, "--out", str(out)],
-                       capture_output=True, text=True, timeout=60)
+                       capture_output=True, text=True, timeout=60, cwd=tmp_path)
     assert r.returncode == 2, r.stderr
     assert r.stderr.count("\n") == 1 and address in r.stderr, r.stderr
     assert time.monotonic() - t0 < 20

@@ -63,7 +63,8 @@ def _alive(pid: int) -> bool:
 def test_a_stopped_sweep_leaves_no_worker_and_resumes(tmp_path, sig):
     out = tmp_path / "s.nc"
     proc = subprocess.Popen([sys.executable, "-c", HELD, *ARGS, "--out", str(out)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=tmp_path)  # outside the checkout: the installed package
     deadline = time.monotonic() + 180  # a fresh machine compiles the kernels first
     while not list(tmp_path.glob("s.nc.partial-*/chunk-*.npz")):
         assert proc.poll() is None, proc.communicate()
@@ -83,7 +84,7 @@ def test_a_stopped_sweep_leaves_no_worker_and_resumes(tmp_path, sig):
     assert not out.exists()
     # the rerun (nothing held) starts from the checkpoint and finishes the sweep
     rerun = subprocess.run([sys.executable, "-m", "bipedmj", "-v", *ARGS, "--out", str(out)],
-                           capture_output=True, text=True, timeout=300)
+                           capture_output=True, text=True, timeout=300, cwd=tmp_path)
     assert rerun.returncode == 0, rerun.stderr
     assert "resuming" in rerun.stderr and "2 of 16 points done" in rerun.stderr
     assert not list(tmp_path.glob("s.nc.partial-*"))
