@@ -5,7 +5,8 @@ a crash inside a native library): its task is never finished and never failed. H
 worker runs one task at a time on its own pipe, and the parent waits on the pipes *and* on
 the workers' process sentinels, so a death is seen as soon as it happens and the parent knows
 which task it took with it. That task is given to a fresh worker up to ``retries`` times;
-then the run stops with a :class:`~bipedmj.errors.RunError` naming the task. An exception
+then it is given up, the other tasks run on (their results are yielded as usual), and the
+generator ends with a :class:`~bipedmj.errors.RunError` naming the task. An exception
 raised by a task (a bug) is re-raised in the parent. Ctrl-C, SIGTERM or any error in the
 parent ends every worker before the generator returns.
 """
@@ -149,6 +150,7 @@ def imap_unordered(fn: Callable[[Any], Any], tasks: Sequence[Any], *, workers: i
     deaths: collections.Counter[int] = collections.Counter()
     pool: list[_Worker] = []
     warned_stopped: set[int] = set()
+    failed: list[str] = []
     try:
         while queue or any(w.job is not None for w in pool):
             busy = sum(w.job is not None for w in pool)
@@ -186,13 +188,19 @@ def imap_unordered(fn: Callable[[Any], Any], tasks: Sequence[Any], *, workers: i
                         key, task = w.job
                         deaths[key] += 1
                         why = _describe_exit(w.proc.exitcode)
-                        if deaths[key] > retries:
-                            raise RunError(f"a worker process died ({why}) on each of "
-                                           f"{deaths[key]} tries at {describe(task)}")
+                        if deaths[key] > retries:  # given up; the others run on
+                            failed.append(f"a worker process died ({why}) on each of "
+                                          f"{deaths[key]} tries at {describe(task)}")
+                            log.error("%s; the other tasks go on", failed[-1])
+                            w.conn.close()
+                            continue
                         log.warning("a worker process died (%s) at %s; retrying it (%d of %d)",
                                     why, describe(task), deaths[key], retries)
                         queue.appendleft((key, task))
                     w.conn.close()
+        if failed:
+            more = f" (and {len(failed) - 1} more task(s))" if len(failed) > 1 else ""
+            raise RunError(failed[0] + more)
     finally:
         for w in pool:  # every one first: a second Ctrl-C can't leave some running
             w.kill()
