@@ -6,11 +6,11 @@ only when asked for (mujoco is heavy to import).
 
 from __future__ import annotations
 
+from .engines import ENGINES  # noqa: F401  (re-exported: the names of the engines)
 from .errors import InputError
 from .params import ModelParams, check_params
 from .section import ReturnMap
 
-ENGINES = ("reference", "mujoco")
 #: the options each engine's map takes (besides params, phi0, v_scale): the reference
 #: integrator's tolerances; the MuJoCo engine's integration settings and terrain
 ENGINE_OPTIONS = {"reference": ("rtol", "atol"), "mujoco": ("settings", "terrain", "floor")}

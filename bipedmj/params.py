@@ -23,6 +23,10 @@ from typing import Any, ClassVar
 
 from .errors import InputError, ParameterError
 
+#: seconds simulated per run unless told otherwise: the paper's span ("solutions next to
+#: periodic orbits after simulation of 100 s", Sect. 3, Fig. 5(f))
+TIME_SPAN = 100.0
+
 
 def _f(default: float, unit: str, doc: str, source: str, *, deg: bool = False,
        derived: bool = False) -> Any:

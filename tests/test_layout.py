@@ -11,7 +11,7 @@ import pytest
 PACKAGE = Path(__file__).resolve().parents[1] / "bipedmj"
 #: layer of each module or subpackage, bottom up
 LAYERS = {
-    "errors": 0, "params": 0, "_numba_cache": 0,
+    "errors": 0, "params": 0, "_numba_cache": 0, "engines": 0,
     "laws": 1,
     "section": 2, "convergence": 2,
     "reference": 3, "engine": 3,

@@ -14,7 +14,7 @@ import math
 import numpy as np
 
 from ..convergence import NEAR_ORBIT, distance
-from ..params import ModelParams
+from ..params import TIME_SPAN, ModelParams
 from ..section import Outcome
 from .fixed_points import FixedPoint, is_conservative
 from .iterate import simulate
@@ -26,7 +26,7 @@ V_WINDOW = (0.5, 1.5)
 
 
 def attracted(params: ModelParams, phi0: float, orbit, v: float, delta: float, *,
-              engine: str = "reference", time: float = 100.0) -> bool:
+              engine: str = "reference", time: float = TIME_SPAN) -> bool:
     """Does the run from the touchdown state (v, delta) reach ``orbit`` (v, delta)?"""
     res = simulate(params, v, phi0, delta0=delta, time=time, engine=engine)
     if res.outcome is Outcome.PERIODIC:
@@ -39,7 +39,7 @@ def attracted(params: ModelParams, phi0: float, orbit, v: float, delta: float, *
 
 
 def basin_1d(params: ModelParams, phi0: float, orbit, *, n_delta: int = 91,
-             engine: str = "reference", time: float = 100.0):
+             engine: str = "reference", time: float = TIME_SPAN):
     """(directions [rad], attracted mask, size [deg]) on the orbit's energy level."""
     deltas = np.linspace(0.0, DELTA_MAX, n_delta)
     mask = np.array([attracted(params, phi0, orbit, orbit.v, d, engine=engine, time=time)
@@ -48,7 +48,7 @@ def basin_1d(params: ModelParams, phi0: float, orbit, *, n_delta: int = 91,
 
 
 def basin_2d(params: ModelParams, phi0: float, orbit, *, n_v: int = 21, n_delta: int = 46,
-             engine: str = "reference", time: float = 100.0):
+             engine: str = "reference", time: float = TIME_SPAN):
     """(speeds [m/s], directions [rad], attracted mask (v x delta), size [m/s x deg])."""
     vs = orbit.v * np.linspace(*V_WINDOW, n_v)
     deltas = np.linspace(0.0, DELTA_MAX, n_delta)
@@ -59,7 +59,7 @@ def basin_2d(params: ModelParams, phi0: float, orbit, *, n_v: int = 21, n_delta:
 
 
 def basin_dataset(params: ModelParams, v0: float, phi0: float, orbit: FixedPoint, *,
-                  engine: str = "reference", time: float = 100.0, n_delta: int | None = None,
+                  engine: str = "reference", time: float = TIME_SPAN, n_delta: int | None = None,
                   n_v: int = 21):
     """The basin of ``orbit`` as an xarray Dataset (attrs: model, orbit, size)."""
     import xarray as xr

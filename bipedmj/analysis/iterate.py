@@ -15,12 +15,12 @@ import numpy as np
 from ..convergence import CONVERGED, CONVERGENCE_TOL, CYCLE, MAX_PERIOD, is_zero_stride, verdict
 from ..errors import InputError
 from ..maps import make_map
-from ..params import ModelParams, check_gait, check_params
+from ..params import TIME_SPAN, ModelParams, check_gait, check_params
 from ..section import Outcome, Reason, ReturnMap, SimulationResult
 
 
 def simulate(params: ModelParams, v0: float, phi0: float, *, delta0: float = 0.0,
-             time: float = 100.0, strides: int | None = None, engine: str = "reference",
+             time: float = TIME_SPAN, strides: int | None = None, engine: str = "reference",
              tol: float = CONVERGENCE_TOL, max_period: int = MAX_PERIOD, rtol: float | None = None,
              stop_when_periodic: bool = True, **engine_options) -> SimulationResult:
     """Iterate the return map from the touchdown state (v0, delta0) for a time span or strides.
@@ -63,7 +63,7 @@ def _whole(x) -> bool:
     return isinstance(x, numbers.Integral) and not isinstance(x, bool)
 
 
-def simulate_map(rmap: ReturnMap, v0: float, delta0: float, *, time: float = 100.0,
+def simulate_map(rmap: ReturnMap, v0: float, delta0: float, *, time: float = TIME_SPAN,
                  strides: int = 1_000_000, tol: float = CONVERGENCE_TOL,
                  max_period: int = MAX_PERIOD, stop_when_periodic: bool = True
                  ) -> SimulationResult:

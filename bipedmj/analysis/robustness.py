@@ -22,7 +22,7 @@ import math
 from dataclasses import dataclass, field
 
 from ..errors import InputError
-from ..params import ModelParams, check_gait
+from ..params import TIME_SPAN, ModelParams, check_gait
 from ..section import Outcome, Reason
 from .fixed_points import FixedPoint, fixed_points
 from .iterate import simulate
@@ -110,7 +110,7 @@ def _perturbed_stride(params, phi0, v, delta, h, engine):
 
 
 def survives(params: ModelParams, phi0: float, orbit: FixedPoint, h: float, *,
-             kind: str = "step", engine: str = "reference", time: float = 100.0) -> str:
+             kind: str = "step", engine: str = "reference", time: float = TIME_SPAN) -> str:
     """The outcome name of the run that meets the perturbation h from the orbit:
     ``PERIODIC`` or ``RUNNING`` if it survives the time span."""
     v, delta, t = orbit.v, orbit.delta, 0.0
@@ -157,7 +157,7 @@ def largest_step(params, phi0, orbit, sign: int, *, kind: str, engine: str, time
 
 
 def robustness(params: ModelParams, v0: float, phi0: float, *, kind: str = "step",
-               engine: str = "reference", time: float = 100.0) -> Robustness:
+               engine: str = "reference", time: float = TIME_SPAN) -> Robustness:
     """The largest step down and up survived from the stable orbit at (v0, phi0)."""
     check_gait(v0, phi0)
     if kind not in KINDS:

@@ -7,6 +7,7 @@ import json
 import math
 from typing import Any
 
+from ..engines import ENGINES, REFERENCE
 from ..errors import InputError
 from ..params import MODELS, ModelParams, params_for
 
@@ -48,7 +49,7 @@ def add_set(p: argparse.ArgumentParser) -> None:
 
 
 def add_engine(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--engine", choices=["reference", "mujoco"], default="reference",
+    p.add_argument("--engine", choices=list(ENGINES), default=REFERENCE,
                    help="reference ODE (default) or the MuJoCo engine")
 
 

@@ -7,6 +7,7 @@ import logging
 import math
 import sys
 
+from ..engines import ENGINES, REFERENCE
 from ..params import MODELS, ModelParams
 from .common import UsageError, add_set, params_from
 
@@ -43,7 +44,7 @@ def register(sub) -> None:
     p.add_argument("--height", type=int, default=360, help="pixels (default 360)")
     p.add_argument("--slowmo", type=float, default=1.0,
                    help="slow-motion factor: F seconds of video per simulated second")
-    p.add_argument("--engine", choices=["reference", "mujoco"], default="reference",
+    p.add_argument("--engine", choices=list(ENGINES), default=REFERENCE,
                    help="who simulates the gait: the reference ODE (default) or MuJoCo")
     p.add_argument("--camera", default="side",
                    help="side (default, tracks the body), close, wide, or fixed")

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import math
 
+from ..params import TIME_SPAN
 from .common import add_gait, add_model, dump_json, multipliers_json, params_from
 
 HELP = "largest step down / up (or obstacle) survived from the stable orbit at (v0, phi0)"
@@ -22,7 +23,7 @@ def register(sub) -> None:
     add_gait(p)
     p.add_argument("--kind", choices=["step", "obstacle"], default="step",
                    help="a permanent change of ground level (default) or one touchdown only")
-    p.add_argument("--time", type=float, default=100.0,
+    p.add_argument("--time", type=float, default=TIME_SPAN,
                    help="time span the gait must survive (s), default 100")
 
 

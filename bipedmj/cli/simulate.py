@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
+from ..params import TIME_SPAN
 from .common import UsageError, add_gait, add_model, dump_json, jsonable, params_from
 
 HELP = "iterate the return map from a touchdown state (100 s or --strides)"
@@ -36,7 +37,7 @@ def document(args, params, res) -> dict:
     steady = res.steady
     return {
         "model": args.model, "engine": res.engine, "v0": args.v0, "phi0_deg": args.phi0,
-        "delta0_deg": args.delta0, "time_span": 100.0 if args.time is None else args.time,
+        "delta0_deg": args.delta0, "time_span": TIME_SPAN if args.time is None else args.time,
         "max_strides": args.strides, "params": params.cli_dict(),
         "outcome": res.outcome.name, "reason": res.reason.name,
         "strides": res.strides, "time": res.time,
@@ -58,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     check_gait(args.v0, phi0, delta0)
     if args.time is not None and not args.time > 0:
         raise UsageError(f"--time must be > 0 s, got {args.time:g}")
-    time = 100.0 if args.time is None else args.time
+    time = TIME_SPAN if args.time is None else args.time
     res = simulate(params, args.v0, phi0, delta0=delta0, time=time, strides=args.strides,
                    engine=args.engine)
     if args.json:

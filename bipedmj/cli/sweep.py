@@ -6,6 +6,7 @@ import argparse
 import shlex
 import sys
 
+from ..params import TIME_SPAN
 from .common import UsageError, add_engine, add_model, add_set, add_workers, check_workers, params_from
 
 HELP = "parameter study over v0 x phi0 [x mass] (paper Fig. 5), resumable, parallel"
@@ -22,7 +23,8 @@ def register(sub) -> None:
                    help="body masses (kg); adds a mass dimension")
     p.add_argument("--delta0", type=float, default=0.0,
                    help="initial touchdown velocity direction below horizontal (deg), default 0")
-    p.add_argument("--time", type=float, default=100.0, help="time span per point (s), default 100")
+    p.add_argument("--time", type=float, default=TIME_SPAN,
+                   help=f"time span per point (s), default {TIME_SPAN:g} (the paper's)")
     add_engine(p)
     p.add_argument("--fixed-points", action="store_true",
                    help="also record every fixed point and its Floquet multipliers")

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..analysis.metrics import accelerated, near_orbit, periodic, single_grid, stable_multiplier
+from ..engines import ENGINES
 from ..errors import InputError
 from .common import (
     LAST,
@@ -156,7 +157,7 @@ def engines(out: str, data: Sequence[str]) -> Figure:
     pairs: dict = {}
     for ds in sets:
         pairs.setdefault(ds.attrs["model"], {})[ds.attrs["engine"]] = single_grid(ds)
-    models = [m for m in MODEL_TITLES if {"reference", "mujoco"} <= set(pairs.get(m, {}))]
+    models = [m for m in MODEL_TITLES if set(ENGINES) <= set(pairs.get(m, {}))]
     if not models:
         raise InputError("the engines figure needs a reference and a mujoco sweep of one model "
                          "on the same grid (--data)")

@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..params import MODELS, ModelParams, preset_values
+from ..engines import ENGINES, REFERENCE
+from ..params import MODELS, TIME_SPAN, ModelParams, preset_values
 from ..sweep.spec import SweepSpec
 
 MODELS_3 = ("slip", "segmented", "muscle")
@@ -69,7 +70,7 @@ class Plan:
     #: the nu study in the MuJoCo engine too (beside the reference)
     nu_engine: bool = True
     #: engines of the robustness study (steps and obstacles at ROBUST_GAITS)
-    robust_engines: tuple[str, ...] = ("reference", "mujoco")
+    robust_engines: tuple[str, ...] = ENGINES
     #: the muscle's 2-D basin (speeds x directions; None: not computed)
     muscle_basin: tuple[int, int] | None = (21, 46)
     #: the Fig. 5 grid run in the MuJoCo engine (v0 and phi0 points); equal to n_main it is
@@ -87,11 +88,11 @@ def make_plan(quick: bool, engine: str = "reference") -> Plan:
 
 def _plan(quick: bool) -> Plan:
     if quick:
-        return Plan(quick=True, n_main=23, time=100.0, time_muscle=100.0, n_fp=12,
+        return Plan(quick=True, n_main=23, time=TIME_SPAN, time_muscle=TIME_SPAN, n_fp=12,
                     n_fp_muscle=0, n_coarse=14, n_band=451, orbit_phi=(5.0, 15.0, 21),
                     orbit_phi_fp=None, act_factors=(), n_engine=8, tune_budget=0,
                     nu_engine=False, robust_engines=("reference",), muscle_basin=None)
-    return Plan(quick=False, n_main=61, time=100.0, time_muscle=100.0, n_fp=41, n_fp_muscle=5,
+    return Plan(quick=False, n_main=61, time=TIME_SPAN, time_muscle=TIME_SPAN, n_fp=41, n_fp_muscle=5,
                 n_coarse=31, n_band=901, rest_angles=(160.0, 170.0, 175.0),
                 masses=(60.0, 70.0, 80.0, 90.0, 100.0))
 
@@ -124,7 +125,7 @@ def _engine_comparison(plan: Plan, t_of: dict) -> dict[str, SweepSpec]:
     Ve, Pe = lin(*plan.v_range, plan.n_engine), lin(*plan.phi_range, plan.n_engine)
     out = {}
     for m in MODELS_3:
-        for name, engine in zip(engine_pairs(plan)[m], ("reference", "mujoco")):
+        for name, engine in zip(engine_pairs(plan)[m], ENGINES):
             if name != f"fig5-{m}":
                 out[name] = _spec(m, Ve, Pe, t_of[m], engine=engine)
     return out
@@ -167,8 +168,8 @@ def studies(plan: Plan) -> dict[str, SweepSpec]:
     for m in ("slip", "segmented"):                             # 4. band widths
         out[f"band-{m}"] = _spec(m, (3.0, 5.0), Pb, plan.time)
     for nu in NU_VALUES:                                        # 4b. the spring's exponent
-        for engine in ("reference", "mujoco") if plan.nu_engine else ("reference",):
-            tag = "" if engine == "reference" else "-mujoco"
+        for engine in ENGINES if plan.nu_engine else (REFERENCE,):
+            tag = "" if engine == REFERENCE else f"-{engine}"
             out[f"nu-slip-{nu:g}{tag}"] = _spec("slip", Vc, Pc, plan.time, engine=engine,
                                                 values=nu_values(nu))
             out[f"nu-band-slip-{nu:g}{tag}"] = _spec("slip", (5.0,), Pb, plan.time,

@@ -14,7 +14,7 @@ import numpy as np
 from .. import __version__
 from ..errors import InputError
 from ..maps import ENGINES
-from ..params import MODELS, ModelParams, check_gait, check_params
+from ..params import MODELS, TIME_SPAN, ModelParams, check_gait, check_params
 
 #: the largest grid a sweep accepts (points over all axes): its assembled dataset, about
 #: 150 bytes a point without fixed points, stays well inside a laptop's memory, and a study
@@ -95,7 +95,7 @@ class SweepSpec:
     phi0_deg: tuple[float, ...]           #: leg angles to the vertical (deg)
     mass: tuple[float, ...] | None = None  #: body masses (kg); None: params.mass, no dimension
     delta0: float = 0.0                   #: initial touchdown direction below horizontal (rad)
-    time: float = 100.0                   #: simulated time span per point (s)
+    time: float = TIME_SPAN               #: simulated time span per point (s)
     engine: str = "reference"
     fixed_points: bool = False            #: also record every fixed point and its multipliers
     #: resolution of the fixed-point search (n_v, n_delta); None: fixed_points' defaults

@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..analysis.metrics import is_accelerated, is_near_orbit
-from ..params import MuscleParams
+from ..params import TIME_SPAN, MuscleParams
 from ..section import Outcome
 from ..sweep.point import evaluate_point
 from . import OBJECTIVES  # noqa: F401 (re-exported: the scores by name)
@@ -59,7 +59,7 @@ class Candidate:
         return asdict(self)
 
 
-def run_grid(params: MuscleParams, v0=GRID_V0, phi0=GRID_PHI0, span: float = 100.0):
+def run_grid(params: MuscleParams, v0=GRID_V0, phi0=GRID_PHI0, span: float = TIME_SPAN):
     """Arrays over the grid (v0 x phi0) of the sweep variables outcome, v_td, delta_td_deg,
     v_last, step_last."""
     names = ("outcome", "v_td", "delta_td_deg", "v_last", "orbit_distance", "orbit_v",
@@ -106,7 +106,7 @@ def fastest_stable_orbit(params: MuscleParams, g: dict, phi0, stable, near
     return float(v[i, j]), float(lam)
 
 
-def evaluate(params: MuscleParams, v0=GRID_V0, phi0=GRID_PHI0, span: float = 100.0
+def evaluate(params: MuscleParams, v0=GRID_V0, phi0=GRID_PHI0, span: float = TIME_SPAN
              ) -> Candidate:
     t = time.perf_counter()
     g = run_grid(params, v0, phi0, span)
