@@ -111,3 +111,19 @@ def test_the_fastest_stable_orbit_counts_survivors_next_to_a_floquet_stable_fixe
     stable = g["outcome"] == int(O.Outcome.PERIODIC)
     near = O.is_near_orbit(g["outcome"] == int(O.Outcome.RUNNING), g["orbit_distance"])
     assert O.fastest_stable_orbit(params, g, (7.5,), stable, near)[0] == 0.0
+
+
+def test_a_second_search_in_one_folder_is_refused_while_the_first_runs(tmp_path, tiny_grid):
+    """Two searches appending to one evaluations.jsonl would mix their candidates: the
+    folder's lock (held here as a running search holds it) refuses the second at once."""
+    from bipedmj.sweep.lock import output_lock
+
+    out = str(tmp_path / "t")
+    os.makedirs(out)
+    per_gen = S.POPSIZE * len(S.SPACE)
+    with output_lock(os.path.join(out, "search")):
+        with pytest.raises(InputError, match=f"being written by another run \\(pid {os.getpid()}"):
+            S.tune("area", budget=per_gen, out=out, progress=False)
+    assert not os.path.exists(os.path.join(out, S.LOG))
+    S.tune("area", budget=per_gen, out=out, progress=False)  # released: runs
+    assert os.path.exists(os.path.join(out, S.LOG))

@@ -169,8 +169,6 @@ def tune(objective: str = "area", *, budget: int = 200, seed: int = 0, out: str 
          progress: bool = True, force: bool = False) -> TuneResult:
     """Search the activation parameters and the CE's touchdown operating point for the
     largest ``objective`` (:data:`.objective.OBJECTIVES`) within ``budget`` evaluations."""
-    from scipy.optimize import differential_evolution
-    from tqdm.auto import tqdm
 
     if objective not in O.OBJECTIVES:
         raise InputError(f"unknown objective {objective!r}; choose one of "
@@ -179,6 +177,23 @@ def tune(objective: str = "area", *, budget: int = 200, seed: int = 0, out: str 
     if budget < per_generation:
         raise InputError(f"--budget must be >= {per_generation} (one generation), got {budget}")
     base = base or MuscleParams()
+    try:
+        os.makedirs(out, exist_ok=True)
+    except OSError as e:
+        raise InputError(f"cannot create --out {out}: {e.strerror}") from None
+    from ..sweep.lock import output_lock
+
+    # one search per folder: a second would interleave its evaluations with this one's log
+    with output_lock(os.path.join(out, "search")):
+        return _tune_locked(objective, budget, seed, out, workers, scheduler, base, progress,
+                            force, per_generation)
+
+
+def _tune_locked(objective, budget, seed, out, workers, scheduler, base, progress, force,
+                 per_generation) -> TuneResult:
+    from scipy.optimize import differential_evolution
+    from tqdm.auto import tqdm
+
     _prepare(out, _run_config(objective, seed, base), force)
     generations = budget // per_generation
     imap, closer = (_dask_imap(scheduler, workers) if scheduler else _local_imap(workers))
