@@ -1,9 +1,10 @@
 """The paper's claims, judged: pure functions from sweep datasets to verdict records.
 
 Each ``judge_*`` function takes datasets (xarray, as saved by the sweeps of :mod:`.plan`) and
-returns a frozen record of the numbers it measured and its verdict; nothing here formats
-text or touches files (the writer is :mod:`.report`). To change a claim's criterion, change
-its function and the constant it names.
+returns a frozen record of the numbers it measured and its final verdict (``verdict``: one of
+the constants below); nothing here formats text or touches files (the writer is
+:mod:`.report`). Rows of a record are small frozen records too, read by name. To change a
+claim's criterion, change its function and the constant it names.
 """
 
 from __future__ import annotations
@@ -40,31 +41,106 @@ SLOW_SPEED = 3.0
 #: the paper's "no stable solutions with velocities higher than ca. 7.5 m/s", read as 7.5 m/s
 #: to within the +-1 m/s that "ca." and the paper's coarse Fig. 5 allow
 VMAX_SLACK = 1.0
+#: claim 3 on the Fig. 5 grid: the band of leg angles in which the default muscle's slow
+#: starts (v0 < SLOW_SPEED) reach an orbit is about this wide (deg; measured in 3b of the full
+#: run); a grid whose leg angles lie farther apart cannot decide the claim
+MUSCLE_BAND_DEG = 1.25
 #: claim 4: "no particular impact" of mass: relative range of the stable area below this
 MASS_IMPACT_TOL = 0.25
+
+#: the verdicts: a criterion holds or not; a claim whose data cannot decide it, or whose study
+#: was not run (quick run); the engine comparison's; a study without a criterion
+REPRODUCED, DIFFERS, NOT_DECIDED = "REPRODUCED", "DIFFERS", "NOT DECIDED"
+AGREES, DISAGREES, MEASURED = "AGREES", "DISAGREES", "MEASURED"
+
+
+def reading(ok: bool) -> str:
+    """What a criterion reads: REPRODUCED if it holds, else DIFFERS."""
+    return REPRODUCED if ok else DIFFERS
+
+
+def verdict_of(record) -> str:
+    """A claim's verdict; NOT DECIDED for a study that was not run (its record is None)."""
+    return NOT_DECIDED if record is None else record.verdict
+
+
+@dataclass(frozen=True)
+class Range:
+    lo: float
+    hi: float
+
+
+@dataclass(frozen=True)
+class Fig5Row:
+    model: str
+    counts: str                  #: outcome counts
+    area: float                  #: stable area (m/s x deg)
+    vmin: float                  #: slowest stable v0 (m/s)
 
 
 @dataclass(frozen=True)
 class Fig5Summary:
-    rows: tuple[tuple[str, str, float, float], ...]  #: (model, outcome counts, area, vmin)
+    rows: tuple[Fig5Row, ...]
 
 
 def summarize_fig5(main: dict) -> Fig5Summary:
-    return Fig5Summary(tuple((m, outcome_counts(ds), stable_area(ds), stable_speed_range(ds)[0])
-                             for m, ds in main.items()))
+    return Fig5Summary(tuple(Fig5Row(m, outcome_counts(ds), stable_area(ds),
+                                     stable_speed_range(ds)[0]) for m, ds in main.items()))
+
+
+@dataclass(frozen=True)
+class EnergyRow:
+    model: str
+    n_stable: int                #: stable grid points
+    deviation: float             #: max |v_TD - v0| / v0 over them
 
 
 @dataclass(frozen=True)
 class EnergyClaim:
     """Claim 1: conservative models keep v_TD = v0 where running is stable (eq. 16)."""
 
-    rows: tuple[tuple[str, int, float], ...]  #: (model, stable points, max |v_TD - v0|/v0)
+    rows: tuple[EnergyRow, ...]
     ok: bool
+    verdict: str
+
+    @property
+    def deviation(self) -> float:
+        return max(r.deviation for r in self.rows)
 
 
 def judge_energy(main: dict) -> EnergyClaim:
-    rows = tuple((m, *v_td_deviation(main[m])) for m in ("slip", "segmented"))
-    return EnergyClaim(rows, all(n > 0 and dev < ENERGY_TOL for _, n, dev in rows))
+    rows = tuple(EnergyRow(m, *v_td_deviation(main[m])) for m in ("slip", "segmented"))
+    ok = all(r.n_stable > 0 and r.deviation < ENERGY_TOL for r in rows)
+    return EnergyClaim(rows, ok, reading(ok))
+
+
+@dataclass(frozen=True)
+class AreaWindow:
+    vmax: float                  #: upper v0 limit of the window (m/s)
+    ratio: float                 #: segmented / SLIP stable area in it
+
+
+@dataclass(frozen=True)
+class KneeRow:
+    """One knee of the sensitivity study."""
+
+    stiffness: float             #: c (N m/rad)
+    rest_angle: float            #: psi0 (deg)
+    area: float                  #: stable area (m/s x deg)
+    ratio: float                 #: to the SLIP's on the same grid
+    vmin: float                  #: slowest stable v0 (m/s)
+    vmax: float                  #: fastest stable v0 (m/s)
+
+
+@dataclass(frozen=True)
+class Band:
+    """Stable leg angles at one speed (metrics.band)."""
+
+    width: float                 #: deg (points x spacing)
+    lo: float                    #: deg
+    hi: float                    #: deg
+    pieces: int
+    dphi: float                  #: phi0 resolution (deg)
 
 
 @dataclass(frozen=True)
@@ -74,18 +150,19 @@ class AreaClaim:
     area_slip: float
     area_seg: float
     ratio: float
-    windows: tuple[tuple[float, float], ...]          #: (v0 upper limit, ratio)
+    windows: tuple[AreaWindow, ...]
     sens_area_slip: float
-    sens: tuple[tuple[float, float, float, float, float, float], ...]  #: c, psi0, area, ratio, vmin, vmax
-    best: tuple[float, float, float] | None           #: (ratio, c, psi0) of the largest ratio
-    bands: dict                                        #: (model, v0) -> band record
-    speed_ranges: dict                                 #: model -> (vmin, vmax) on Fig. 5
+    sens: tuple[KneeRow, ...]
+    best: KneeRow | None                               #: the knee with the largest ratio
+    bands: dict[tuple[str, float], Band]               #: (model, v0) -> band
+    speed_ranges: dict[str, Range]                     #: model -> stable v0 range on Fig. 5
     ok: bool
+    verdict: str
 
     @property
     def band_ratio(self) -> float:
-        slip = self.bands[("slip", 5.0)]["width"]
-        return self.bands[("segmented", 5.0)]["width"] / slip if slip > 0 else math.nan
+        slip = self.bands[("slip", 5.0)].width
+        return self.bands[("segmented", 5.0)].width / slip if slip > 0 else math.nan
 
 
 def judge_area(main: dict, sens_slip, sens: list, bands: dict) -> AreaClaim:
@@ -95,19 +172,42 @@ def judge_area(main: dict, sens_slip, sens: list, bands: dict) -> AreaClaim:
     for vcut in AREA_WINDOWS:
         a1 = stable_area(main["slip"].sel(v0=slice(None, vcut + 1e-9)))
         a2 = stable_area(main["segmented"].sel(v0=slice(None, vcut + 1e-9)))
-        windows.append((vcut, a2 / a1 if a1 > 0 else math.nan))
+        windows.append(AreaWindow(vcut, a2 / a1 if a1 > 0 else math.nan))
     a0 = stable_area(sens_slip)
     rows, best = [], None
     for c, psi, ds in sens:
         a = stable_area(ds)
-        r = a / a0 if a0 > 0 else math.nan
-        rows.append((c, psi, a, r, *stable_speed_range(ds)))
-        if math.isfinite(r) and (best is None or r > best[0]):
-            best = (r, c, psi)
-    b = {(m, v): band(bands[m], v) for m in ("slip", "segmented") for v in (3.0, 5.0)}
-    ranges = {m: stable_speed_range(main[m]) for m in ("slip", "segmented")}
+        row = KneeRow(c, psi, a, a / a0 if a0 > 0 else math.nan, *stable_speed_range(ds))
+        rows.append(row)
+        if math.isfinite(row.ratio) and (best is None or row.ratio > best.ratio):
+            best = row
+    b = {(m, v): Band(**band(bands[m], v)) for m in ("slip", "segmented") for v in (3.0, 5.0)}
+    ranges = {m: Range(*stable_speed_range(main[m])) for m in ("slip", "segmented")}
+    ok = math.isfinite(ratio) and ratio >= LIT["paper_area_ratio"]
     return AreaClaim(a_slip, a_seg, ratio, tuple(windows), a0, tuple(rows), best, b, ranges,
-                     math.isfinite(ratio) and ratio >= LIT["paper_area_ratio"])
+                     ok, reading(ok))
+
+
+@dataclass(frozen=True)
+class MultiplierRow:
+    model: str
+    n_v0: int
+    n_phi0: int
+    n_stable: int                #: grid points with a stable fixed point
+    lowest: float                #: smallest max |lambda| over them
+    median: float                #: median max |lambda|
+
+
+@dataclass(frozen=True)
+class Agreement:
+    """Forward simulation against the fixed-point analysis on one grid."""
+
+    model: str
+    share: float                 #: of the points where both say stable or both not
+    n: int                       #: points
+    running: int                 #: disagreeing, RUNNING (not converged within the span)
+    failed: int                  #: disagreeing, fail from delta0 = 0 beside a stable fixed point
+    unfound: int                 #: disagreeing, converge without a stable fixed point found
 
 
 @dataclass(frozen=True)
@@ -115,8 +215,8 @@ class MultiplierSummary:
     """Beyond the paper: how stable the orbits are, and whether the fixed-point analysis and
     forward simulation agree."""
 
-    rows: tuple[tuple[str, int, int, int, float, float], ...]  #: model, nv, nphi, n, min, median
-    agreement: tuple[tuple[str, float, int, int, int, int], ...]  #: model, share, n, running, failed, unfound
+    rows: tuple[MultiplierRow, ...]
+    agreement: tuple[Agreement, ...]
 
 
 def summarize_multipliers(fp: dict) -> MultiplierSummary:
@@ -124,23 +224,57 @@ def summarize_multipliers(fp: dict) -> MultiplierSummary:
     for m, ds in fp.items():
         lam = stable_multiplier(ds)
         ok = np.isfinite(lam)
-        rows.append((m, ds.sizes["v0"], ds.sizes["phi0_deg"], int(ok.sum()),
-                     float(np.nanmin(lam)) if ok.any() else math.nan,
-                     float(np.nanmedian(lam)) if ok.any() else math.nan))
+        rows.append(MultiplierRow(m, ds.sizes["v0"], ds.sizes["phi0_deg"], int(ok.sum()),
+                                  float(np.nanmin(lam)) if ok.any() else math.nan,
+                                  float(np.nanmedian(lam)) if ok.any() else math.nan))
         if m == "muscle":
             continue
         st = periodic(ds)
         same = st == ok
         running = surviving(ds) & ~st
         fell = outcome_mask(ds, "STUMBLED", "BACKDROPPED")
-        agree.append((m, float(same.mean()), int(same.size), int((~same & running).sum()),
-                      int((~same & fell).sum()), int((~same & st).sum())))
+        agree.append(Agreement(m, float(same.mean()), int(same.size),
+                               int((~same & running).sum()), int((~same & fell).sum()),
+                               int((~same & st).sum())))
     return MultiplierSummary(tuple(rows), tuple(agree))
 
 
 @dataclass(frozen=True)
+class FixedPointRow:
+    v0: float                    #: grid point (m/s)
+    phi0: float                  #: grid point (deg)
+    v: float                     #: fixed point's touchdown speed (m/s)
+    delta: float                 #: its touchdown direction (deg)
+    max_abs_multiplier: float
+
+
+@dataclass(frozen=True)
+class FixedPointScan:
+    n_v0: int
+    n_phi0: int
+    n_fixed_points: int
+    n_stable: int
+    rows: tuple[FixedPointRow, ...]  #: the first few fixed points found
+
+
+@dataclass(frozen=True)
+class PresetRow:
+    """One muscle preset on the coarse grid."""
+
+    name: str
+    n_stable: int
+    vmax: float                  #: fastest stable v_TD (m/s)
+    n_survive: int               #: survive the time span
+    n_near: int                  #: next to an orbit
+    counts: str                  #: outcome counts
+
+
+@dataclass(frozen=True)
 class MuscleClaim:
-    """Claim 3: slow starts accelerated to periodic running; none stable above ~7.5 m/s."""
+    """Claim 3: slow starts accelerated to periodic running; none stable above ~7.5 m/s.
+
+    ``ok`` is what the criterion reads on the Fig. 5 grid (``reading``); ``verdict`` is NOT
+    DECIDED unless that grid resolves the band of slow starts (``decided``)."""
 
     counts: str
     n_stable: int
@@ -153,10 +287,13 @@ class MuscleClaim:
     slip_slow_survive: int       #: the SLIP's surviving slow starts, for comparison
     longest_time: float
     most_strides: int
-    fixed_points: tuple | None   #: (nv, nphi, n_fp, n_stable, rows (v0, phi0, v, delta, |lambda|))
-    #: per preset: name, stable points, vmax, survivors, next to an orbit, outcome counts
-    sets: tuple[tuple[str, int, float, int, int, str], ...]
+    fixed_points: FixedPointScan | None
+    sets: tuple[PresetRow, ...]  #: per preset
     ok: bool
+    phi_spacing: float           #: leg angles of the Fig. 5 grid lie this far apart (deg)
+    decided: bool                #: phi_spacing <= MUSCLE_BAND_DEG
+    reading: str                 #: reading(ok), decided or not
+    verdict: str
 
 
 def _on_or_near(ds) -> tuple[np.ndarray, np.ndarray]:
@@ -174,6 +311,19 @@ def _slow_accelerated(ds) -> np.ndarray:
     return mask & (v0 < SLOW_SPEED) & (np.nan_to_num(speed) > ACCELERATED * v0)
 
 
+def phi_spacing(ds) -> float:
+    """Spacing of a grid's leg angles (deg; inf with a single one)."""
+    phi = ds.phi0_deg.values
+    return float((phi[-1] - phi[0]) / (phi.size - 1)) if phi.size > 1 else math.inf
+
+
+def resolves_band(ds) -> bool:
+    """Can this grid decide the muscle's claim? Only if its leg angles are no farther apart
+    than the band is wide: a coarser grid (the quick run's) hits it by chance, and the runs at
+    its edge end by chance too (near-neutral orbits, 1e-7 apart in two engines)."""
+    return phi_spacing(ds) <= MUSCLE_BAND_DEG
+
+
 def _fastest(values) -> float:
     values = [v for v in values if math.isfinite(v)]
     return max(values) if values else math.nan
@@ -188,34 +338,71 @@ def judge_muscle(ds, slip, presets: list, fpm=None) -> MuscleClaim:
     sets = []
     for name, d in presets:
         s = periodic(d)
-        sets.append((name, int(s.sum()), float(d.v_td.values[s].max()) if s.any() else math.nan,
-                     int(surviving(d).sum()), int(near_orbit(d).sum()), outcome_counts(d)))
+        sets.append(PresetRow(name, int(s.sum()),
+                              float(d.v_td.values[s].max()) if s.any() else math.nan,
+                              int(surviving(d).sum()), int(near_orbit(d).sum()),
+                              outcome_counts(d)))
     fps = None
     if fpm is not None:
         sel = np.argwhere(np.isfinite(fpm.fp_v.values))[:8]
-        fps = (fpm.sizes["v0"], fpm.sizes["phi0_deg"], int(fpm.n_fp.values.sum()),
-               int((fpm.fp_stable.values == 1).sum()),
-               tuple((float(fpm.v0[i]), float(fpm.phi0_deg[j]), float(fpm.fp_v[i, j, q]),
-                      float(fpm.fp_delta_deg[i, j, q]), float(fpm.fp_mult_abs[i, j, q]))
-                     for i, j, q in sel))
+        fps = FixedPointScan(
+            fpm.sizes["v0"], fpm.sizes["phi0_deg"], int(fpm.n_fp.values.sum()),
+            int((fpm.fp_stable.values == 1).sum()),
+            tuple(FixedPointRow(float(fpm.v0[i]), float(fpm.phi0_deg[j]),
+                                float(fpm.fp_v[i, j, q]), float(fpm.fp_delta_deg[i, j, q]),
+                                float(fpm.fp_mult_abs[i, j, q])) for i, j, q in sel))
     acc = _slow_accelerated(ds)
     fastest = _fastest([vmax, vmax_near])
     ok = bool((st | near).any() and fastest <= LIT["paper_vmax_muscle"] + VMAX_SLACK
               and acc.any())
+    decided = resolves_band(ds)
     return MuscleClaim(outcome_counts(ds), int(st.sum()), int(near.sum()), vmax, vmax_near,
                        int(slow.sum() * ds.sizes["phi0_deg"]), int(surviving(ds)[slow].sum()),
                        int(acc.sum()),
                        int(surviving(slip)[slip.v0.values < SLOW_SPEED].sum()),
-                       float(ds.sim_time.max()), int(ds.strides.max()), fps, tuple(sets), ok)
+                       float(ds.sim_time.max()), int(ds.strides.max()), fps, tuple(sets), ok,
+                       phi_spacing(ds), decided, reading(ok),
+                       reading(ok) if decided else NOT_DECIDED)
 
 
-def stable_orbits(fpd) -> list[tuple[float, float, float, float]]:
-    """(phi0 deg, v m/s, delta deg, max |lambda|) of every stable fixed point of a one-speed
-    fixed-point sweep."""
+@dataclass(frozen=True)
+class Orbit:
+    """A stable fixed point of a one-speed fixed-point sweep."""
+
+    phi0: float                  #: leg angle (deg)
+    v: float                     #: touchdown speed (m/s)
+    delta: float                 #: touchdown direction (deg)
+    max_abs_multiplier: float
+
+
+def stable_orbits(fpd) -> list[Orbit]:
+    """Every stable fixed point of a one-speed fixed-point sweep."""
     st = fpd.fp_stable.values[0] == 1
-    return [(float(fpd.phi0_deg.values[j]), float(fpd.fp_v.values[0, j, q]),
-             float(fpd.fp_delta_deg.values[0, j, q]), float(fpd.fp_mult_abs.values[0, j, q]))
+    return [Orbit(float(fpd.phi0_deg.values[j]), float(fpd.fp_v.values[0, j, q]),
+                  float(fpd.fp_delta_deg.values[0, j, q]), float(fpd.fp_mult_abs.values[0, j, q]))
             for j, q in np.argwhere(st)]
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A (v0, phi0) grid's extent and size."""
+
+    v0_lo: float
+    v0_hi: float
+    phi0_lo: float
+    phi0_hi: float
+    n_v0: int
+    n_phi0: int
+
+
+@dataclass(frozen=True)
+class ExactFV:
+    """The band's forward runs with the exact force-velocity inverse."""
+
+    counts: str                  #: outcome counts
+    n_on_or_near: int            #: runs on or next to an orbit
+    vmax: float                  #: fastest of those orbits (m/s)
+    n_differ: int                #: points whose outcome differs from the regularised runs
 
 
 @dataclass(frozen=True)
@@ -226,34 +413,32 @@ class BandClaim:
     ce_length: float              #: touchdown CE length of the default muscle (l_opt)
     fl: float                     #: its force-length factor
     phi_fp: tuple[float, ...]     #: leg angles of the fixed-point scan (deg; () not scanned)
-    v_search: tuple[float, float]  #: speed range of that search (m/s)
+    v_search: Range               #: speed range of that search (m/s)
     n_fixed_points: int
-    orbits: tuple[tuple[float, float, float, float], ...]  #: stable orbits (stable_orbits)
-    grid: tuple                   #: (v0 min, max, phi0 min, max, nv, nphi) of the forward runs
+    orbits: tuple[Orbit, ...]     #: stable orbits (stable_orbits)
+    grid: Grid                    #: of the forward runs
     counts: str
     n_survive: int
     n_periodic: int
     n_near: int                   #: survivors next to a periodic orbit
-    band_phi: tuple[float, float]  #: leg angles of the points on or next to an orbit
+    band_phi: Range               #: leg angles of the points on or next to an orbit (deg)
     n_accelerated: int            #: slow starts accelerated onto or next to an orbit
     vmax: float                   #: fastest orbit reached (stable or next to) (m/s)
-    #: the same forward runs with the exact force-velocity inverse: (counts, on or next to an
-    #: orbit, fastest, points whose outcome differs)
-    exact_fv: tuple[str, int, float, int] | None  #: None: not run (quick)
+    exact_fv: ExactFV | None      #: None: not run (quick)
     ok: bool
+    verdict: str
 
     @property
     def vmax_fp(self) -> float:
-        return max((o[1] for o in self.orbits), default=math.nan)
+        return max((o.v for o in self.orbits), default=math.nan)
 
 
-def _exact_fv(ds, exact) -> tuple[str, int, float, int]:
-    """(outcomes, runs on or next to an orbit, fastest, points ending differently)."""
+def _exact_fv(ds, exact) -> ExactFV:
     emask, espeed = _on_or_near(exact)
     common = ds.sel(v0=exact.v0.values) if ds.sizes["v0"] != exact.sizes["v0"] else ds
-    return (outcome_counts(exact), int(emask.sum()),
-            float(np.nanmax(espeed[emask])) if emask.any() else math.nan,
-            int((common.outcome.values != exact.outcome.values).sum()))
+    return ExactFV(outcome_counts(exact), int(emask.sum()),
+                   float(np.nanmax(espeed[emask])) if emask.any() else math.nan,
+                   int((common.outcome.values != exact.outcome.values).sum()))
 
 
 def judge_band(ds, exact, fpd, ce: tuple[float, float], v_search: tuple[float, float]
@@ -269,14 +454,21 @@ def judge_band(ds, exact, fpd, ce: tuple[float, float], v_search: tuple[float, f
     ok = bool(mask.any() and vmax <= LIT["paper_vmax_muscle"] + VMAX_SLACK and acc.any())
     return BandClaim(
         ce[0], ce[1], tuple(float(x) for x in fpd.phi0_deg.values) if fpd is not None else (),
-        v_search, int(np.isfinite(fpd.fp_v.values[0]).sum()) if fpd is not None else 0,
+        Range(*v_search), int(np.isfinite(fpd.fp_v.values[0]).sum()) if fpd is not None else 0,
         tuple(orbits),
-        (float(ds.v0.min()), float(ds.v0.max()), float(ds.phi0_deg.min()),
-         float(ds.phi0_deg.max()), ds.sizes["v0"], ds.sizes["phi0_deg"]),
+        Grid(float(ds.v0.min()), float(ds.v0.max()), float(ds.phi0_deg.min()),
+             float(ds.phi0_deg.max()), ds.sizes["v0"], ds.sizes["phi0_deg"]),
         outcome_counts(ds), int(surviving(ds).sum()), int(periodic(ds).sum()),
         int(near_orbit(ds).sum()),
-        (float(phis.min()), float(phis.max())) if phis.size else (math.nan, math.nan),
-        int(acc.sum()), vmax, ex, ok)
+        Range(float(phis.min()), float(phis.max())) if phis.size else Range(math.nan, math.nan),
+        int(acc.sum()), vmax, ex, ok, reading(ok))
+
+
+@dataclass(frozen=True)
+class ActivationSet:
+    stim0: float
+    feedback_gain: float         #: a
+    orbits: tuple[Orbit, ...]    #: its stable orbits
 
 
 @dataclass(frozen=True)
@@ -285,13 +477,15 @@ class ActivationClaim:
     parameters of the activation model"."""
 
     phi: tuple[float, ...]
-    v_search: tuple[float, float]
-    sets: tuple[tuple[float, float, tuple], ...]   #: (stim0, a, stable orbits)
+    v_search: Range
+    sets: tuple[ActivationSet, ...]
     ok: bool
+    verdict: str
 
     @property
     def fastest(self) -> list[float]:
-        return [max(o[1] for o in orb) for _, _, orb in self.sets if orb]
+        """The fastest stable orbit of each set that has one (m/s)."""
+        return [max(o.v for o in s.orbits) for s in self.sets if s.orbits]
 
     @property
     def vmax(self) -> float:
@@ -301,10 +495,22 @@ class ActivationClaim:
 def judge_activation(runs: list, v_search: tuple[float, float]) -> ActivationClaim | None:
     if not runs:
         return None
-    sets = tuple((s0, a, tuple(stable_orbits(d))) for s0, a, d in runs)
-    fastest = [max(o[1] for o in orb) for _, _, orb in sets if orb]
+    sets = tuple(ActivationSet(s0, a, tuple(stable_orbits(d))) for s0, a, d in runs)
+    fastest = [max(o.v for o in s.orbits) for s in sets if s.orbits]
     ok = bool(fastest) and max(fastest) <= LIT["paper_vmax_muscle"] + VMAX_SLACK
-    return ActivationClaim(tuple(float(x) for x in runs[0][2].phi0_deg.values), v_search, sets, ok)
+    return ActivationClaim(tuple(float(x) for x in runs[0][2].phi0_deg.values),
+                           Range(*v_search), sets, ok, reading(ok))
+
+
+@dataclass(frozen=True)
+class Coverage:
+    """How much of one parameter's bounds the search sampled."""
+
+    name: str
+    lo: float                    #: bounds
+    hi: float
+    sampled_lo: float            #: sampled values
+    sampled_hi: float
 
 
 @dataclass(frozen=True)
@@ -319,8 +525,9 @@ class TuningClaim:
     fastest_params: dict          #: the set that ran it
     fastest_converged: float      #: fastest orbit a run converged to within the span (m/s)
     fastest_near: float           #: fastest orbit next to which a survivor ended (m/s)
-    coverage: tuple[tuple[str, float, float, float, float], ...]  #: name, lo, hi, min, max
+    coverage: tuple[Coverage, ...]
     ok: bool
+    verdict: str
 
 
 def judge_tuning(history) -> TuningClaim | None:
@@ -331,29 +538,45 @@ def judge_tuning(history) -> TuningClaim | None:
 
     vmax = history["vmax"].values
     i = int(np.argmax(vmax))
-    cover = tuple((b.name, b.lo, b.hi, float(history[b.name].min()),
-                   float(history[b.name].max())) for b in SPACE)
+    cover = tuple(Coverage(b.name, b.lo, b.hi, float(history[b.name].min()),
+                           float(history[b.name].max())) for b in SPACE)
     fastest = float(vmax[i]) if vmax[i] > 0 else math.nan
+    ok = bool(math.isfinite(fastest) and fastest <= LIT["paper_vmax_muscle"] + VMAX_SLACK)
     return TuningClaim(int(history.sizes["evaluation"]), int((history["vmax"] > 0).sum()),
                        fastest, float(history["vmax_lambda"][i]),
                        {b.name: float(history[b.name][i]) for b in SPACE},
                        float(history["vmax_converged"].max()),
-                       float(history["vmax_near"].max()), cover,
-                       bool(math.isfinite(fastest)
-                            and fastest <= LIT["paper_vmax_muscle"] + VMAX_SLACK))
+                       float(history["vmax_near"].max()), cover, ok, reading(ok))
+
+
+@dataclass(frozen=True)
+class NuRow:
+    """One exponent: stable area and 5 m/s band by the reference and by MuJoCo (nan: not run)."""
+
+    nu: float
+    stiffness: float             #: N/m
+    area: float                  #: m/s x deg
+    band: float                  #: deg
+    area_mujoco: float
+    band_mujoco: float
+
+
+@dataclass(frozen=True)
+class AreaBand:
+    area: float                  #: stable area (m/s x deg)
+    band: float                  #: band at 5 m/s (deg)
 
 
 @dataclass(frozen=True)
 class NuStudy:
     """Beyond the paper: the non-linear spring of eq. (4), f = (1 - rho)^nu."""
 
-    #: per exponent: nu, stiffness (N/m), stable area and 5 m/s band (deg) by the reference,
-    #: the same by the MuJoCo engine (nan: not run)
-    rows: tuple[tuple[float, float, float, float, float, float], ...]
-    segmented: tuple[float, float]  #: the segmented leg's area and 5 m/s band, same grids
+    rows: tuple[NuRow, ...]         #: per exponent
+    segmented: AreaBand             #: the segmented leg's, on the same grids
     best_area: float                #: the exponent with the largest stable area
     best_band: float                #: ... with the widest band at 5 m/s
     engines_agree: bool | None      #: MuJoCo's areas and bands equal the reference's
+    verdict: str = MEASURED         #: no criterion: measured only
 
 
 def judge_nu(runs: dict, bands: dict, seg, seg_band) -> NuStudy:
@@ -363,33 +586,63 @@ def judge_nu(runs: dict, bands: dict, seg, seg_band) -> NuStudy:
         ref, mj = runs[nu]
         bref, bmj = bands[nu]
         k = float(ref.attrs["param_stiffness"])
-        rows.append((nu, k, stable_area(ref), band(bref, 5.0)["width"],
-                     stable_area(mj) if mj is not None else math.nan,
-                     band(bmj, 5.0)["width"] if bmj is not None else math.nan))
+        rows.append(NuRow(nu, k, stable_area(ref), band(bref, 5.0)["width"],
+                          stable_area(mj) if mj is not None else math.nan,
+                          band(bmj, 5.0)["width"] if bmj is not None else math.nan))
     agree = None
-    if all(math.isfinite(r[4]) for r in rows):
-        agree = all(r[2] == r[4] and r[3] == r[5] for r in rows)
-    return NuStudy(tuple(rows), (stable_area(seg), band(seg_band, 5.0)["width"]),
-                   max(rows, key=lambda r: r[2])[0], max(rows, key=lambda r: r[3])[0], agree)
+    if all(math.isfinite(r.area_mujoco) for r in rows):
+        agree = all(r.area == r.area_mujoco and r.band == r.band_mujoco for r in rows)
+    return NuStudy(tuple(rows), AreaBand(stable_area(seg), band(seg_band, 5.0)["width"]),
+                   max(rows, key=lambda r: r.area).nu, max(rows, key=lambda r: r.band).nu, agree)
+
+
+@dataclass(frozen=True)
+class RobustnessRow:
+    model: str
+    engine: str
+    kind: str                    #: step or obstacle
+    orbit_v: float               #: m/s
+    orbit_delta: float           #: deg
+    step_down: float             #: largest step down survived (m)
+    step_up: float               #: largest step up survived (m)
+
+
+@dataclass(frozen=True)
+class Gait:
+    v0: float                    #: m/s
+    phi0: float                  #: deg
+
+
+@dataclass(frozen=True)
+class Basin:
+    size: float
+    units: str
+    max_abs_multiplier: float    #: of the orbit
+
+
+@dataclass(frozen=True)
+class GridRobustness:
+    """A passive leg over the coarse grid: medians over its stable points."""
+
+    n_stable: int
+    step_down: float             #: m
+    step_up: float               #: m
+    basin: float                 #: deg
 
 
 @dataclass(frozen=True)
 class RobustnessStudy:
     """Beyond the paper (its future work): steps, obstacles and basins of the three legs."""
 
-    #: (model, engine, kind, orbit v, orbit delta deg, max step down m, max step up m)
-    rows: tuple[tuple[str, str, str, float, float, float, float], ...]
-    gaits: dict                      #: model -> (v0, phi0 deg)
-    #: model -> (basin size, units, orbit max |lambda|)
-    basins: dict
-    #: passive legs over the coarse grid: model -> (stable points, median step down, median
-    #: step up, median basin deg)
-    grid: dict
-    engines_agree: bool | None       #: both engines within 1 mm wherever both ran
+    rows: tuple[RobustnessRow, ...]
+    gaits: dict[str, Gait]               #: model -> gait
+    basins: dict[str, Basin]             #: model -> its basin
+    grid: dict[str, GridRobustness]      #: passive leg -> its grid
+    engines_agree: bool | None           #: both engines within 1 mm wherever both ran
 
-    def get(self, model: str, engine: str, kind: str):
+    def get(self, model: str, engine: str, kind: str) -> RobustnessRow | None:
         for r in self.rows:
-            if r[:3] == (model, engine, kind):
+            if (r.model, r.engine, r.kind) == (model, engine, kind):
                 return r
         return None
 
@@ -397,16 +650,17 @@ class RobustnessStudy:
 def judge_robustness(perturb: dict, grids: dict) -> RobustnessStudy:
     from ..analysis.robustness import RESOLUTION
 
-    rows = tuple((m, e, k, r.orbit.v, r.orbit.delta_deg, r.max_step_down, r.max_step_up)
+    rows = tuple(RobustnessRow(m, e, k, r.orbit.v, r.orbit.delta_deg, r.max_step_down,
+                               r.max_step_up)
                  for (m, e, k), r in perturb.get("records", {}).items())
     agree = None
-    pairs = [(r, o) for r in rows for o in rows
-             if r[0] == o[0] and r[2] == o[2] and r[1] == "reference" and o[1] == "mujoco"]
+    pairs = [(r, o) for r in rows for o in rows if r.model == o.model and r.kind == o.kind
+             and r.engine == "reference" and o.engine == "mujoco"]
     if pairs:
-        agree = all(abs(r[5] - o[5]) <= RESOLUTION and abs(r[6] - o[6]) <= RESOLUTION
-                    for r, o in pairs)
-    basins = {m: (float(ds.attrs["basin_size"]), ds.attrs["basin_units"],
-                  float(ds.attrs["orbit_max_abs_multiplier"]))
+        agree = all(abs(r.step_down - o.step_down) <= RESOLUTION
+                    and abs(r.step_up - o.step_up) <= RESOLUTION for r, o in pairs)
+    basins = {m: Basin(float(ds.attrs["basin_size"]), ds.attrs["basin_units"],
+                       float(ds.attrs["orbit_max_abs_multiplier"]))
               for m, ds in perturb.get("basins", {}).items()}
     grid = {}
     for m, ds in grids.items():
@@ -414,8 +668,18 @@ def judge_robustness(perturb: dict, grids: dict) -> RobustnessStudy:
 
         def med(var, st=st, ds=ds):
             return float(np.nanmedian(ds[var].values[st])) if st.any() else math.nan
-        grid[m] = (int(st.sum()), med("max_step_down"), med("max_step_up"), med("basin_deg"))
-    return RobustnessStudy(rows, dict(perturb.get("gaits", {})), basins, grid, agree)
+        grid[m] = GridRobustness(int(st.sum()), med("max_step_down"), med("max_step_up"),
+                                 med("basin_deg"))
+    gaits = {m: Gait(float(v0), float(phi)) for m, (v0, phi) in perturb.get("gaits", {}).items()}
+    return RobustnessStudy(rows, gaits, basins, grid, agree)
+
+
+@dataclass(frozen=True)
+class MassRow:
+    model: str
+    areas: tuple[float, ...]     #: stable area per mass
+    relative_range: float        #: (max - min) / mean of the areas
+    changed: float               #: share of points whose classification changes vs the reference mass
 
 
 @dataclass(frozen=True)
@@ -423,8 +687,9 @@ class MassClaim:
     """Claim 4: variations of the body mass have no particular impact."""
 
     masses: tuple[float, ...]
-    rows: tuple[tuple[str, tuple, float, float], ...]  #: model, areas, relative range, changed share
+    rows: tuple[MassRow, ...]
     ok: bool
+    verdict: str
 
 
 def judge_mass(mass_ds: dict, reference_mass: float = 80.0) -> MassClaim:
@@ -439,8 +704,8 @@ def judge_mass(mass_ds: dict, reference_mass: float = 80.0) -> MassClaim:
         changed = float((s != s[..., ref:ref + 1]).any(axis=-1).mean())
         if math.isfinite(rr):
             ok &= rr <= MASS_IMPACT_TOL
-        rows.append((m, tuple(float(a) for a in areas), rr, changed))
-    return MassClaim(masses, tuple(rows), ok)
+        rows.append(MassRow(m, tuple(float(a) for a in areas), rr, changed))
+    return MassClaim(masses, tuple(rows), ok, reading(ok))
 
 
 def default_ce_state(params) -> tuple[float, float]:
@@ -459,19 +724,54 @@ ENGINE_AGREEMENT = 0.995
 
 
 @dataclass(frozen=True)
+class EngineRow:
+    model: str
+    points: int
+    same: int                    #: points with the same outcome
+    max_dv: float                #: max |dv| where both are stable (m/s)
+    max_ddelta: float            #: max |d delta| there (deg)
+
+
+@dataclass(frozen=True)
+class Ending:
+    outcome: str
+    reason: str
+
+
+@dataclass(frozen=True)
+class Disagreement:
+    model: str
+    v0: float                    #: m/s
+    phi0: float                  #: deg
+    reference: Ending
+    engine: Ending
+
+
+@dataclass(frozen=True)
+class EngineWall:
+    model: str
+    reference: float             #: wall time (s)
+    engine: float                #: s
+
+
+@dataclass(frozen=True)
 class EngineComparison:
     """Fig. 5 computed by both engines on one grid: outcomes, steady states, disagreements."""
 
-    rows: tuple[tuple, ...]  #: model, points, same outcome, max |dv| (m/s), max |d delta| (deg)
-    #: per disagreeing point: model, v0, phi0, (reference outcome, reason), (engine ditto)
-    disagreements: tuple[tuple, ...]
-    wall: tuple[tuple[str, float, float], ...]  #: model, reference s, engine s
+    rows: tuple[EngineRow, ...]
+    disagreements: tuple[Disagreement, ...]
+    wall: tuple[EngineWall, ...]
     ok: bool
+    verdict: str                 #: AGREES or DISAGREES
+
+    @property
+    def points(self) -> int:
+        return sum(r.points for r in self.rows)
 
     @property
     def share(self) -> float:
-        n = sum(r[1] for r in self.rows)
-        return sum(r[2] for r in self.rows) / n if n else math.nan
+        n = self.points
+        return sum(r.same for r in self.rows) / n if n else math.nan
 
 
 def judge_engines(pairs: dict) -> EngineComparison:
@@ -484,20 +784,22 @@ def judge_engines(pairs: dict) -> EngineComparison:
         both = periodic(ref) & periodic(eng)
         dv = np.abs(ref.v_td.values - eng.v_td.values)[both]
         dd = np.abs(ref.delta_td_deg.values - eng.delta_td_deg.values)[both]
-        rows.append((m, int(same.size), int(same.sum()),
-                     float(dv.max()) if dv.size else math.nan,
-                     float(dd.max()) if dd.size else math.nan))
+        rows.append(EngineRow(m, int(same.size), int(same.sum()),
+                              float(dv.max()) if dv.size else math.nan,
+                              float(dd.max()) if dd.size else math.nan))
         on, rn = outcome_names(ref), _reason_names(ref)
         for i, j in np.argwhere(~same):
-            dis.append((m, float(ref.v0[i]), float(ref.phi0_deg[j]),
-                        (on[int(ref.outcome[i, j])], rn.get(int(ref.reason[i, j]), "")),
-                        (on[int(eng.outcome[i, j])], rn.get(int(eng.reason[i, j]), ""))))
-        wall.append((m, float(ref.attrs.get("wall_time_s", math.nan)),
-                     float(eng.attrs.get("wall_time_s", math.nan))))
-    n = sum(r[1] for r in rows)
-    ok = n > 0 and sum(r[2] for r in rows) / n >= ENGINE_AGREEMENT and all(
-        r[2] / r[1] >= ENGINE_AGREEMENT for r in rows)
-    return EngineComparison(tuple(rows), tuple(dis), tuple(wall), ok)
+            dis.append(Disagreement(
+                m, float(ref.v0[i]), float(ref.phi0_deg[j]),
+                Ending(on[int(ref.outcome[i, j])], rn.get(int(ref.reason[i, j]), "")),
+                Ending(on[int(eng.outcome[i, j])], rn.get(int(eng.reason[i, j]), ""))))
+        wall.append(EngineWall(m, float(ref.attrs.get("wall_time_s", math.nan)),
+                               float(eng.attrs.get("wall_time_s", math.nan))))
+    n = sum(r.points for r in rows)
+    ok = n > 0 and sum(r.same for r in rows) / n >= ENGINE_AGREEMENT and all(
+        r.same / r.points >= ENGINE_AGREEMENT for r in rows)
+    return EngineComparison(tuple(rows), tuple(dis), tuple(wall), ok,
+                            AGREES if ok else DISAGREES)
 
 
 def _reason_names(ds) -> dict[int, str]:

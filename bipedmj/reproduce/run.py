@@ -31,7 +31,7 @@ from .plan import (
     make_plan,
     studies,
 )
-from .report import Findings, summary_rows, write
+from .report import Findings, Knee, StudyRun, SummaryRow, summary_rows, write
 
 log = logging.getLogger(__name__)
 
@@ -43,7 +43,7 @@ QUICK_DPI = 100
 @dataclass(frozen=True)
 class Reproduction:
     path: str                                    #: the report written
-    verdicts: list[tuple[str, str, str]]         #: (claim, measured, verdict)
+    verdicts: list[SummaryRow]                   #: (claim, measured, verdict)
     wall: float                                  #: s
 
 
@@ -68,7 +68,7 @@ class _Runner:
     def __init__(self, out: str, *, workers, scheduler, progress: bool) -> None:
         self.data = os.path.join(out, "data")
         self.workers, self.scheduler, self.progress = workers, scheduler, progress
-        self.log: list[tuple[str, int, float, bool]] = []
+        self.log: list[StudyRun] = []
         self.paths: dict[str, str] = {}
 
     def __call__(self, name: str, spec):
@@ -87,7 +87,7 @@ class _Runner:
                                   command=f"bipedmj reproduce ({name})", label=f"study {name}")
         else:
             log.info("reusing %s (same sweep key)", path)
-        self.log.append((name, spec.size, _time.perf_counter() - t0, reused))
+        self.log.append(StudyRun(name, spec.size, _time.perf_counter() - t0, reused))
         self.paths[name] = path
         return ds
 
@@ -137,7 +137,7 @@ def _tuning(out: str, plan, run: _Runner, workers, scheduler, progress):
     res = tune("vmax", budget=plan.tune_budget, out=os.path.join(out, "tune-vmax"),
                workers=workers or os.cpu_count() or 1, scheduler=scheduler, progress=progress,
                force=True)
-    run.log.append(("tune-vmax", res.evaluations, _time.perf_counter() - t0, False))
+    run.log.append(StudyRun("tune-vmax", res.evaluations, _time.perf_counter() - t0, False))
     import xarray as xr
 
     return xr.load_dataset(res.files["history.nc"])
@@ -152,8 +152,8 @@ def muscle_gait(data: dict) -> tuple[float, float] | None:
     if fpd is not None:
         orbits = C.stable_orbits(fpd)
         if orbits:
-            phi, v, _, _ = min(orbits, key=lambda o: o[3])
-            return v, phi
+            best = min(orbits, key=lambda o: o.max_abs_multiplier)
+            return best.v, best.phi0
     ds = data["muscle-band"]
     st = periodic(ds)
     if st.any():
@@ -195,7 +195,8 @@ def _perturbations(out: str, plan, data: dict, run: _Runner) -> dict:
             "max_step_down_m": r.max_step_down, "max_step_up_m": r.max_step_up}
            for (m, e, k), r in records.items()]
     atomic_write_text(os.path.join(out, "data", "robustness.json"), json.dumps(doc, indent=1))
-    run.log.append(("robustness, basins", len(records), _time.perf_counter() - t0, False))
+    run.log.append(StudyRun("robustness, basins", len(records), _time.perf_counter() - t0,
+                            False))
     return {"records": records, "basins": basins, "gaits": gaits}
 
 
@@ -282,5 +283,5 @@ def judge(plan, data: dict, history=None, perturb=None) -> Findings:
                                                       for m in ("slip", "segmented")}),
         engines=C.judge_engines({m: (data[r], data[e]) for m, (r, e) in
                                  engine_pairs(plan).items()}),
-        knee=(seg.knee_stiffness, math.degrees(seg.knee_rest_angle), seg.segment_length),
+        knee=Knee(seg.knee_stiffness, math.degrees(seg.knee_rest_angle), seg.segment_length),
         slip_stiffness=MODELS["slip"]().stiffness)
