@@ -282,3 +282,16 @@ def test_quiet_after_the_sweep_command(tmp_path, capsys):
     code, stdout, err = run(capsys, "sweep", "slip", "--v0", "5:6:2", "--phi0", "20:24:2",
                             "--time", "1", "--workers", "1", "--out", str(out), "-q")
     assert code == 0 and stdout.strip() == str(out) and err == ""
+
+
+def test_a_second_reproduction_into_one_folder_is_refused_while_the_first_runs(tmp_path,
+                                                                            capsys):
+    """The report's lock (held here as a running reproduction holds it) refuses a second
+    run at once, before any study: nothing is computed or written."""
+    from bipedmj.sweep.lock import output_lock
+
+    with output_lock(str(tmp_path / "REPRODUCTION.md")):
+        code, _, err = run(capsys, "reproduce", "--quick", "--out", str(tmp_path))
+    assert code == 2 and "being written by another run" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["data"]
+    assert not list((tmp_path / "data").iterdir())

@@ -19,6 +19,7 @@ from ..params import MODELS
 from ..sweep.checkpoint import atomic_write_text
 from ..sweep.dataset import load
 from ..sweep.dataset import write as write_dataset
+from ..sweep.lock import output_lock
 from ..sweep.run import run_and_assemble
 from . import claims as C
 from .plan import (
@@ -99,6 +100,12 @@ def reproduce(out: str, *, quick: bool = False, workers: int | None = None,
     and the verdicts."""
     plan = make_plan(quick, engine)
     report = prepare_output(out, force=force)
+    # one reproduction per folder: a second would rewrite the report the first is writing
+    with output_lock(report):
+        return _reproduce_locked(out, report, plan, workers, scheduler, progress)
+
+
+def _reproduce_locked(out, report, plan, workers, scheduler, progress) -> Reproduction:
     if scheduler != "local":
         return _reproduce(out, report, plan, workers, scheduler, scheduler, progress)
     # one LocalCluster for all sweeps instead of one per sweep (each start costs seconds)
