@@ -273,31 +273,10 @@ def _check_positive(name: str, value) -> float:
     return float(value)
 
 
-def continue_fixed_points(params: ModelParams, v: float, *, start: tuple[float, float],
-                          lo: float, hi: float, param: str = "phi0",
-                          phi0: float | None = None, direction: str = "both",
-                          step: float = 2e-3, min_step: float = 1e-7, max_step: float = 1e-2,
-                          max_points: int = 2000, scale: float | None = None,
-                          rtol: float = FD_RTOL, richardson: bool = True) -> Branch:
-    """Continue the fixed points of the touchdown map of a conservative leg in ``param``.
-
-    ``param`` is "phi0" (the leg angle, rad) or the name of a scalar field of ``params``
-    (in its own unit: rad for angles), varied through ``params.with_values``; then the leg
-    angle ``phi0`` (rad) is held fixed. ``start = (p0, delta0)``: the parameter value and a
-    guess of the fixed point's direction (rad), refined there by the secant method
-    (``nearest_fixed_point``). The branch is followed within lo <= p <= hi towards larger p
-    (``direction="up"``), smaller p ("down") or both ways ("both"), the arclength measured in
-    (p / scale, delta) with ``scale`` 1 for phi0 and |p0| otherwise; ``step``, ``min_step``,
-    ``max_step`` bound the arclength steps, ``max_points`` the points of each way. The map is
-    the reference at ``rtol``; ``richardson`` chooses the multiplier's difference (module
-    docstring).
-
-    Returns a :class:`Branch`: its points, its folds / flips / branch points located along
-    it (a crossing inside the step that leaves [lo, hi] is not; one whose location fails is
-    counted in ``unlocated``), and why each end stopped (the parameter bound, max_points, or
-    a step underflow with its last cause: the branch leaves the map's domain, e.g. delta
-    reaches 0).
-    """
+def _check_arguments(params, param, phi0, direction, start, lo, hi, max_points
+                     ) -> tuple[float, float]:
+    """InputError naming the first unusable argument of :func:`continue_fixed_points`;
+    returns the start (p0, delta0)."""
     if not is_conservative(params):
         raise InputError(f"continuation covers the conservative legs' 1-D maps (slip, "
                          f"segmented); the {params.model} leg's map is 2-D")
@@ -323,15 +302,69 @@ def continue_fixed_points(params: ModelParams, v: float, *, start: tuple[float, 
         raise InputError(f"lo must be < hi, got lo={lo!r}, hi={hi!r}")
     if not lo <= p0 <= hi:
         raise InputError(f"start[0]={p0!r} lies outside [lo, hi] = [{lo!r}, {hi!r}]")
+    if not (isinstance(max_points, numbers.Integral) and not isinstance(max_points, bool)
+            and max_points >= 2):
+        raise InputError(f"max_points must be a whole number >= 2, got {max_points!r}")
+    return p0, delta0
+
+
+def _check_steps(step, min_step, max_step) -> tuple[float, float, float]:
     step, min_step, max_step = (_check_positive(n, x) for n, x in
                                 (("step", step), ("min_step", min_step),
                                  ("max_step", max_step)))
     if not min_step <= step <= max_step:
         raise InputError(f"need min_step <= step <= max_step, got {min_step!r}, {step!r}, "
                          f"{max_step!r}")
-    if not (isinstance(max_points, numbers.Integral) and not isinstance(max_points, bool)
-            and max_points >= 2):
-        raise InputError(f"max_points must be a whole number >= 2, got {max_points!r}")
+    return step, min_step, max_step
+
+
+def _bifurcations(curve: _Curve, nodes: list[_Node], scale: float, v: float
+                  ) -> tuple[list[Bifurcation], int]:
+    """The folds, flips and branch points between successive nodes (where lambda crosses
+    +1 or -1), located; and how many could not be located."""
+    bifs, unlocated = [], 0
+    for a, b in zip(nodes[:-1], nodes[1:]):
+        for target in (1.0, -1.0):
+            if (a.lam - target) * (b.lam - target) < 0.0:
+                try:
+                    n, err = _locate(curve, a, b, target)
+                except _Failed:
+                    unlocated += 1
+                    continue
+                kind = "flip" if target < 0 else "fold" if a.t[0] * b.t[0] < 0 else \
+                    "branch-point"
+                bifs.append(Bifurcation(kind, float(n.x[0] * scale), float(v), float(n.x[1]),
+                                        n.lam, abs(n.lam - target), n.residual, err))
+    return bifs, unlocated
+
+
+def continue_fixed_points(params: ModelParams, v: float, *, start: tuple[float, float],
+                          lo: float, hi: float, param: str = "phi0",
+                          phi0: float | None = None, direction: str = "both",
+                          step: float = 2e-3, min_step: float = 1e-7, max_step: float = 1e-2,
+                          max_points: int = 2000, scale: float | None = None,
+                          rtol: float = FD_RTOL, richardson: bool = True) -> Branch:
+    """Continue the fixed points of the touchdown map of a conservative leg in ``param``.
+
+    ``param`` is "phi0" (the leg angle, rad) or the name of a scalar field of ``params``
+    (in its own unit: rad for angles), varied through ``params.with_values``; then the leg
+    angle ``phi0`` (rad) is held fixed. ``start = (p0, delta0)``: the parameter value and a
+    guess of the fixed point's direction (rad), refined there by the secant method
+    (``nearest_fixed_point``). The branch is followed within lo <= p <= hi towards larger p
+    (``direction="up"``), smaller p ("down") or both ways ("both"), the arclength measured in
+    (p / scale, delta) with ``scale`` 1 for phi0 and |p0| otherwise; ``step``, ``min_step``,
+    ``max_step`` bound the arclength steps, ``max_points`` the points of each way. The map is
+    the reference at ``rtol``; ``richardson`` chooses the multiplier's difference (module
+    docstring).
+
+    Returns a :class:`Branch`: its points, its folds / flips / branch points located along
+    it (a crossing inside the step that leaves [lo, hi] is not; one whose location fails is
+    counted in ``unlocated``), and why each end stopped (the parameter bound, max_points, or
+    a step underflow with its last cause: the branch leaves the map's domain, e.g. delta
+    reaches 0).
+    """
+    p0, delta0 = _check_arguments(params, param, phi0, direction, start, lo, hi, max_points)
+    step, min_step, max_step = _check_steps(step, min_step, max_step)
     if scale is None:
         scale = 1.0 if param == "phi0" or p0 == 0.0 else abs(float(p0))
     scale = _check_positive("scale", scale)
@@ -371,19 +404,7 @@ def continue_fixed_points(params: ModelParams, v: float, *, start: tuple[float, 
     else:
         nodes, why = legs[ways[0]]
         ends = ("start", why)
-    bifs, unlocated = [], 0
-    for a, b in zip(nodes[:-1], nodes[1:]):
-        for target in (1.0, -1.0):
-            if (a.lam - target) * (b.lam - target) < 0.0:
-                try:
-                    n, err = _locate(curve, a, b, target)
-                except _Failed:
-                    unlocated += 1
-                    continue
-                kind = "flip" if target < 0 else "fold" if a.t[0] * b.t[0] < 0 else \
-                    "branch-point"
-                bifs.append(Bifurcation(kind, float(n.x[0] * scale), float(v), float(n.x[1]),
-                                        n.lam, abs(n.lam - target), n.residual, err))
+    bifs, unlocated = _bifurcations(curve, nodes, scale, v)
     points = tuple(BranchPoint(float(n.x[0] * scale), float(v), float(n.x[1]), n.lam,
                                abs(n.lam) < 1.0, n.residual) for n in nodes)
     return Branch(params.model, param, float(v), points, tuple(bifs), ends, curve.strides,
