@@ -288,3 +288,18 @@ def test_muscle_multipliers_have_the_sign_of_forward_iteration():
     assert all(abs(z.imag) < 1e-12 for z in fp.multipliers)
     np.testing.assert_allclose(got, sorted(lam), atol=1e-3)
     assert got[0] == pytest.approx(-0.918, abs=2e-3) and got[1] == pytest.approx(0.983, abs=2e-3)
+
+
+def test_the_search_progress_bar_ends_at_its_total(capsys):
+    """The bar counts the coarse grid's strides: the roots' refinement after it used to
+    push it past its total (1595 of 1464), and the first stride's kernel loading gave it
+    an ETA of hours."""
+    import re
+
+    from bipedmj.analysis.fixed_points import N_DELTA_1D, search
+
+    search(params_for("slip"), 5.0, math.radians(22.0), progress=True)
+    err = capsys.readouterr().err
+    counts = [(int(a), int(b)) for a, b in re.findall(r"(\d+)/(\d+) \[", err)]
+    assert counts and counts[-1] == (N_DELTA_1D, N_DELTA_1D)
+    assert all(n <= total for n, total in counts)

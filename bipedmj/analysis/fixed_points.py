@@ -126,7 +126,9 @@ class _Progress:
         return self._rmap.step(v, delta)
 
     def __call__(self, v: float, delta: float):
-        self._bar.update(1)
+        # the grid's strides; the roots' refinement after it calls the map too, uncounted
+        if self._bar.n < self._bar.total:
+            self._bar.update(1)
         return self._rmap(v, delta)
 
 
@@ -159,6 +161,9 @@ def search(params: ModelParams, v0: float, phi0: float, *, engine: str = "refere
     from tqdm import tqdm
 
     total = n_delta * (1 if is_conservative(params) else n_v)
+    # one stride first: it loads (or compiles, once per install) the kernels, which would
+    # otherwise count as the first stride's time and give the bar a nonsense ETA
+    make_map(params, phi0, engine=engine, v_scale=v0, **engine_options)(v0, 0.0)
     with tqdm(total=total, unit="stride", desc=f"{params.model} fixed points ({engine})",
               file=sys.stderr, dynamic_ncols=True) as bar:
         return _search(params, v0, phi0, engine, n_delta, v_range, n_v, bar, engine_options)
