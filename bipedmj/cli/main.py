@@ -25,6 +25,7 @@ from collections.abc import Sequence
 from .. import __version__
 from ..errors import InputError, RunError
 from . import (
+    continue_cmd,
     figure,
     fixed_points,
     params_cmd,
@@ -40,7 +41,7 @@ from .common import Parser, UsageError
 #: command name -> module with register() and run()
 COMMANDS = {"params": params_cmd, "fixed-points": fixed_points, "simulate": simulate,
             "sweep": sweep, "figure": figure, "reproduce": reproduce, "render": render,
-            "tune": tune, "robustness": robustness}
+            "tune": tune, "robustness": robustness, "continue": continue_cmd}
 
 
 class Terminated(KeyboardInterrupt):

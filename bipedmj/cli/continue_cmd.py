@@ -1,0 +1,231 @@
+"""``bipedmj continue``: a branch of fixed points followed in the leg angle or a leg parameter,
+with its folds, flips and branch points."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from pathlib import Path
+
+from .common import UsageError, add_engine, add_model, add_set, dump_json, params_from
+
+HELP = "follow a branch of fixed points in phi0 or a leg parameter; folds, flips, branch points"
+DESCRIPTION = HELP + (
+    ". Conservative legs (slip, segmented) only: from the stable fixed point at --from V0,PHI0 "
+    "(the first one if none is stable), the branch is followed by pseudo-arclength "
+    "continuation on the reference map within --range LO:HI (phi0: degrees, default PHI0 "
+    "+-15 deg inside [0.5, 60]; a leg parameter: its unit in `bipedmj params MODEL`, default "
+    "+-50 % of its value).")
+
+#: default phi0 range: PHI0 -+ this (deg), inside [PHI0_MIN, PHI0_MAX]
+PHI0_SPAN, PHI0_MIN, PHI0_MAX = 15.0, 0.5, 60.0
+#: default leg-parameter range: its value -+ this fraction of it
+PARAM_SPAN = 0.5
+
+
+def register(sub) -> None:
+    p = sub.add_parser("continue", help=HELP, description=DESCRIPTION)
+    add_model(p)
+    p.add_argument("--from", dest="start", required=True, metavar="V0,PHI0",
+                   help="touchdown speed (m/s) and leg angle (deg) of the start")
+    p.add_argument("--param", required=True, metavar="NAME",
+                   help="phi0 (deg) or a leg parameter as `bipedmj params MODEL` names it")
+    p.add_argument("--range", dest="range", default=None, metavar="LO:HI",
+                   help="the parameter's interval, in the units of --param")
+    add_set(p)
+    add_engine(p)
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--out", default=None, metavar="FILE",
+                   help="also write the JSON document to FILE")
+    p.add_argument("--force", action="store_true", help="overwrite an existing --out")
+
+
+def _finite(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(text)
+    return value
+
+
+def _start(text: str) -> tuple[float, float]:
+    try:
+        v0, phi0 = (_finite(x) for x in text.split(","))
+    except ValueError:
+        raise UsageError(f"--from expects V0,PHI0 (m/s, deg), got {text!r}") from None
+    return v0, phi0
+
+
+def _range(text: str) -> tuple[float, float]:
+    try:
+        lo, hi = (_finite(x) for x in text.split(":"))
+    except ValueError:
+        raise UsageError(f"--range expects LO:HI (two finite numbers), got {text!r}") from None
+    if not lo < hi:
+        raise UsageError(f"--range needs LO < HI, got {text!r}")
+    return lo, hi
+
+
+def _field(cls, name: str) -> tuple[str, bool]:
+    """The dataclass field behind a CLI parameter name and whether it is in degrees."""
+    if name == "phi0":
+        return "phi0", True
+    names = [r["name"] for r in cls.describe()]
+    if name not in names:
+        raise UsageError(f"--param {name}: unknown parameter for model {cls.model}; choose "
+                         f"phi0 or one of {', '.join(names)}")
+    deg = name.endswith("_deg")
+    return (name[:-4] if deg else name), deg
+
+
+def _check_out(out: str | None, force: bool) -> Path | None:
+    if out is None:
+        return None
+    path = Path(out)
+    if path.exists() and not force:
+        raise UsageError(f"--out {out}: the file exists (use --force to overwrite it)")
+    if path.is_dir():
+        raise UsageError(f"--out {out}: is a directory")
+    if not path.parent.resolve().is_dir():
+        raise UsageError(f"--out {out}: no such directory {str(path.parent)!r}")
+    return path
+
+
+def _write(path: Path, text: str) -> None:
+    """Write under a temporary name in the same directory, then rename (atomic)."""
+    import tempfile
+
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp",
+                                   dir=path.parent.resolve())
+    except OSError as e:
+        raise UsageError(f"--out {path}: cannot write there ({e.strerror})") from None
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
+
+
+def _pick(points):
+    """The stable fixed point, else the first; None if there is none."""
+    if not points:
+        return None
+    return next((fp for fp in points if fp.stable), points[0])
+
+
+def _stretches(points) -> list[tuple[float, float]]:
+    """The (first, last) parameter values of each run of stable points along the branch."""
+    out, run = [], None
+    for p in points:
+        if p.stable:
+            run = (run[0], p.param) if run else (p.param, p.param)
+        elif run:
+            out.append(run)
+            run = None
+    if run:
+        out.append(run)
+    return out
+
+
+def run(args: argparse.Namespace) -> int:
+    from ..analysis.continuation import continue_fixed_points
+    from ..analysis.fixed_points import search
+    from ..params import MODELS, check_gait
+
+    if args.model == "muscle":
+        raise UsageError("continue: the muscle leg's map is 2-D (speed and direction); "
+                         "continuation covers slip and segmented only, not yet the muscle")
+    if args.engine == "mujoco":
+        raise UsageError("continue --engine mujoco: the continuation runs on the reference "
+                         "map only for now")
+    v0, phi0_deg = _start(args.start)
+    field, deg = _field(MODELS[args.model], args.param)
+    params = params_from(args.model, args.sets, args.preset)
+    phi0 = math.radians(phi0_deg)
+    check_gait(v0, phi0)
+
+    # the parameter's start value and range in CLI units (deg where ``deg``)
+    if field == "phi0":
+        p0_cli = phi0_deg
+        default = (max(PHI0_MIN, phi0_deg - PHI0_SPAN), min(PHI0_MAX, phi0_deg + PHI0_SPAN))
+    else:
+        p0_cli = params.cli_dict()[args.param]
+        default = (p0_cli - PARAM_SPAN * abs(p0_cli), p0_cli + PARAM_SPAN * abs(p0_cli))
+    if args.range is not None:
+        lo_cli, hi_cli = _range(args.range)
+    else:
+        lo_cli, hi_cli = default
+        if not lo_cli < hi_cli:
+            raise UsageError(f"--param {args.param}: no default range around {p0_cli:g}; "
+                             f"give --range LO:HI")
+    if not lo_cli <= p0_cli <= hi_cli:
+        raise UsageError(f"the start {args.param} = {p0_cli:g} lies outside the range "
+                         f"[{lo_cli:g}, {hi_cli:g}]")
+    out = _check_out(args.out, args.force)
+
+    to_lib = math.radians if deg else float
+    to_cli = math.degrees if deg else float
+    fp = _pick(search(params, v0, phi0).points)
+    if fp is None:
+        raise UsageError(f"no fixed point at --from {args.start} (v0 = {v0:g} m/s, phi0 = "
+                         f"{phi0_deg:g} deg): nothing to continue")
+    branch = continue_fixed_points(
+        params, v0, start=(to_lib(p0_cli), fp.delta), lo=to_lib(lo_cli), hi=to_lib(hi_cli),
+        param=field, phi0=None if field == "phi0" else phi0)
+
+    key = args.param
+    doc = {
+        "model": args.model, "engine": args.engine, "param": key,
+        "params": params.cli_dict(),
+        "branch": [{key: to_cli(p.param), "v": p.v, "delta_deg": p.delta_deg,
+                    "multipliers": [p.multiplier], "stable": p.stable} for p in branch.points],
+        "bifurcations": [{"type": b.type, "param_value": to_cli(b.param_value), "v": b.v,
+                          "delta_deg": math.degrees(b.delta), "multipliers": [b.multiplier],
+                          "residual": b.residual} for b in branch.bifurcations],
+    }
+    text = dump_json(doc)
+    if out is not None:
+        _write(out, text + "\n")
+    if args.json:
+        print(text)
+        return 0
+    _print_text(args, branch, v0, phi0_deg, fp, to_cli, field)
+    return 0
+
+
+def _print_text(args, branch, v0, phi0_deg, fp, to_cli, field) -> None:
+    unit = "deg" if field == "phi0" or args.param.endswith("_deg") else ""
+    u = f" {unit}" if unit else ""
+    held = "" if field == "phi0" else f", phi0 = {phi0_deg:g} deg"
+    print(f"{args.model} (reference) at v = {v0:g} m/s{held}: branch in {args.param} from the "
+          f"{'stable' if fp.stable else 'unstable'} fixed point delta = {fp.delta_deg:.6f} deg")
+    bifs = branch.bifurcations
+    if bifs:
+        print(f"{'type':<12}  {args.param + u:>16}  {'delta (deg)':>12}  {'multiplier':>11}  "
+              f"residual")
+        for b in bifs:
+            print(f"{b.type:<12}  {to_cli(b.param_value):16.6f}  {math.degrees(b.delta):12.6f}  "
+                  f"{b.multiplier:11.6f}  {b.residual:.2g}")
+    else:
+        print("no fold, flip or branch point on the branch")
+    if branch.unlocated:
+        print(f"{branch.unlocated} stability change(s) between branch points could not be "
+              f"located")
+    pts = branch.points
+    ps = [to_cli(p.param) for p in pts]
+    ds = [p.delta_deg for p in pts]
+    print(f"branch: {len(pts)} points, {args.param} {min(ps):.6g} to {max(ps):.6g}{u}, delta "
+          f"{min(ds):.6g} to {max(ds):.6g} deg; ends: {branch.ends[0]}; {branch.ends[1]}")
+    stretches = _stretches(pts)
+    if stretches:
+        for a, b in stretches:
+            lo, hi = sorted((to_cli(a), to_cli(b)))
+            print(f"stable: {args.param} {lo:.6g} to {hi:.6g}{u} (branch points)")
+    else:
+        print("stable: nowhere on the branch")
