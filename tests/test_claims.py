@@ -170,3 +170,87 @@ def test_muscle_gait_is_the_most_stable_orbit_of_the_band_scan():
         (6.0, 5.6, 0.99), (7.0, 5.9, 0.98), (7.0, 6.2, 0.97)]
     assert muscle_gait({"fp-muscle-band": fpd}) == (6.2, 7.0)
     assert math.isnan(C.BandClaim.vmax_fp.fget(SimpleNamespace(orbits=())))
+
+
+def fp_scan(v0, phi, fps):
+    """A fixed-point scan over v0 x phi0; ``fps``: {(i, j): [(v, delta_deg, stable), ...]}."""
+    shape = (len(v0), len(phi), 2)
+    v, d, st = np.full(shape, np.nan), np.full(shape, np.nan), np.full(shape, -1, np.int8)
+    for (i, j), found in fps.items():
+        for q, (fv, fd, s) in enumerate(found):
+            v[i, j, q], d[i, j, q], st[i, j, q] = fv, fd, int(s)
+    dims = ("v0", "phi0_deg", "fp")
+    return xr.Dataset({"fp_v": (dims, v), "fp_delta_deg": (dims, d), "fp_stable": (dims, st)},
+                      coords={"v0": np.asarray(v0, float), "phi0_deg": np.asarray(phi, float)})
+
+
+def symmetry_of(residual_by_delta: dict):
+    """A stand-in for orbit_symmetry: the residual of a fixed point by its delta (deg)."""
+    calls = []
+
+    def measure(params, phi0, v, delta):
+        calls.append((params, round(math.degrees(phi0), 9), v, round(math.degrees(delta), 9)))
+        res = residual_by_delta[round(math.degrees(delta), 9)]
+        return SimpleNamespace(max_residual=res, tol=1e-9, symmetric=res <= 1e-9)
+    return measure, calls
+
+
+def test_symmetry_claim_differs_on_an_unstable_symmetric_orbit():
+    scan = fp_scan((4.0, 5.0), (20.0, 22.0), {(1, 0): [(5.0, 3.0, True), (5.0, 40.0, False)],
+                                              (1, 1): [(5.0, 6.0, True)]})
+    measure, calls = symmetry_of({3.0: 1e-12, 40.0: 2e-12, 6.0: 5e-2})
+    sy = C.judge_symmetry({"slip": ("P", scan)}, measure)
+    (r,) = sy.rows
+    assert (r.n, r.n_scan, r.speed, r.phi0.lo, r.phi0.hi) == (3, 3, None, 20.0, 22.0)
+    assert (r.stable_symmetric.n, r.stable_symmetric.max_residual) == (1, 1e-12)
+    assert (r.unstable_symmetric.n, r.unstable_symmetric.max_residual) == (1, 2e-12)
+    assert (r.stable_asymmetric.n, r.stable_asymmetric.max_residual) == (1, 5e-2)
+    assert r.unstable_asymmetric.n == 0 and math.isnan(r.unstable_asymmetric.max_residual)
+    assert not sy.sufficient and not sy.necessary and sy.verdict == C.DIFFERS
+    assert sorted(c[1:] for c in calls) == [(20.0, 5.0, 3.0), (20.0, 5.0, 40.0),
+                                            (22.0, 5.0, 6.0)]
+    assert all(c[0] == "P" for c in calls)
+    lines = []
+    R._symmetry(lines.append, sy)
+    text = "\n".join(lines)
+    assert "| slip | 3 of 3 (all, phi0 20-22 deg) | 1 (1.0e-12) | 1 (5.0e-02) | 1 (2.0e-12) | 0 |" \
+        in text
+    assert "**DIFFERS**" in text and "1 of the slip's 2 symmetric ones" in text
+    assert "Nor is it necessary" in text
+
+
+def test_symmetry_claim_is_reproduced_when_every_symmetric_orbit_is_stable():
+    # the same fixed point found from two grid points counts once
+    scan = fp_scan((4.0, 5.0), (20.0, 22.0), {(0, 0): [(5.0, 3.0, True), (5.0, 40.0, False)],
+                                              (1, 0): [(5.0, 3.0, True)],
+                                              (1, 1): [(5.0, 6.0, True)]})
+    measure, calls = symmetry_of({3.0: 1e-12, 40.0: 2e-3, 6.0: 3e-10})
+    sy = C.judge_symmetry({"segmented": (None, scan), "muscle": (None, fp_scan((5.0,), (10.0,),
+                                                                               {}))}, measure)
+    r, empty = sy.rows
+    assert len(calls) == 3 and r.n == r.n_scan == 3 and empty.n == 0
+    assert (r.stable_symmetric.n, r.stable_symmetric.max_residual) == (2, 3e-10)
+    assert (r.unstable_asymmetric.n, r.unstable_asymmetric.max_residual) == (1, 2e-3)
+    assert r.unstable_symmetric.n == r.stable_asymmetric.n == 0
+    assert sy.sufficient and sy.necessary and sy.n_symmetric == 2
+    assert sy.verdict == C.REPRODUCED
+    # a stable asymmetric orbit shows the condition is not necessary, which the claim is not
+    measure, _ = symmetry_of({3.0: 1e-12, 40.0: 2e-3, 6.0: 0.1})
+    sy = C.judge_symmetry({"segmented": (None, scan)}, measure)
+    assert sy.sufficient and not sy.necessary and sy.verdict == C.REPRODUCED
+    # no symmetric fixed point at all: nothing to test the claim on
+    measure, _ = symmetry_of({3.0: 1.0, 40.0: 1.0, 6.0: 1.0})
+    assert C.judge_symmetry({"segmented": (None, scan)}, measure).verdict == C.NOT_DECIDED
+
+
+def test_symmetry_sample_is_cut_to_one_speed_and_thinned(monkeypatch):
+    monkeypatch.setattr(C, "SYMMETRY_SAMPLE", 3)
+    phi = (10.0, 12.0, 14.0, 16.0, 18.0)
+    scan = fp_scan((3.0, 4.5, 6.0), phi,
+                   {(i, j): [(v, 1.0 + j, j % 2 == 0)] for i, v in enumerate((3.0, 4.5, 6.0))
+                    for j in range(5)})
+    sample, n_scan, speed = C.symmetry_sample(scan)
+    assert n_scan == 15 and speed == 4.5
+    assert [(c.v0, c.phi0, c.stable) for c in sample] == [(4.5, 10.0, True), (4.5, 14.0, True),
+                                                          (4.5, 18.0, True)]
+    assert C.symmetry_sample(scan) == (sample, n_scan, speed)

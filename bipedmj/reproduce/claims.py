@@ -708,6 +708,126 @@ def judge_mass(mass_ds: dict, reference_mass: float = 80.0) -> MassClaim:
     return MassClaim(masses, tuple(rows), ok, reading(ok))
 
 
+#: claim 5: fixed points per leg whose symmetry is measured (one stride each); a scan with more
+#: distinct fixed points is cut to those at the grid speed nearest SYMMETRY_V0, then thinned
+#: evenly to this many
+SYMMETRY_SAMPLE = 50
+#: claim 5: the grid speed of a cut sample (m/s)
+SYMMETRY_V0 = 5.0
+
+
+@dataclass(frozen=True)
+class SymmetryClass:
+    """Fixed points of one class (stable or not, symmetric or not)."""
+
+    n: int
+    max_residual: float          #: largest of their max |residual| (nan: none)
+
+
+@dataclass(frozen=True)
+class SymmetryRow:
+    """One leg's sample of fixed points and their touchdown/lift-off symmetry."""
+
+    model: str
+    n: int                       #: fixed points measured
+    n_scan: int                  #: distinct fixed points in the scan
+    speed: float | None          #: the grid speed the sample was cut to (None: all of them)
+    phi0: Range                  #: leg angles of the sample (deg)
+    tol: float                   #: the symmetry verdict's tolerance on the max |residual|
+    stable_symmetric: SymmetryClass
+    stable_asymmetric: SymmetryClass
+    unstable_symmetric: SymmetryClass
+    unstable_asymmetric: SymmetryClass
+    unmeasured: int              #: strides that never lifted off (not counted above)
+
+
+@dataclass(frozen=True)
+class SymmetryClaim:
+    """Claim 5: symmetry between touchdown and lift-off is the sufficient condition for
+    stable period-1 orbits (paper, Sect. 3, without proof)."""
+
+    rows: tuple[SymmetryRow, ...]
+    sufficient: bool             #: no symmetric fixed point is unstable
+    necessary: bool              #: no stable fixed point is asymmetric
+    verdict: str                 #: NOT DECIDED without any symmetric fixed point
+
+    @property
+    def n_symmetric(self) -> int:
+        return sum(r.stable_symmetric.n + r.unstable_symmetric.n for r in self.rows)
+
+
+@dataclass(frozen=True)
+class _Candidate:
+    v0: float                    #: grid speed (m/s)
+    phi0: float                  #: deg
+    v: float                     #: m/s
+    delta: float                 #: deg
+    stable: bool
+
+
+def symmetry_sample(fpd) -> tuple[list[_Candidate], int, float | None]:
+    """The fixed points of a scan whose symmetry claim 5 measures: (sample, distinct fixed
+    points in the scan, the grid speed the sample was cut to or None). Distinct: a fixed
+    point found from several grid points of one leg angle counts once."""
+    v, d, st = fpd.fp_v.values, fpd.fp_delta_deg.values, fpd.fp_stable.values
+    seen, cands = set(), []
+    for i, j, q in np.argwhere(np.isfinite(v) & np.isfinite(d) & np.isin(st, (0, 1))):
+        key = (int(j), round(float(v[i, j, q]), 6), round(float(d[i, j, q]), 6))
+        if key not in seen:
+            seen.add(key)
+            cands.append(_Candidate(float(fpd.v0.values[i]), float(fpd.phi0_deg.values[j]),
+                                    float(v[i, j, q]), float(d[i, j, q]), bool(st[i, j, q] == 1)))
+    n_scan, speed = len(cands), None
+    if n_scan > SYMMETRY_SAMPLE:
+        grid = fpd.v0.values
+        speed = float(grid[int(np.argmin(np.abs(grid - SYMMETRY_V0)))])
+        cands = [c for c in cands if c.v0 == speed]
+        if len(cands) > SYMMETRY_SAMPLE:
+            keep = np.unique(np.round(np.linspace(0, len(cands) - 1, SYMMETRY_SAMPLE)).astype(int))
+            cands = [cands[k] for k in keep]
+    return cands, n_scan, speed
+
+
+def _symmetry_class(residuals: list[float]) -> SymmetryClass:
+    return SymmetryClass(len(residuals), max(residuals) if residuals else math.nan)
+
+
+def judge_symmetry(scans: dict, measure=None) -> SymmetryClaim:
+    """``scans``: leg -> (its parameters, its fixed-point scan). ``measure(params, phi0, v,
+    delta)`` (radians, m/s) gives a fixed point's symmetry record (default
+    :func:`bipedmj.analysis.symmetry.orbit_symmetry`, one stride)."""
+    from ..errors import InputError
+
+    if measure is None:
+        from ..analysis.symmetry import orbit_symmetry as measure
+    rows = []
+    for m, (params, fpd) in scans.items():
+        sample, n_scan, speed = symmetry_sample(fpd)
+        classes = {(s, y): [] for s in (True, False) for y in (True, False)}
+        tol, unmeasured = math.nan, 0
+        for c in sample:
+            try:
+                r = measure(params, math.radians(c.phi0), c.v, math.radians(c.delta))
+            except InputError:  # the stride never lifted off: no stance to compare
+                unmeasured += 1
+                continue
+            tol = r.tol
+            classes[(c.stable, bool(r.symmetric))].append(float(r.max_residual))
+        phis = [c.phi0 for c in sample]
+        rows.append(SymmetryRow(
+            m, len(sample) - unmeasured, n_scan, speed,
+            Range(min(phis), max(phis)) if phis else Range(math.nan, math.nan), tol,
+            *(_symmetry_class(classes[k]) for k in ((True, True), (True, False),
+                                                    (False, True), (False, False))),
+            unmeasured))
+    sufficient = all(r.unstable_symmetric.n == 0 for r in rows)
+    necessary = all(r.stable_asymmetric.n == 0 for r in rows)
+    claim = SymmetryClaim(tuple(rows), sufficient, necessary, NOT_DECIDED)
+    if claim.n_symmetric == 0:
+        return claim
+    return SymmetryClaim(claim.rows, sufficient, necessary, reading(sufficient))
+
+
 def default_ce_state(params) -> tuple[float, float]:
     """(CE length at touchdown in l_opt, its force-length factor) of a muscle parameter set."""
     from ..laws.muscle import force_length, isometric_ce_length

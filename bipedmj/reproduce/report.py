@@ -22,6 +22,7 @@ from .claims import (
     MUSCLE_BAND_DEG,
     NOT_DECIDED,
     SLOW_SPEED,
+    SYMMETRY_SAMPLE,
     VMAX_SLACK,
     ActivationClaim,
     AreaClaim,
@@ -35,6 +36,7 @@ from .claims import (
     MuscleClaim,
     NuStudy,
     RobustnessStudy,
+    SymmetryClaim,
     TuningClaim,
     verdict_of,
 )
@@ -81,6 +83,7 @@ class Findings:
     activation: ActivationClaim | None  #: None: not run (quick)
     tuning: TuningClaim | None          #: None: not run (quick)
     mass: MassClaim
+    symmetry: SymmetryClaim
     nu: NuStudy
     robustness: RobustnessStudy
     engines: EngineComparison
@@ -136,6 +139,17 @@ def summary_rows(f: Findings) -> list[SummaryRow]:
     rows.append(SummaryRow("4. body mass has no particular impact",
                            f"stable area varies over {ms.masses[0]:g}-{ms.masses[-1]:g} kg by "
                            f"{ranges or 'n/a'}", ms.verdict))
+    sy = f.symmetry
+    rows.append(SummaryRow("5. symmetry between touchdown and lift-off is the sufficient "
+                           "condition for stable period-1 orbits",
+                           ("unstable of the symmetric fixed points: " + ", ".join(
+                               f"{r.model} {r.unstable_symmetric.n}/"
+                               f"{r.stable_symmetric.n + r.unstable_symmetric.n}"
+                               for r in sy.rows) + "; asymmetric of the stable: " + ", ".join(
+                               f"{r.model} {r.stable_asymmetric.n}/"
+                               f"{r.stable_symmetric.n + r.stable_asymmetric.n}"
+                               for r in sy.rows)) if sy.rows else "no fixed-point scans",
+                           sy.verdict))
     n = f.nu
     rows.append(SummaryRow("Beyond the paper: the spring exponent nu of eq. (4)",
                            f"largest stable area at nu = {n.best_area:g}, widest 5 m/s band at "
@@ -173,6 +187,7 @@ def write(f: Findings, figs: dict, log: list, wall: float, *, workers, scheduler
           "activation sets run in the full reproduction only.\n")
     _tuning(w, f.tuning, f.plan, figs)
     _mass(w, f.mass, figs)
+    _symmetry(w, f.symmetry)
     _nu(w, f.nu, figs)
     _robustness(w, f.robustness, figs, f.plan)
     _engines(w, f, figs)
@@ -576,6 +591,55 @@ def _mass(w, ms, figs) -> None:
       "region changes, the share of changed points how much it moves. The paper does not say "
       "which parameters it held fixed while varying the mass; with the leg scaled with the "
       "mass (k/m, c/m constant) kappa and the results would not change at all.\n")
+
+
+def _symmetry_cell(c) -> str:
+    return f"{c.n}" + (f" ({fmt(c.max_residual, '.1e')})" if c.n else "")
+
+
+def _symmetry(w, sy: SymmetryClaim) -> None:
+    w("## 5. Symmetry between touchdown and lift-off is the sufficient condition for stable "
+      "period-1 orbits\n")
+    w("The paper states it without proof (Sect. 3): phi_LO = -phi_TD, rho(phi0) = rho(-phi0), "
+      "rho'(phi0) = -rho'(-phi0), phi'(phi0) = phi'(-phi0). Fixed points of the multiplier "
+      "maps (stable and unstable by their Floquet multipliers), each leg's distinct ones or, "
+      f"with more than {SYMMETRY_SAMPLE}, those at one grid speed (thinned evenly to "
+      f"{SYMMETRY_SAMPLE}); one stride from each (`bipedmj.analysis.symmetry.orbit_symmetry`) "
+      "gives the four residuals (dimensionless), symmetric if the largest is within the "
+      "tolerance. Counts, with the largest residual of each class in brackets:\n")
+    w("| leg | fixed points measured | stable, symmetric | stable, asymmetric | unstable, "
+      "symmetric | unstable, asymmetric | tolerance |")
+    w("|---|---|---|---|---|---|---|")
+    for r in sy.rows:
+        phis = f"{r.phi0.lo:.3g}" + (f"-{r.phi0.hi:.3g}" if r.phi0.hi > r.phi0.lo else "")
+        where = (f"at v0 = {r.speed:g} m/s" if r.speed is not None else "all") + (
+            f", phi0 {phis} deg" if r.n else "")
+        w(f"| {r.model} | {r.n} of {r.n_scan} ({where}) | {_symmetry_cell(r.stable_symmetric)} "
+          f"| {_symmetry_cell(r.stable_asymmetric)} | {_symmetry_cell(r.unstable_symmetric)} | "
+          f"{_symmetry_cell(r.unstable_asymmetric)} | {fmt(r.tol, '.0e')} |"
+          + (f" ({r.unmeasured} never lifted off)" if r.unmeasured else ""))
+    w("")
+    counter = [r for r in sy.rows if r.unstable_symmetric.n]
+    asym = [r for r in sy.rows if r.stable_asymmetric.n]
+    if not sy.n_symmetric:
+        text = "no measured fixed point is symmetric, so the data cannot test the claim. "
+    elif counter:
+        text = ("symmetric fixed points are unstable: " + ", ".join(
+            f"{r.unstable_symmetric.n} of the {r.model}'s "
+            f"{r.stable_symmetric.n + r.unstable_symmetric.n} symmetric ones (residuals up to "
+            f"{fmt(r.unstable_symmetric.max_residual, '.1e')})" for r in counter)
+            + ", so symmetry does not make an orbit stable. ")
+    else:
+        text = f"all {sy.n_symmetric} symmetric fixed points are stable. "
+    if asym:
+        text += ("Nor is it necessary: stable fixed points are asymmetric, " + ", ".join(
+            f"{r.stable_asymmetric.n} of the {r.model}'s "
+            f"{r.stable_symmetric.n + r.stable_asymmetric.n} (residuals up to "
+            f"{fmt(r.stable_asymmetric.max_residual, '.1e')}, tolerance {fmt(r.tol, '.0e')})"
+            for r in asym) + ". ")
+    w(f"**{sy.verdict}** (criterion: no symmetric fixed point is unstable): {text}"
+      "For a conservative, time-reversible stance (the SLIP, the passive segmented leg) "
+      "periodicity alone makes the stance symmetric, stable or not.\n")
 
 
 def _engines(w, f: Findings, figs) -> None:

@@ -281,6 +281,7 @@ def judge(plan, data: dict, history=None, perturb=None) -> Findings:
         activation=C.judge_activation(runs, (0.3 * ORBIT_V0, 2.5 * ORBIT_V0)),
         tuning=C.judge_tuning(history),
         mass=C.judge_mass({m: data[f"mass-{m}"] for m in MODELS_3}),
+        symmetry=C.judge_symmetry({m: (MODELS[m](), ds) for m, ds in fp.items()}),
         nu=C.judge_nu({nu: (data[f"nu-slip-{nu:g}"], data.get(f"nu-slip-{nu:g}-mujoco"))
                        for nu in NU_VALUES},
                       {nu: (data[f"nu-band-slip-{nu:g}"],
