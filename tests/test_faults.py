@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from procs import alive, children
 
 from bipedmj import SweepSpec, params_for
 from bipedmj.errors import InputError, RunError
@@ -78,28 +79,6 @@ if phase == "write":
 from bipedmj.cli import main
 sys.exit(main(sys.argv[1:]))
 """
-
-
-def _children(pid: int) -> list[int]:
-    kids = []
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as fh:
-                    ppid = int(fh.read().rsplit(")", 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-            if ppid == pid:
-                kids.append(int(entry))
-    return kids
-
-
-def _alive(pid: int) -> bool:
-    try:
-        with open(f"/proc/{pid}/stat") as fh:
-            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
 
 
 def _same(a, b) -> bool:
@@ -166,7 +145,7 @@ def test_a_sweep_stopped_at_any_phase_resumes_to_the_one_go_dataset(tmp_path, on
     proc, gate = _held(tmp_path, phase, out)
     holds, saved = PHASES[phase]
     _wait_holding(proc, gate, holds)
-    workers = _children(proc.pid)
+    workers = children(proc.pid)
     t0 = time.monotonic()
     proc.send_signal(sig)
     rc = proc.wait(timeout=FAULT_LIMIT)
@@ -174,9 +153,9 @@ def test_a_sweep_stopped_at_any_phase_resumes_to_the_one_go_dataset(tmp_path, on
     _, err = proc.communicate()
     assert rc == expected, err
     assert "Traceback" not in err
-    while any(_alive(w) for w in workers) and time.monotonic() - t0 < 5:
+    while any(alive(w) for w in workers) and time.monotonic() - t0 < 5:
         time.sleep(0.02)
-    assert not [w for w in workers if _alive(w)], "a worker outlived its sweep"
+    assert not [w for w in workers if alive(w)], "a worker outlived its sweep"
     assert not out.exists()
     assert len(glob.glob(f"{out}.partial-*/chunk-*.npz")) == saved
     rerun = _rerun(out)
@@ -192,7 +171,7 @@ def test_a_killed_worker_is_replaced_and_its_chunk_recomputed(tmp_path, one_go):
     out = tmp_path / "s.nc"
     proc, gate = _held(tmp_path, "worker", out)
     _wait_holding(proc, gate, 2)  # both workers hold a chunk after the first
-    victim = _children(proc.pid)[0]
+    victim = children(proc.pid)[0]
     os.kill(victim, signal.SIGKILL)
     time.sleep(0.5)
     gate.touch()  # the retried chunk and the rest run through
@@ -483,14 +462,14 @@ def test_ctrl_c_ends_a_run_whose_worker_is_stopped(tmp_path):
     out = tmp_path / "s.nc"
     proc, gate = _held(tmp_path, "worker", out)
     _wait_holding(proc, gate, 2)
-    workers = _children(proc.pid)
+    workers = children(proc.pid)
     os.kill(workers[0], signal.SIGSTOP)
     t0 = time.monotonic()
     proc.send_signal(signal.SIGINT)
     assert proc.wait(timeout=FAULT_LIMIT) == 130, proc.communicate()
     assert time.monotonic() - t0 < 5
     time.sleep(0.2)
-    assert not [w for w in workers if _alive(w)]
+    assert not [w for w in workers if alive(w)]
 
 
 def test_an_output_name_with_glob_characters_resumes(tmp_path, one_go):

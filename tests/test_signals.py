@@ -9,7 +9,6 @@ The workers are found as the command's child processes in /proc (Linux).
 
 from __future__ import annotations
 
-import os
 import signal
 import subprocess
 import sys
@@ -17,6 +16,7 @@ import time
 
 import pytest
 import xarray as xr
+from procs import alive, children
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc")
 
@@ -37,28 +37,6 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
-def _children(pid: int) -> list[int]:
-    kids = []
-    for entry in os.listdir("/proc"):
-        if entry.isdigit():
-            try:
-                with open(f"/proc/{entry}/stat") as fh:
-                    ppid = int(fh.read().rsplit(")", 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-            if ppid == pid:
-                kids.append(int(entry))
-    return kids
-
-
-def _alive(pid: int) -> bool:
-    try:
-        with open(f"/proc/{pid}/stat") as fh:
-            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
-    except OSError:
-        return False
-
-
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
 def test_a_stopped_sweep_leaves_no_worker_and_resumes(tmp_path, sig):
     out = tmp_path / "s.nc"
@@ -71,16 +49,16 @@ def test_a_stopped_sweep_leaves_no_worker_and_resumes(tmp_path, sig):
         assert time.monotonic() < deadline, "no chunk saved in time"
         time.sleep(0.02)
     time.sleep(0.2)  # the workers take up their next (held) chunks
-    workers = _children(proc.pid)
+    workers = children(proc.pid)
     assert len(workers) == 2, workers
     proc.send_signal(sig)
     rc = proc.wait(timeout=30)
     assert rc == (143 if sig == signal.SIGTERM else -signal.SIGKILL), proc.communicate()
     # held workers would live on for a minute; they must be gone within 3 s
     t0 = time.monotonic()
-    while any(_alive(w) for w in workers) and time.monotonic() - t0 < 3:
+    while any(alive(w) for w in workers) and time.monotonic() - t0 < 3:
         time.sleep(0.02)
-    assert not [w for w in workers if _alive(w)], "a worker outlived its sweep"
+    assert not [w for w in workers if alive(w)], "a worker outlived its sweep"
     assert not out.exists()
     # the rerun (nothing held) starts from the checkpoint and finishes the sweep
     rerun = subprocess.run([sys.executable, "-m", "bipedmj", "-v", *ARGS, "--out", str(out)],

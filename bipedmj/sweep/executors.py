@@ -83,9 +83,7 @@ def die_with_parent(parent: int) -> None:
 
 
 def _worker_init(spec: SweepSpec, parent: int) -> None:  # pragma: no cover - in workers
-    die_with_parent(parent)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)   # the parent handles Ctrl-C
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's handler (inherited)
+    die_with_parent(parent)  # (the pool sets the worker's signal handlers)
     warm_up(spec)
 
 

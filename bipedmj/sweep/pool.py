@@ -136,6 +136,32 @@ def _stopped(pid: int) -> bool:
         return False
 
 
+def _warn_stopped(pool: list[_Worker], warned: set[int]) -> None:
+    """Say once of each worker that is stopped: the run is waiting for it, not hung."""
+    for w in pool:
+        if w.proc.pid not in warned and _stopped(w.proc.pid):
+            warned.add(w.proc.pid)
+            log.warning("worker process %d is stopped (SIGSTOP?); the run waits for it: "
+                        "SIGCONT resumes it, Ctrl-C ends the run", w.proc.pid)
+
+
+def _after_death(w: _Worker, deaths: collections.Counter, retries: int, describe,
+                 queue: collections.deque, failed: list[str]) -> None:
+    """The task of a worker that died: back to the front of the queue, or given up after
+    ``retries`` retries (noted in ``failed``; the other tasks go on)."""
+    key, task = w.job
+    deaths[key] += 1
+    why = _describe_exit(w.proc.exitcode)
+    if deaths[key] > retries:
+        failed.append(f"a worker process died ({why}) on each of {deaths[key]} tries at "
+                      f"{describe(task)}")
+        log.error("%s; the other tasks go on", failed[-1])
+        return
+    log.warning("a worker process died (%s) at %s; retrying it (%d of %d)", why,
+                describe(task), deaths[key], retries)
+    queue.appendleft((key, task))
+
+
 def imap_unordered(fn: Callable[[Any], Any], tasks: Sequence[Any], *, workers: int,
                    initializer: Callable | None = None, initargs: tuple = (),
                    retries: int = RETRIES,
@@ -162,11 +188,7 @@ def imap_unordered(fn: Callable[[Any], Any], tasks: Sequence[Any], *, workers: i
             ready = set(wait([w.conn for w in pool] + [w.proc.sentinel for w in pool],
                              timeout=STOPPED_CHECK))
             if not ready:
-                for w in pool:
-                    if w.proc.pid not in warned_stopped and _stopped(w.proc.pid):
-                        warned_stopped.add(w.proc.pid)
-                        log.warning("worker process %d is stopped (SIGSTOP?); the run waits for "
-                                    "it: SIGCONT resumes it, Ctrl-C ends the run", w.proc.pid)
+                _warn_stopped(pool, warned_stopped)
                 continue
             for w in list(pool):
                 if w.conn in ready or (w.proc.sentinel in ready and w.conn.poll()):
@@ -183,21 +205,9 @@ def imap_unordered(fn: Callable[[Any], Any], tasks: Sequence[Any], *, workers: i
                 if w.proc.sentinel in ready or not w.proc.is_alive():
                     pool.remove(w)
                     w.kill()
-                    w.proc.join()
+                    w.reap()
                     if w.job is not None:
-                        key, task = w.job
-                        deaths[key] += 1
-                        why = _describe_exit(w.proc.exitcode)
-                        if deaths[key] > retries:  # given up; the others run on
-                            failed.append(f"a worker process died ({why}) on each of "
-                                          f"{deaths[key]} tries at {describe(task)}")
-                            log.error("%s; the other tasks go on", failed[-1])
-                            w.conn.close()
-                            continue
-                        log.warning("a worker process died (%s) at %s; retrying it (%d of %d)",
-                                    why, describe(task), deaths[key], retries)
-                        queue.appendleft((key, task))
-                    w.conn.close()
+                        _after_death(w, deaths, retries, describe, queue, failed)
         if failed:
             more = f" (and {len(failed) - 1} more task(s))" if len(failed) > 1 else ""
             raise RunError(failed[0] + more)

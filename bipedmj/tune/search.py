@@ -15,7 +15,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import signal
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -55,14 +54,6 @@ def energy(c: O.Candidate, objective: str) -> float:
 
 def _evaluate_vector(x, base: MuscleParams) -> tuple[tuple[float, ...], dict]:
     return tuple(float(v) for v in x), O.evaluate(params_of(x, base)).as_dict()
-
-
-def _worker_init(parent: int) -> None:  # pragma: no cover - runs in the workers
-    from ..sweep.executors import die_with_parent
-
-    die_with_parent(parent)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)
 
 
 class _Evaluator:
@@ -105,6 +96,7 @@ def _local_imap(workers: int):
     is seen at once and its candidate retried (bipedmj.sweep.pool)."""
     from functools import partial
 
+    from ..sweep.executors import die_with_parent
     from ..sweep.pool import imap_unordered
 
     if workers == 1:
@@ -115,7 +107,7 @@ def _local_imap(workers: int):
 
     def imap(fn, items, base):
         yield from imap_unordered(partial(fn, base=base), list(items), workers=workers,
-                                  initializer=_worker_init, initargs=(os.getpid(),),
+                                  initializer=die_with_parent, initargs=(os.getpid(),),
                                   describe=lambda x: f"the candidate {list(x)}")
     return imap, None
 
