@@ -35,10 +35,20 @@ def _f(default: float, unit: str, doc: str, source: str, *, deg: bool = False,
                                             "derived": derived})
 
 
+def is_real(x: Any) -> bool:
+    """A real number (numpy's included), not a bool."""
+    return isinstance(x, numbers.Real) and not isinstance(x, bool)
+
+
+def is_whole(x: Any) -> bool:
+    """A whole number (numpy's included), not a bool: a count of strides, points, cells."""
+    return isinstance(x, numbers.Integral) and not isinstance(x, bool)
+
+
 def _check_finite(obj: Any) -> None:
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
-        if not isinstance(value, numbers.Real) or isinstance(value, bool):
+        if not is_real(value):
             raise ParameterError(f.name, f"{f.name} must be a number, got {value!r}")
         if math.isnan(value) and f.metadata.get("derived"):
             continue
@@ -411,8 +421,7 @@ def check_params(params: Any) -> None:
 def check_gait(v0: float, phi0: float, delta0: float = 0.0) -> None:
     """Validate a touchdown condition: speed (m/s), leg angle and velocity direction (rad)."""
     for name, value in (("v0", v0), ("phi0", phi0), ("delta0", delta0)):
-        if not isinstance(value, numbers.Real) or isinstance(value, bool) \
-                or not math.isfinite(value):
+        if not (is_real(value) and math.isfinite(value)):
             raise InputError(f"{name} must be a finite number, got {value!r}")
     if not v0 > 0:
         raise InputError(f"v0 must be > 0 m/s, got {v0!r}")

@@ -30,7 +30,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,7 +37,7 @@ from scipy.optimize import brentq
 
 from ..errors import InputError, ParameterError
 from ..maps import make_map
-from ..params import ModelParams, check_gait
+from ..params import ModelParams, check_gait, is_real, is_whole
 from ..section import OK, Outcome
 from .fixed_points import FD_RTOL, FD_STEP, is_conservative, jacobian, nearest_fixed_point
 
@@ -267,8 +266,7 @@ def _follow(curve: _Curve, start: _Node, u_lo: float, u_hi: float, h: float,
 
 
 def _check_positive(name: str, value) -> float:
-    if not (isinstance(value, numbers.Real) and not isinstance(value, bool)
-            and math.isfinite(value) and value > 0):
+    if not (is_real(value) and math.isfinite(value) and value > 0):
         raise InputError(f"{name} must be a finite number > 0, got {value!r}")
     return float(value)
 
@@ -295,15 +293,13 @@ def _check_arguments(params, param, phi0, direction, start, lo, hi, max_points
     except (TypeError, ValueError):
         raise InputError(f"start must be a pair (p0, delta0), got {start!r}") from None
     for name, value in (("start[0]", p0), ("start[1]", delta0), ("lo", lo), ("hi", hi)):
-        if not (isinstance(value, numbers.Real) and not isinstance(value, bool)
-                and math.isfinite(value)):
+        if not (is_real(value) and math.isfinite(value)):
             raise InputError(f"{name} must be a finite number, got {value!r}")
     if not lo < hi:
         raise InputError(f"lo must be < hi, got lo={lo!r}, hi={hi!r}")
     if not lo <= p0 <= hi:
         raise InputError(f"start[0]={p0!r} lies outside [lo, hi] = [{lo!r}, {hi!r}]")
-    if not (isinstance(max_points, numbers.Integral) and not isinstance(max_points, bool)
-            and max_points >= 2):
+    if not (is_whole(max_points) and max_points >= 2):
         raise InputError(f"max_points must be a whole number >= 2, got {max_points!r}")
     return p0, delta0
 

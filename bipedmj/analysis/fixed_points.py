@@ -17,7 +17,6 @@ the fine map fails, a Newton seed that is abandoned -- each is counted in the
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -25,7 +24,7 @@ from scipy.optimize import brentq
 
 from ..errors import InputError
 from ..maps import make_map
-from ..params import ModelParams, MuscleParams, check_gait
+from ..params import ModelParams, MuscleParams, check_gait, is_whole
 from ..section import OK, ReturnMap
 
 #: finite-difference step of the Jacobian (rad for delta; relative for v). With the map
@@ -173,7 +172,7 @@ def check_grid(n_v: int, n_delta: int) -> None:
     """InputError unless the search grid is usable: ``n_v`` >= 1 speeds (the muscle's 2-D
     search) and ``n_delta`` >= 3 directions, whole numbers."""
     for name, n, least in (("n_v", n_v, 1), ("n_delta", n_delta, 3)):
-        if not (isinstance(n, numbers.Integral) and not isinstance(n, bool) and n >= least):
+        if not (is_whole(n) and n >= least):
             raise InputError(f"{name} must be a whole number >= {least}, got {n!r}")
 
 

@@ -8,14 +8,13 @@ compiled loop offers it as ``rmap.iterate(...)`` and is used through it.
 from __future__ import annotations
 
 import math
-import numbers
 
 import numpy as np
 
 from ..convergence import CONVERGED, CONVERGENCE_TOL, CYCLE, MAX_PERIOD, is_zero_stride, verdict
 from ..errors import InputError
 from ..maps import make_map
-from ..params import TIME_SPAN, ModelParams, check_gait, check_params
+from ..params import TIME_SPAN, ModelParams, check_gait, check_params, is_real, is_whole
 from ..section import Outcome, Reason, ReturnMap, SimulationResult
 
 
@@ -45,22 +44,14 @@ def check_run(*, time: float, strides: int | None, tol: float, max_period: int) 
     """InputError naming the first unusable setting of a forward iteration: the time span a
     finite number of seconds > 0, ``strides`` (None: no limit) and ``max_period`` whole
     numbers >= 1, the convergence tolerance ``tol`` in (0, 1)."""
-    if not (_real(time) and math.isfinite(time) and time > 0):
+    if not (is_real(time) and math.isfinite(time) and time > 0):
         raise InputError(f"time must be a finite number of seconds > 0, got {time!r}")
-    if strides is not None and not (_whole(strides) and strides >= 1):
+    if strides is not None and not (is_whole(strides) and strides >= 1):
         raise InputError(f"strides must be a whole number >= 1, got {strides!r}")
-    if not (_real(tol) and 0.0 < tol < 1.0):
+    if not (is_real(tol) and 0.0 < tol < 1.0):
         raise InputError(f"tol must lie in (0, 1), got {tol!r}")
-    if not (_whole(max_period) and max_period >= 1):
+    if not (is_whole(max_period) and max_period >= 1):
         raise InputError(f"max_period must be a whole number >= 1, got {max_period!r}")
-
-
-def _real(x) -> bool:
-    return isinstance(x, numbers.Real) and not isinstance(x, bool)
-
-
-def _whole(x) -> bool:
-    return isinstance(x, numbers.Integral) and not isinstance(x, bool)
 
 
 def simulate_map(rmap: ReturnMap, v0: float, delta0: float, *, time: float = TIME_SPAN,

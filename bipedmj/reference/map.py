@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import math
-import numbers
 import threading
 
 import numpy as np
 
 from ..errors import InputError
 from ..laws.packed import MUSCLE, P_GROUND, P_R0, SEGMENTED, SLIP, pack_params
-from ..params import ModelParams, check_gait
+from ..params import ModelParams, check_gait, is_real
 from ..section import (
     NUMERICAL,
     OK,
@@ -68,7 +67,7 @@ class ReferenceMap:
         if rtol is None:
             rtol = DEFAULT_RTOL[self.code]
         for name, tol in (("rtol", rtol), ("atol", atol)):
-            if tol is not None and not (isinstance(tol, numbers.Real) and 0.0 < tol < 1e-2):
+            if tol is not None and not (is_real(tol) and 0.0 < tol < 1e-2):
                 raise InputError(f"{name} must lie in (0, 1e-2), got {tol!r}")
         self.params = params
         self.phi0 = float(phi0)

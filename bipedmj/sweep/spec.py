@@ -14,7 +14,7 @@ import numpy as np
 from .. import __version__
 from ..errors import InputError
 from ..maps import ENGINES
-from ..params import MODELS, TIME_SPAN, ModelParams, check_gait, check_params
+from ..params import MODELS, TIME_SPAN, ModelParams, check_gait, check_params, is_whole
 
 #: the largest grid a sweep accepts (points over all axes): its assembled dataset, about
 #: 150 bytes a point without fixed points, stays well inside a laptop's memory, and a study
@@ -123,7 +123,7 @@ class SweepSpec:
         if self.fp_grid is not None:
             grid = tuple(self.fp_grid)
             if len(grid) != 2 or not all(
-                    isinstance(n, (int, np.integer)) and not isinstance(n, bool) and n >= least
+                    is_whole(n) and n >= least
                     for n, least in zip(grid, (1, 3))):
                 raise InputError(f"fp_grid must be two integers, n_v >= 1 and n_delta >= 3, "
                                  f"got {self.fp_grid!r}")
