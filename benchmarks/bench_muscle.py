@@ -24,11 +24,10 @@ import numpy as np
 from legacy import legacy_package
 
 from bipedmj import MuscleParams
-from bipedmj.laws import packed as P
+from bipedmj.legs import muscle as P
 from bipedmj.reference import layout as L
 from bipedmj.reference.dop853 import new_work
-from bipedmj.reference.iterate import STRIDE
-from bipedmj.reference.map import DEFAULT_RTOL
+from bipedmj.reference.kernels import kernels
 
 #: the last revision with the previous muscle kernel
 LEGACY = "baab6c7"
@@ -45,6 +44,15 @@ CASES = {
 }
 #: the fields the previous parameter set had (its psi_ref given, not derived)
 OLD_FIELDS = ("stim0", "feedback_gain", "activation_time", "delay")
+
+
+def positional(kernel):
+    """The current stride entry (its touchdown and tolerances as tuples) with the previous
+    kernels' positional signature, so both run through the same loop."""
+    @nb.njit
+    def stride(p, vs, vx, vy, phi0, rtol, atol, out, traj, work):
+        return kernel(p, vs, (vx, vy, phi0), (rtol, atol), out, traj, work)
+    return stride
 
 
 @nb.njit
@@ -88,15 +96,16 @@ def main() -> None:
     from bipedmj_legacy.reference.dop853 import new_work as old_work
     from bipedmj_legacy.reference.iterate import STRIDE as OLD_STRIDE
 
-    new_k, old_k = STRIDE[P.MUSCLE], OLD_STRIDE[OP.MUSCLE]
-    rt = DEFAULT_RTOL[P.MUSCLE]
+    new_k = positional(kernels(P.LEG.name, P.LEG.reference).stride)
+    old_k = OLD_STRIDE[OP.MUSCLE]
+    rt = P.LEG.reference_rtol
     print(f"bipedmj_legacy {a.legacy} ({old.__file__}); load {os.getloadavg()[0]:.2f}; "
           f"medians of {a.repeat}")
     print(f"{'case':<30} {'kernel':<18} {'us/stride':>9} {'steps':>6} {'|dv|/v':>8} "
           f"{'|d delta|':>9} {'|d t_st|':>8}")
     for name, (kw, phi0, v, d) in CASES.items():
         params = MuscleParams(**kw)
-        _, p = P.pack_params(params)
+        p = P.pack(params)
         _, po = OP.pack_params(OPAR.MuscleParams(
             knee_ref_angle=params.reference_knee_angle,
             **{k: getattr(params, k) for k in OLD_FIELDS}))

@@ -25,7 +25,6 @@ from bipedmj.baseline import baseline_stride
 from bipedmj.params import params_for
 from bipedmj.reference import layout as L
 from bipedmj.reference.dop853 import new_work
-from bipedmj.reference.iterate import STRIDE
 from bipedmj.reference.map import ReferenceMap
 
 
@@ -36,7 +35,7 @@ def _loop(kernel, p, vs, vx, vy, phi0, rtol, n):
     work = new_work()
     acc = 0.0
     for _ in range(n):
-        kernel(p, vs, vx, vy, phi0, rtol, rtol, out, traj, work)
+        kernel(p, vs, (vx, vy, phi0), (rtol, rtol), out, traj, work)
         acc += out[L.O_VX]
     return acc
 
@@ -70,7 +69,7 @@ def main() -> None:
         n = 200 if name == "muscle" else 5000
         t_py = _median_time(lambda: [rmap(v0, d) for _ in range(n)], n, args.repeat)
         vx, vy = math.cos(d), -math.sin(d)
-        t_nb = _median_time(lambda: _loop(STRIDE[rmap.code], rmap.p, v0, vx, vy, phi0, 1e-10, n), n,
+        t_nb = _median_time(lambda: _loop(rmap._kernels.stride, rmap.p, v0, vx, vy, phi0, 1e-10, n), n,
                             args.repeat)
         rmap(v0, d)
         per[name] = t_py

@@ -13,14 +13,16 @@ directly).
 from __future__ import annotations
 
 import functools
+import hashlib
+import inspect
 from pathlib import Path
 
-from numba.core.caching import CacheImpl, InTreeCacheLocator, UserWideCacheLocator
+from numba.core.caching import CacheImpl, FunctionCache, InTreeCacheLocator, UserWideCacheLocator
 
 _PACKAGE = Path(__file__).resolve().parent
 #: the sources compiled kernels can depend on (the rest of the package is plain Python)
-KERNEL_SOURCES = ("laws", "reference", "engine", "convergence.py", "section.py", "params.py",
-                  "_numba_cache.py")
+KERNEL_SOURCES = ("laws", "legs", "reference", "engine", "convergence.py", "section.py",
+                  "params.py", "_numba_cache.py")
 
 
 @functools.lru_cache(maxsize=1)
@@ -73,6 +75,55 @@ class InTreePackageLocator(_PackageStamp, InTreeCacheLocator):
 
 class UserWidePackageLocator(_PackageStamp, UserWideCacheLocator):
     """The user's cache directory otherwise (a read-only installation)."""
+
+
+class _SpecialisedCache(FunctionCache):
+    """The on-disk cache of an entry point specialised on a leg (a closure over the leg's
+    compiled functions): keyed on the leg's :func:`leg_stamp` instead of numba's pickle of
+    the closure's cells, which holds a fresh id in every process and never hits."""
+
+    def __init__(self, py_func, key: str) -> None:
+        self._key = key
+        super().__init__(py_func)
+
+    def _index_key(self, sig, codegen):
+        code = hashlib.sha256(self._py_func.__code__.co_code).hexdigest()
+        return (sig, codegen.magic_tuple(), (code, self._key))
+
+
+def leg_stamp(name: str, record) -> str:
+    """A key of a leg's compiled functions: its name, their names and the (mtime, size) of
+    every file that defines one (a leg outside this package included), so editing a leg
+    recompiles the kernels specialised on it."""
+    rows = [name, package_stamp()]
+    for py in sorted({id(f): f.py_func for f in record.functions()}.values(),
+                     key=lambda f: (f.__module__, f.__qualname__)):
+        path = Path(inspect.getfile(py))
+        st = path.stat()
+        rows.append((py.__module__, py.__qualname__, str(path), st.st_mtime_ns, st.st_size))
+    return hashlib.sha256(repr(rows).encode()).hexdigest()
+
+
+def specialised(py_func, qualname: str, key: str, **options):
+    """``numba.njit(**options)`` of ``py_func`` (an entry point closing over a leg's compiled
+    functions) renamed ``qualname``, cached on disk under ``key`` (:func:`leg_stamp`)."""
+    import numba as nb
+
+    py_func.__qualname__ = py_func.__name__ = qualname
+    dispatcher = nb.njit(**options)(py_func)
+    dispatcher._cache = _SpecialisedCache(py_func, key)
+    return dispatcher
+
+
+def is_cached(dispatcher) -> bool:
+    """Has ``dispatcher`` (from :func:`specialised`) an entry on disk for its key? Then its
+    first call loads instead of compiling."""
+    cache = dispatcher._cache
+    try:
+        index = cache._cache_file._load_index()
+    except Exception:  # an unreadable index: numba recompiles, as it would
+        return False
+    return any(k[2][1] == cache._key for k in index if len(k) == 3 and len(k[2]) == 2)
 
 
 def register() -> None:

@@ -9,18 +9,23 @@ from pathlib import Path
 import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "bipedmj"
-#: layer of each module or subpackage, bottom up
+#: layer of each module or subpackage, bottom up (a dotted key overrides its package's)
 LAYERS = {
-    "errors": 0, "params": 0, "_numba_cache": 0, "engines": 0,
+    "errors": 0, "params": 0, "_numba_cache": 0, "engines": 0, "_static": 0, "slots": 0,
     "laws": 1,
     "section": 2, "convergence": 2,
+    # the engines' leg-generic kernels, below the legs that specialise them
     "reference": 3, "engine": 3,
-    "maps": 4,
-    "analysis": 5,
-    "sweep": 6, "figures": 6, "trajectory": 6, "baseline": 6,
-    "render": 7, "reproduce": 7, "tune": 7,
-    "cli": 8,
+    "legs": 4,
+    # what reads the registry of legs: the engines' maps and models
+    "reference.map": 5, "engine.map": 5, "engine.model": 5, "maps": 5,
+    "analysis": 6,
+    "sweep": 7, "figures": 7, "trajectory": 7, "baseline": 7,
+    "render": 8, "reproduce": 8, "tune": 8,
+    "cli": 9,
 }
+#: a package's __init__ whose layer differs from its modules' (it re-exports the map)
+INITS = {"reference": 5, "engine": 5}
 
 
 def _modules() -> dict[str, Path]:
@@ -62,8 +67,13 @@ def _imports(name: str, path: Path, modules) -> set[str]:
 
 
 def _layer(name: str) -> int | None:
-    parts = name.split(".")
-    return LAYERS.get(parts[1]) if len(parts) > 1 else None
+    parts = name.split(".")[1:]
+    if len(parts) == 1 and parts[0] in INITS and (PACKAGE / parts[0]).is_dir():
+        return INITS[parts[0]]
+    for k in range(len(parts), 0, -1):
+        if ".".join(parts[:k]) in LAYERS:
+            return LAYERS[".".join(parts[:k])]
+    return None
 
 
 def test_every_module_has_a_layer():

@@ -125,7 +125,7 @@ def test_muscle_delay_line_is_as_accurate_as_the_integration_for_any_step():
     # (15 ms) read the delayed force to the integration tolerance: bounding them at a
     # sixteenth of the delay must not move the stride beyond it (measured 3e-12 at rtol
     # 1e-11; the cubic Hermite delay line it replaced moved it by ~1e-7 rad)
-    from bipedmj.laws import packed as R
+    from bipedmj.legs import muscle as R
 
     params = MuscleParams(**STRONG_MUSCLE)
     rmap = ReferenceMap(params, math.radians(7.5), v_scale=6.3, rtol=1e-11)
@@ -218,7 +218,7 @@ def test_muscle_stance_never_fails_numerically(v0, phi_deg):
     # short of the feedback switch-on breakpoint (a 1e-17 s step), and the knee straightening
     # under load, where the lever s cos(psi/2) -> 0 makes the force diverge before the
     # full-extension event could be seen. Contact now ends at the locked knee angle.
-    from bipedmj.laws import packed as R
+    from bipedmj.legs import muscle as R
 
     params = MuscleParams(**STRONG_MUSCLE)
     rmap = ReferenceMap(params, math.radians(phi_deg), v_scale=v0)
@@ -226,7 +226,7 @@ def test_muscle_stance_never_fails_numerically(v0, phi_deg):
     assert s.outcome is not Outcome.NUMERICAL
     if s.liftoff is not None and s.outcome is Outcome.OK:
         r = s.liftoff.rho * params.touchdown_length
-        g = R.liftoff_event(R.MUSCLE, rmap.p, r, rows[-1, 6] * params.ce_opt_length)
+        g = R.liftoff_value(rmap.p, r, rows[-1, 6] * params.ce_opt_length)
         assert abs(g) < 1e-9  # lift-off exactly on the event
 
 
@@ -236,7 +236,7 @@ def test_a_delay_shorter_than_the_step_limit_reads_only_the_past():
     # delay line does not hold (it returned the last stored force: measured 6.5e-7 relative
     # error in the hop speed). The step is bounded by the delay, so the stride must agree with
     # one taken at 1/16 of it to the Hermite interpolant's error: measured 8e-10; 1e-8 allowed.
-    from bipedmj.laws import packed as R
+    from bipedmj.legs import muscle as R
 
     params = MuscleParams(delay=5e-4, **STRONG_MUSCLE)
     rmap = ReferenceMap(params, 0.0, v_scale=1.8, rtol=1e-11)

@@ -38,13 +38,17 @@ def new_work():
 
 
 # no nnan among the fastmath flags: a NaN error norm must stay detectable
-@nb.njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
-def step(model, p, vs, md, t, y, f0, h, n, K, ynew, tmp, ht, hc, nh, rtol, atol):
-    """One DOP853 step; fills ynew and K[12] = f(t+h, ynew).
+@nb.njit(error_model="numpy", fastmath={"reassoc", "contract"})
+def step(sy, fz, t, y, f0, h, w, tol):
+    """One DOP853 step of the system ``sy`` frozen in ``fz`` (:mod:`.rhs`); fills ynew and
+    K[12] = f(t+h, ynew) of the work views ``w = (K, ynew, tmp)``; ``tol = (rtol, atol)``.
 
     Returns (error norm, leg force [N] at ynew) -- the force of the FSAL evaluation, so the
     accepted step's force is not computed again.
     """
+    K, ynew, tmp = w
+    rtol, atol = tol
+    n = sy[0].n_states
     for i in range(n):
         K[0, i] = f0[i]
     # (the same loop as in dense() over other stages; kept apart because constant bounds let
@@ -55,13 +59,13 @@ def step(model, p, vs, md, t, y, f0, h, n, K, ynew, tmp, ht, hc, nh, rtol, atol)
             for j in range(s):
                 acc += _A[s, j] * K[j, i]
             tmp[i] = y[i] + h * acc
-        rhs(model, p, vs, md, t + _C[s] * h, tmp, K[s], ht, hc, nh)
+        rhs(sy, fz, t + _C[s] * h, tmp, K[s])
     for i in range(n):
         acc = 0.0
         for j in range(NS):
             acc += _B[j] * K[j, i]
         ynew[i] = y[i] + h * acc
-    F_end = rhs(model, p, vs, md, t + h, ynew, K[NS], ht, hc, nh)
+    F_end = rhs(sy, fz, t + h, ynew, K[NS])
     e5 = 0.0
     e3 = 0.0
     for i in range(n):
@@ -78,16 +82,19 @@ def step(model, p, vs, md, t, y, f0, h, n, K, ynew, tmp, ht, hc, nh, rtol, atol)
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * n), F_end
 
 
-@nb.njit(cache=True, error_model="numpy", fastmath={"reassoc", "contract"})
-def dense(model, p, vs, md, t, y, h, n, K, ynew, F7, tmp, ht, hc, nh):
-    """Dense-output coefficients of the last step (scipy DOP853's interpolant, 7th order)."""
+@nb.njit(error_model="numpy", fastmath={"reassoc", "contract"})
+def dense(sy, fz, t, y, h, w, F7):
+    """Dense-output coefficients F7 of the last step (scipy DOP853's interpolant, 7th
+    order), from its stages in the work views ``w = (K, ynew, tmp)``."""
+    K, ynew, tmp = w
+    n = sy[0].n_states
     for s in range(NS + 1, 16):
         for i in range(n):
             acc = 0.0
             for j in range(s):
                 acc += _AX[s, j] * K[j, i]
             tmp[i] = y[i] + h * acc
-        rhs(model, p, vs, md, t + _CX[s] * h, tmp, K[s], ht, hc, nh)
+        rhs(sy, fz, t + _CX[s] * h, tmp, K[s])
     for i in range(n):
         dy = ynew[i] - y[i]
         F7[0, i] = dy

@@ -1,9 +1,7 @@
 """Forward iteration of the reference map, compiled, with the rules of :mod:`bipedmj.convergence`.
 
-The entry points are specialised per model at compile time (:data:`STRIDE`,
-:data:`SIMULATE`): with ``model`` a constant, LLVM inlines the stance and removes the other
-legs' branches from the right-hand side; a SLIP stride costs half as much as through the
-generic kernel with a run-time model code.
+:func:`simulate` takes the leg's compiled functions; its entry point per leg, compiled only
+for the legs used, is made by :mod:`.kernels`.
 """
 
 from __future__ import annotations
@@ -12,7 +10,6 @@ import numba as nb
 import numpy as np
 
 from ..convergence import CONVERGED, CYCLE, is_zero_stride, speed_direction, verdict
-from ..laws.packed import MUSCLE, SEGMENTED, SLIP
 from ..section import (
     OK,
     PERIODIC,
@@ -29,10 +26,11 @@ from .layout import N_OUT, O_LIFTED, O_REASON, O_T_FLIGHT, O_T_STANCE, O_VX, O_V
 from .stride import stride
 
 
-@nb.njit(cache=True)
-def simulate(model, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, rtol, atol,
-             td):
-    """Iterate the return map from (vx0, vy0) (units of v_s, time unit r0/v_s).
+@nb.njit
+def simulate(leg, p, vs, gait, stop, tol, td):
+    """Iterate the return map of the leg ``leg`` from ``gait = (vx0, vy0, phi0)`` (units of
+    v_s, time unit r0/v_s); ``stop = (t_max, max_strides, tol, max_period)``; ``tol =
+    (rtol, atol)`` of the integrator.
 
     Stops at a converged period-1 orbit (PERIODIC), a period-k cycle with 2 <= k <= max_period
     (RUNNING, period k), a failure, or when the dimensionless time t_max or max_strides is
@@ -41,6 +39,8 @@ def simulate(model, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, 
     there. Returns (outcome, reason, strides, period, the failing stride's stance time,
     whether it lifted off).
     """
+    vx0, vy0, phi0 = gait
+    t_max, max_strides, conv_tol, max_period = stop
     out = np.zeros(N_OUT)
     traj = np.zeros((0, 7))
     work = new_work()
@@ -50,7 +50,7 @@ def simulate(model, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, 
     vx, vy = vx0, vy0
     prev_step = -1.0
     for k in range(max_strides):
-        code = stride(model, p, vs, vx, vy, phi0, rtol, atol, out, traj, work)
+        code = stride(leg, p, vs, (vx, vy, phi0), tol, out, traj, work)
         if code != OK:
             return code, int(out[O_REASON]), k, 0, out[O_T_STANCE], out[O_LIFTED]
         duration = out[O_T_STANCE] + out[O_T_FLIGHT]
@@ -61,7 +61,7 @@ def simulate(model, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, 
         td[k + 1, 0] = t
         td[k + 1, 1], td[k + 1, 2] = speed_direction(vx, vy)
         td[k + 1, 3], td[k + 1, 4] = out[O_T_STANCE], out[O_T_FLIGHT]
-        v, period, prev_step = verdict(td, k + 1, tol, max_period, prev_step)
+        v, period, prev_step = verdict(td, k + 1, conv_tol, max_period, prev_step)
         if v == CONVERGED:
             return PERIODIC, R_CONVERGED, k + 1, 1, 0.0, 0.0
         if v == CYCLE:
@@ -69,44 +69,3 @@ def simulate(model, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, 
         if t >= t_max:
             return RUNNING, R_TIME_SPAN, k + 1, 0, 0.0, 0.0
     return RUNNING, R_STRIDE_COUNT, max_strides, 0, 0.0, 0.0
-
-
-@nb.njit(cache=True)
-def _stride_slip(p, vs, vx, vy, phi0, rtol, atol, out, traj, work):
-    return stride(SLIP, p, vs, vx, vy, phi0, rtol, atol, out, traj, work)
-
-
-@nb.njit(cache=True)
-def _stride_segmented(p, vs, vx, vy, phi0, rtol, atol, out, traj, work):
-    return stride(SEGMENTED, p, vs, vx, vy, phi0, rtol, atol, out, traj, work)
-
-
-@nb.njit(cache=True)
-def _stride_muscle(p, vs, vx, vy, phi0, rtol, atol, out, traj, work):
-    return stride(MUSCLE, p, vs, vx, vy, phi0, rtol, atol, out, traj, work)
-
-
-@nb.njit(cache=True)
-def _simulate_slip(p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, rtol, atol, td):
-    return simulate(SLIP, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, rtol,
-                    atol, td)
-
-
-@nb.njit(cache=True)
-def _simulate_segmented(p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, rtol, atol,
-                        td):
-    return simulate(SEGMENTED, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, rtol,
-                    atol, td)
-
-
-@nb.njit(cache=True)
-def _simulate_muscle(p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, rtol, atol,
-                     td):
-    return simulate(MUSCLE, p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, rtol,
-                    atol, td)
-
-
-#: stride(p, vs, vx, vy, phi0, rtol, atol, out, traj, work) by model code
-STRIDE = (_stride_slip, _stride_segmented, _stride_muscle)
-#: simulate(p, vs, vx0, vy0, phi0, t_max, max_strides, tol, max_period, rtol, atol, td)
-SIMULATE = (_simulate_slip, _simulate_segmented, _simulate_muscle)

@@ -8,7 +8,8 @@ import threading
 import numpy as np
 
 from ..errors import InputError
-from ..laws.packed import MUSCLE, P_GROUND, P_R0, SEGMENTED, SLIP, pack_params
+from .. import legs
+from ..slots import P_GROUND, P_R0
 from ..params import ModelParams, check_gait, is_real
 from ..section import (
     NUMERICAL,
@@ -24,7 +25,7 @@ from ..section import (
     touchdown_velocity,
 )
 from .dop853 import new_work
-from .iterate import SIMULATE, STRIDE
+from .kernels import kernels
 from .layout import (
     N_OUT,
     O_APEX,
@@ -44,13 +45,6 @@ from .layout import (
     O_VY,
 )
 
-#: the integrator's default relative (and absolute) tolerance per model code. The muscle's
-#: 1e-9 is chosen by accuracy, not speed alone: its one-stride errors against a converged
-#: solution (<= 7e-10 rad in delta, 3e-11 relative in v on a running stride, 2.5e-9 on the
-#: hop; benchmarks/bench_muscle.py) lie below the previous muscle kernel's at 1e-10.
-DEFAULT_RTOL = {SLIP: 1e-10, SEGMENTED: 1e-10, MUSCLE: 1e-9}
-
-
 class ReferenceMap:
     """The reference engine's return map (compiled stance, analytic flight).
 
@@ -63,9 +57,10 @@ class ReferenceMap:
     def __init__(self, params: ModelParams, phi0: float, *, v_scale: float = 5.0,
                  rtol: float | None = None, atol: float | None = None) -> None:
         check_gait(v_scale, phi0)
-        self.code, self.p = pack_params(params)
+        self.leg = legs.of(params)
+        self.p = self.leg.pack(params)
         if rtol is None:
-            rtol = DEFAULT_RTOL[self.code]
+            rtol = self.leg.reference_rtol
         for name, tol in (("rtol", rtol), ("atol", atol)):
             if tol is not None and not (is_real(tol) and 0.0 < tol < 1e-2):
                 raise InputError(f"{name} must lie in (0, 1e-2), got {tol!r}")
@@ -74,7 +69,7 @@ class ReferenceMap:
         self.v_scale = float(v_scale)
         self.rtol = float(rtol)
         self.atol = float(rtol if atol is None else atol)
-        self._stride = STRIDE[self.code]
+        self._kernels = kernels(self.leg.name, self.leg.reference)
         self._out = np.zeros(N_OUT)
         self._traj = np.zeros((0, 7))
         self._work = new_work()
@@ -89,8 +84,8 @@ class ReferenceMap:
 
     def _run(self, v: float, delta: float, traj: np.ndarray) -> int:
         ux, uy = touchdown_velocity(v / self.v_scale, delta)
-        return self._stride(self.p, self.v_scale, ux, uy, self.phi0, self.rtol, self.atol,
-                            self._out, traj, self._work)
+        return self._kernels.stride(self.p, self.v_scale, (ux, uy, self.phi0),
+                                    (self.rtol, self.atol), self._out, traj, self._work)
 
     def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
         """Fast path: (outcome code, v', delta')."""
@@ -162,9 +157,9 @@ class ReferenceMap:
         cap = min(strides, stride_cap(self.params, v0, time))
         td = np.zeros((cap + 1, 5))
         with self._lock:  # the loop reads self.p, which step() changes while it runs
-            code, reason, k, period, t_fail, lifted = SIMULATE[self.code](
-                self.p, v0, *touchdown_velocity(1.0, delta0), self.phi0, t_max, cap, tol,
-                max_period, self.rtol, self.atol, td)
+            code, reason, k, period, t_fail, lifted = self._kernels.simulate(
+                self.p, v0, (*touchdown_velocity(1.0, delta0), self.phi0),
+                (t_max, cap, tol, max_period), (self.rtol, self.atol), td)
         td = td[:k + 1]
         tu = self.time_unit
         rows = np.column_stack([td[:, 0] * tu, td[:, 1] * v0, td[:, 2]])

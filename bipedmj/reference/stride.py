@@ -7,7 +7,7 @@ import math
 
 import numba as nb
 
-from ..laws.packed import MUSCLE, P_G, P_GROUND, P_LCE_TD, P_R0, P_STIM0
+from ..slots import P_G, P_GROUND, P_R0
 from ..section import (
     BACKDROPPED,
     NUMERICAL,
@@ -33,29 +33,26 @@ from .layout import (
     O_VX,
     O_VY,
     W_Y0,
-    Y_ACT,
     Y_DPHI,
     Y_DRHO,
     Y_PHI,
     Y_RHO,
-    Y_SIG,
 )
-from .rhs import se_elongation
 from .stance import stance
 
 
 @nb.njit(cache=True, error_model="numpy")
-def touchdown_state(vx, vy, phi0, sig_td, y):
-    """Polar stance state at touchdown for a velocity (vx, vy) (units of v_s, vy < 0 down);
-    the muscle's SE elongation sig_td."""
+def touchdown_state(vx, vy, phi0, y):
+    """Polar stance state at touchdown for a velocity (vx, vy) (units of v_s, vy < 0 down),
+    the leg's own states zero (the leg's touchdown hook sets them)."""
     phi = -phi0
     y[Y_RHO] = 1.0
     y[Y_PHI] = phi
     # e_r = (sin phi, cos phi), e_phi = (cos phi, -sin phi)
     y[Y_DRHO] = vx * math.sin(phi) + vy * math.cos(phi)
     y[Y_DPHI] = vx * math.cos(phi) - vy * math.sin(phi)
-    y[Y_ACT] = 0.0
-    y[Y_SIG] = sig_td
+    for i in range(4, y.shape[0]):
+        y[i] = 0.0
 
 
 #: the smallest normal float64: a dimensionless gravity below it has lost its precision
@@ -108,27 +105,29 @@ def flight(p, vs, phi0, out):
     return OK
 
 
-@nb.njit(cache=True, error_model="numpy")
-def stride(model, p, vs, vx, vy, phi0, rtol, atol, out, traj, work):
-    """One touchdown-to-touchdown stride from touchdown velocity (vx, vy) (units of v_s).
+@nb.njit(error_model="numpy")
+def stride(leg, p, vs, gait, tol, out, traj, work):
+    """One touchdown-to-touchdown stride of the leg ``leg`` (its compiled functions) from
+    ``gait = (vx, vy, phi0)``: the touchdown velocity (units of v_s) and leg angle;
+    ``tol = (rtol, atol)``.
 
     Returns an outcome code (OK or a failure, its reason in out[O_REASON]); the next
     touchdown velocity is in out[O_VX], out[O_VY] and the phase durations (dimensionless) in
     out[O_T_*].
     """
+    vx, vy, phi0 = gait
     for i in range(N_OUT):
         out[i] = 0.0
     y0 = work[W_Y0]
-    touchdown_state(vx, vy, phi0, se_elongation(p, 1.0, p[P_LCE_TD]) if model == MUSCLE else 0.0, y0)
-    if model == MUSCLE:
-        y0[Y_ACT] = p[P_STIM0]
+    touchdown_state(vx, vy, phi0, y0)
+    leg.touchdown(p, y0)
     out[O_DRHO_TD] = y0[Y_DRHO]
     out[O_DPHI_TD] = y0[Y_DPHI]
     if not representable(p, vs, vx, vy):
         return _fail(out, NUMERICAL, R_NONFINITE)
     if vx < 0.0:
         return _fail(out, BACKDROPPED, R_BACKWARD_TOUCHDOWN)
-    code, t_st = stance(model, p, vs, y0, rtol, atol, out, traj, work)
+    code, t_st = stance(leg, p, vs, y0, tol, out, traj, work)
     out[O_T_STANCE] = t_st
     if code != OK:
         return code

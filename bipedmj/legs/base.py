@@ -1,0 +1,124 @@
+"""What a leg is: the record every leg module fills in, and the packed-vector slots all share.
+
+A leg module (``bipedmj/legs/slip.py``, or a researcher's own file) defines, once, everything
+about its leg and publishes it as one :class:`Leg`:
+
+* its parameter dataclass (a :class:`bipedmj.params.ModelParams` with units, sources and
+  bounds in its fields' metadata) and :meth:`Leg.pack`, the float64 vector its compiled
+  functions read (the shared slots ``P_R0, P_MASS, P_G, P_GROUND`` first, its own from
+  ``P_LEG`` on);
+* its compiled functions for the reference's stance (:func:`reference_leg`) and for the
+  MuJoCo engine: force law, lift-off event, extra states and their
+  rates, the step bounds of its stiffness;
+* whether it conserves energy (and its elastic energy if it does), hence the dimension of
+  its touchdown map;
+* its MJCF file and visual, its engine settings, its figure colour and label.
+
+Nothing outside the leg modules asks which leg it has: everything reads these fields.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .._static import Static
+from ..params import ModelParams
+from ..slots import MAX_PARAMS, P_G, P_LEG, P_MASS, P_R0
+
+
+
+def reference_leg(name: str, *, n_states: int, touchdown, rhs, liftoff, report,
+                  memory: Static) -> Static:
+    """A leg's compiled functions for the reference stance, as the record the kernels are
+    specialised on (:mod:`bipedmj._static`); ``p`` is the packed vector, ``y`` the stance
+    state (rho, phi, rho', phi', then the leg's own states, dimensionless, time unit
+    r0/v_s), ``vs`` the speed scale (m/s):
+
+    * ``n_states``: the stance state's length, 4 + the leg's own states (at most 6);
+    * ``touchdown(p, y)``: set the leg's own states y[4:n_states] at touchdown;
+    * ``rhs(p, vs, md, t, y, dy, line) -> F``: the compressive leg force (N), continued
+      smoothly past lift-off, with the rates of the leg's own states into dy[4:] (``md``
+      the frozen mode, ``line`` the delay line window (times, rows, count));
+    * ``liftoff(p, y) -> g``: positive while the leg is loaded, zero at lift-off;
+    * ``report(p, y) -> (a, b)``: the leg's own states as trajectories and the lift-off
+      record report them (the muscle: activation, CE length l_ce/l_opt; else 0, 0);
+    * ``memory``: its memory and modes (:func:`bipedmj.legs.memoryless.memory`).
+    """
+    if not 4 <= n_states <= 6:
+        raise ValueError(f"leg {name}: n_states must lie in 4..6, got {n_states}")
+    return Static(f"{name}.reference", n_states=n_states, touchdown=touchdown, rhs=rhs,
+                  liftoff=liftoff, report=report, memory=memory,
+                  lift=Static(f"{name}.liftoff", value=liftoff))
+
+
+@dataclass(frozen=True)
+class Leg:
+    """Everything about one leg (module doc). Register it with :func:`bipedmj.register_leg`
+    or through the ``bipedmj.legs`` entry-point group."""
+
+    name: str                               #: the CLI's model name, e.g. "slip"
+    params: type[ModelParams]               #: its parameter dataclass
+    summary: str                            #: one line for ``bipedmj params`` and the CLI
+    pack: Callable[[ModelParams], np.ndarray]  #: parameters -> packed float64 vector
+    reference: Static                       #: compiled functions of the reference stance
+    #:                                         (:func:`reference_leg`)
+    engine: Any                             #: compiled functions of the MuJoCo engine
+    mjcf: str                               #: its MJCF file (in bipedmj.models, or a path)
+    #: set the file's geometry from the parameters: setup(spec, params) on a mujoco.MjSpec
+    setup_spec: Callable[[Any, ModelParams], None]
+    #: its engine settings (stance step, flight step, theta): an engine.map.Settings
+    engine_settings: Any = None
+    conservative: bool = False              #: does its stance conserve energy?
+    #: its elastic energy (J) at leg length r (m): energy(params, r); conservative legs only
+    energy: Callable[[ModelParams, float], float] | None = None
+    reference_rtol: float = 1e-10           #: the reference integrator's default tolerance
+    label: str = ""                         #: figure label (default: the name)
+    colour: str = "C0"                      #: figure colour
+    visual: str | None = None               #: its visual MJCF (render), in bipedmj.models
+    presets: Mapping[str, tuple[str, dict[str, float]]] = field(default_factory=dict)
+    #: extra userdata the engine reserves for the leg (the muscle's delay line)
+    engine_userdata: int = 0
+    #: the name of the MJCF actuator whose activations carry the leg's own states, if any
+    actuator: str | None = None
+    #: joints of the leg in the MJCF: (the one at the foot setting the leg angle, the one
+    #: setting its length: a slider or a knee)
+    joints: tuple[str, str] = ("leg_angle", "leg_length")
+    #: plain-Python extras a leg's consumers may read (documented by the leg)
+    extras: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not self.name.isidentifier() or self.name != self.name.lower():
+            raise ValueError(f"a leg's name must be a lower-case identifier, got {self.name!r}")
+        if not (isinstance(self.params, type) and issubclass(self.params, ModelParams)):
+            raise TypeError(f"leg {self.name}: params must be a ModelParams subclass")
+        if self.params.model != self.name:
+            raise ValueError(f"leg {self.name}: its parameter class says model "
+                             f"{self.params.model!r}")
+        if self.conservative and self.energy is None:
+            raise ValueError(f"leg {self.name}: a conservative leg needs its energy function")
+        if not self.label:
+            object.__setattr__(self, "label", self.name)
+
+    @property
+    def map_dim(self) -> int:
+        """Dimension of its touchdown map: 1 (speed is conserved) or 2 (v and delta)."""
+        return 1 if self.conservative else 2
+
+    def with_values(self, **values: Any) -> Leg:
+        return dataclasses.replace(self, **values)
+
+
+def pack_common(params: ModelParams, n: int) -> np.ndarray:
+    """A packed vector of length n with the shared slots filled (ground height 0)."""
+    if not P_LEG <= n <= MAX_PARAMS:
+        raise ValueError(f"a packed vector needs {P_LEG}..{MAX_PARAMS} slots, got {n}")
+    p = np.zeros(n)
+    p[P_R0] = params.touchdown_length
+    p[P_MASS] = params.mass
+    p[P_G] = params.gravity
+    return p

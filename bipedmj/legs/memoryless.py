@@ -1,0 +1,83 @@
+"""The reference hooks of a leg without memory or modes: one whose rates read no past and
+whose force law is smooth in stance (the SLIP, the passive two-segment leg, most legs a
+user brings). Every hook is a constant or a no-op, so after specialisation a memoryless
+leg's stance kernel holds none of the muscle's delay line, breakpoints or mode switches.
+
+:data:`MEMORYLESS` is the ``memory`` field of such a leg's
+:class:`bipedmj.legs.base.ReferenceLeg`; a leg with memory fills the same fields
+(:mod:`bipedmj.legs.muscle`).
+"""
+
+from __future__ import annotations
+
+import numba as nb
+
+from .._static import Static
+
+from ..reference.layout import W_Y0
+
+
+def memory(name: str, *, line, clock, store, rate, dense: bool, mode, switch) -> Static:
+    """A leg's memory and modes in the reference stance, as a record of compiled functions:
+
+    * ``line(work) -> (times, rows, count)``: an empty delay line for a new stance;
+    * ``clock(p, tscale, work) -> (breaks, h_max, t_on, tau, n_breaks)``: the pending
+      breakpoints array, the largest step, the time the delayed feedback switches on, the
+      delay (dimensionless) and how many breakpoints are pending at touchdown;
+    * ``store(p, t, h, dn, brk, x_end, tau, line) -> (line, n_breaks)``: keep the accepted
+      part [0, x_end] of a step (dense output dn = (y, F7, n, tmp)) in the line and push
+      the breakpoints it causes (brk = (breaks, n_breaks));
+    * ``rate(p, vs, y, dy)``: the rate of the quantity whose minimum can end the stance
+      inside a step without its ends showing it (the muscle's force; 0: none);
+    * ``dense``: does every accepted step need its dense output (the line stores it)?
+    * ``mode(p, y)``: the mode the leg is in at state y (0: a leg without modes);
+    * ``switch(p, md, dn, ynew) -> (fraction, new mode)``: the first mode switch inside an
+      accepted step frozen in mode md, or (2, md).
+    """
+    return Static(f"{name}.memory", line=line, clock=clock, store=store, rate=rate,
+                  dense=bool(dense), mode=mode, switch=switch)
+
+
+@nb.njit(cache=True)
+def _line(work):
+    return work[W_Y0], work[W_Y0:W_Y0 + 1], 0
+
+
+@nb.njit(cache=True)
+def _clock(p, tscale, work):
+    return work[W_Y0][:0], 1e300, 1e300, 1e300, 0
+
+
+@nb.njit
+def _store(p, t, h, dn, brk, x_end, tau, line):
+    return line, brk[1]
+
+
+@nb.njit(cache=True)
+def _rate(p, vs, y, dy):
+    return 0.0
+
+
+@nb.njit(cache=True)
+def _mode(p, y):
+    return 0
+
+
+@nb.njit
+def _switch(p, md, dn, ynew):
+    return 2.0, md
+
+
+MEMORYLESS = memory("memoryless", line=_line, clock=_clock, store=_store, rate=_rate,
+                    dense=False, mode=_mode, switch=_switch)
+
+
+@nb.njit(cache=True)
+def no_states(p, y):
+    """The touchdown hook of a leg without states of its own."""
+
+
+@nb.njit(cache=True)
+def no_report(p, y):
+    """The report hook of a leg without states of its own."""
+    return 0.0, 0.0

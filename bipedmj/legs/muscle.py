@@ -1,0 +1,410 @@
+"""The two-segment leg driven by one Hill-type muscle-tendon complex with delayed positive
+force feedback (the paper's Sect. 2.3, eqs. 7-12; the muscle of Geyer, Seyfarth & Blickhan
+2003).
+
+Everything about it is here: its parameters and packed vector, its stance states
+(activation, eq. 10, and the SE elongation sigma = (l_se - l_slack)/l_opt, from which the CE
+length follows exactly and whose rate is force equilibrium, eq. 12), its delayed feedback
+(eq. 11) read from a delay line of the integrator's own dense output, the CE's piecewise
+force-velocity branches located as mode switches, its lift-off (the SE going slack, or the
+knee locking straight), its MJCF file and engine settings. It does not conserve energy, so
+its touchdown map is 2-D.
+
+The elongation is the state because the MTC force is a function of it alone: in it the
+stiff CE relaxation is a single slow-moving coordinate, and the DOP853 takes about half the
+steps it needs in l_ce (measured on a running stride).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from ..laws.delay import row_at
+from ..laws.legs import knee_angle, knee_lever
+from ..laws.muscle import (
+    FLOORED,
+    FV_CONCENTRIC,
+    FV_ECCENTRIC,
+    FV_LINEAR,
+    ce_mode,
+    ce_velocity_frozen,
+    force_length,
+    fv_asymptote,
+    isometric_ce_length,
+    mtc_length,
+    stimulation,
+)
+from ..params import MuscleParams
+from ..reference.dop853 import interp
+from ..reference.history import dense_root, push_break
+from ..reference.layout import Y_ACT, Y_DRHO, Y_RHO, Y_SIG
+from .._static import Static
+from .base import Leg, pack_common, reference_leg
+from ..slots import P_LEG, P_R0
+from .memoryless import memory
+
+# packed slots
+(P_S, P_D, P_LREF, P_PSIREF, P_FMAX, P_LOPT, P_LSLACK, P_VMAX, P_FVK, P_FVN, P_EPSREF, P_FLW,
+ P_FLC, P_TACT, P_STIM0, P_GAIN, P_DELAY, P_REG, P_AFLOOR, P_LCE_TD,
+ P_MAXSTEP) = range(P_LEG, P_LEG + 21)
+N_PACKED = P_LEG + 21
+
+#: knee angle (rad) at which the leg is straight and locks: contact ends there, just before
+#: the lever s cos(psi/2) of eq. (6) vanishes and the leg force diverges
+KNEE_LOCK_ANGLE = math.radians(179.0)
+#: max step of the reference's stance (s) beyond the delay itself: none, since the delay
+#: line stores every step's 7th-order dense output (tests/test_reference.py)
+MUSCLE_MAX_STEP = math.inf
+
+
+def pack(params: MuscleParams) -> np.ndarray:
+    p = pack_common(params, N_PACKED)
+    p[P_S] = params.segment_length
+    p[P_D] = params.lever_arm
+    p[P_LREF] = params.mtc_ref_length
+    p[P_PSIREF] = params.reference_knee_angle
+    p[P_FMAX] = params.max_force
+    p[P_LOPT] = params.ce_opt_length
+    p[P_LSLACK] = params.se_slack_length
+    p[P_VMAX] = params.ce_max_velocity
+    p[P_FVK] = params.fv_curvature
+    p[P_FVN] = params.fv_eccentric
+    p[P_EPSREF] = params.se_ref_strain
+    p[P_FLW] = params.fl_width
+    p[P_FLC] = math.log(params.fl_residual)
+    p[P_TACT] = params.activation_time
+    p[P_STIM0] = params.stim0
+    p[P_GAIN] = params.feedback_gain
+    p[P_DELAY] = params.delay
+    p[P_REG] = params.fv_regularization
+    p[P_AFLOOR] = params.activation_floor
+    p[P_LCE_TD] = isometric_ce_length(params) / params.ce_opt_length
+    p[P_MAXSTEP] = MUSCLE_MAX_STEP
+    return p
+
+
+# ---------------------------------------------------------------------------------------
+# the leg's states: SE elongation and CE length
+
+@nb.njit(cache=True, error_model="numpy")
+def ce_length(p, rho, sig):
+    """CE length / l_opt at leg length rho (units of r0) and SE elongation sig."""
+    l_mtc = mtc_length(knee_angle(rho * p[P_R0], p[P_S]), p[P_LREF], p[P_D], p[P_PSIREF])
+    return (l_mtc - p[P_LSLACK]) / p[P_LOPT] - sig
+
+
+@nb.njit(cache=True, error_model="numpy")
+def se_elongation(p, rho, lam):
+    """SE elongation (l_se - l_slack)/l_opt at leg length rho and CE length lam * l_opt."""
+    return ce_length(p, rho, lam)  # the map is its own inverse: sig + lam = const(rho)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _se_force_of(p, sig):
+    """Normalised MTC force at SE elongation sig (eq. 8): zero when slack."""
+    if sig <= 0.0:
+        return 0.0
+    x = sig * p[P_LOPT] / (p[P_LSLACK] * p[P_EPSREF])
+    return x * x
+
+
+@nb.njit(cache=True, error_model="numpy")
+def touchdown(p, y):
+    """At touchdown the CE rests at its touchdown length, activated at stim0."""
+    y[Y_SIG] = se_elongation(p, 1.0, p[P_LCE_TD])
+    y[Y_ACT] = p[P_STIM0]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def report(p, y):
+    """(activation, CE length l_ce/l_opt) at a stance state."""
+    return y[Y_ACT], ce_length(p, y[Y_RHO], y[Y_SIG])
+
+
+# ---------------------------------------------------------------------------------------
+# the delay line: each accepted step's start, length and the 7 coefficients of the dense
+# output of its SE elongation
+
+HC_H, HC_SIG = 0, 1
+N_HC = 9
+#: initial delay-line capacity (steps); grown by doubling
+_HISTORY = 256
+#: pending breakpoints held at once (later ones are dropped: they only refine accuracy)
+_N_BREAKS = 32
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _dense_value(row, off, x):
+    """Value at the fraction x of a step from its stored dense output (dop853.interp)."""
+    acc = 0.0
+    for k in range(7):
+        acc += row[off + 7 - k]
+        acc *= x if k % 2 == 0 else 1.0 - x
+    return acc + row[off]
+
+
+@nb.njit(cache=True, error_model="numpy")
+def delayed_force(p, ht, hc, nh, tq):
+    """The normalised MTC force at dimensionless time tq from the delay line: the DOP853
+    dense output (7th order) of the SE elongation stored for every accepted step (times of
+    the steps' starts ``ht``, rows ``hc``), so the delayed force is as accurate as the
+    integration for any step up to the delay (read only in the past: tq <= t)."""
+    lo = row_at(ht, nh, tq)
+    row = hc[lo]
+    x = min(max((tq - ht[lo]) / row[HC_H], 0.0), 1.0)
+    return _se_force_of(p, _dense_value(row, HC_SIG, x))
+
+
+@nb.njit(cache=True)
+def _line(work):
+    return np.empty(_HISTORY), np.empty((_HISTORY, N_HC)), 0
+
+
+@nb.njit(cache=True)
+def _append(line, t, h, y, F7):
+    """Store an accepted step (start t, length h, start state y, dense output F7) in the
+    delay line. A step cut at a mode switch keeps its full length h: its polynomial is
+    read only up to the next step's start."""
+    ht, hc, nh = line
+    if nh == ht.shape[0]:
+        ht2 = np.empty(2 * nh)
+        hc2 = np.empty((2 * nh, N_HC))
+        ht2[:nh] = ht
+        hc2[:nh] = hc
+        ht, hc = ht2, hc2
+    ht[nh] = t
+    hc[nh, HC_H] = h
+    hc[nh, HC_SIG] = y[Y_SIG]
+    for k in range(7):
+        hc[nh, HC_SIG + 1 + k] = F7[k, Y_SIG]
+    return ht, hc, nh + 1
+
+
+@nb.njit(cache=True)
+def _clock(p, tscale, work):
+    """Delayed arguments must lie in the past, so the step is bounded by the delay; the
+    feedback switches on at tau, its jump of act' echoes at 2 tau."""
+    bp = np.empty(_N_BREAKS)
+    tau = p[P_DELAY] / tscale
+    return (bp, min(p[P_MAXSTEP] / tscale, tau), tau, tau,
+            push_break(bp, push_break(bp, 0, tau), 2.0 * tau))
+
+
+@nb.njit(error_model="numpy")
+def _store(p, t, h, dn, brk, x_end, tau, line):
+    """Keep the accepted part [0, x_end] of a step in the delay line, with the breakpoint
+    it causes one delay later: the stimulation reaching its clip."""
+    y, F7, n, tmp = dn
+    bp, nbp = brk
+    line = _append(line, t, h, y, F7)
+    x = _clip_echo(p, dn, x_end)
+    if x <= 1.0:
+        nbp = push_break(bp, nbp, t + x * h + tau)
+    return line, nbp
+
+
+# ---------------------------------------------------------------------------------------
+# the stance right-hand side and lift-off
+
+@nb.njit(cache=True, error_model="numpy")
+def rhs(p, vs, md, t, y, dy, line):
+    """The leg force (N) and the rates of activation and SE elongation (kept in one
+    function: a call costs 1.6x). ``md``: the frozen CE mode; ``line``: the delay line
+    window, empty before the feedback's switch-on."""
+    r0 = p[P_R0]
+    r = y[Y_RHO] * r0
+    s = p[P_S]
+    act = y[Y_ACT]
+    l_opt = p[P_LOPT]
+    psi = knee_angle(r, s)
+    lever = knee_lever(r, s)
+    l_mtc = mtc_length(psi, p[P_LREF], p[P_D], p[P_PSIREF])
+    l_ce = l_mtc - p[P_LSLACK] - y[Y_SIG] * l_opt
+    f_mtc = _se_force_of(p, y[Y_SIG])
+    F = p[P_D] * p[P_FMAX] * f_mtc / lever if lever > 0.0 else 0.0
+    act_fl = act * force_length(l_ce, l_opt, p[P_FLW], p[P_FLC])
+    v_ce = ce_velocity_frozen(md, f_mtc, act_fl, p[P_VMAX], p[P_FVK], p[P_FVN], p[P_REG],
+                              p[P_AFLOOR])
+    tscale = r0 / vs  # seconds per unit of dimensionless time
+    # l_mtc' = -d psi' with psi' = r'/lever (eq. 6); per unit dimensionless time
+    dl_mtc = -p[P_D] * y[Y_DRHO] * r0 / lever if lever > 0.0 else 0.0
+    dy[Y_SIG] = (dl_mtc - v_ce * tscale) / l_opt
+    # the caller shows the delay line (nh > 0) only in steps that start at or after the
+    # feedback's switch-on t = delay, so a step ending there integrates stim0 throughout
+    ht, hc, nh = line
+    f_del = 0.0
+    if nh > 0:
+        f_del = delayed_force(p, ht, hc, nh, max(t - p[P_DELAY] / tscale, 0.0))
+    stim = stimulation(f_del, p[P_STIM0], p[P_GAIN])
+    dy[Y_ACT] = (stim - act) / (p[P_TACT] / tscale)
+    return F
+
+
+@nb.njit(cache=True, error_model="numpy")
+def liftoff_value(p, r, l_ce):
+    """Lift-off event function at leg length r (m) and CE length l_ce (m): the SE strain
+    (the MTC force vanishes when it goes slack), or the knee reaching its locked, straight
+    angle KNEE_LOCK_ANGLE, whichever comes first."""
+    psi = knee_angle(r, p[P_S])
+    l_mtc = mtc_length(psi, p[P_LREF], p[P_D], p[P_PSIREF])
+    eps = (l_mtc - l_ce - p[P_LSLACK]) / p[P_LSLACK]
+    lock = KNEE_LOCK_ANGLE - psi
+    return eps if eps < lock else lock
+
+
+@nb.njit(cache=True, error_model="numpy")
+def liftoff(p, y):
+    return liftoff_value(p, y[Y_RHO] * p[P_R0], ce_length(p, y[Y_RHO], y[Y_SIG]) * p[P_LOPT])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _rate(p, vs, y, dy):
+    """The rate of the normalised MTC force per unit dimensionless time at state y: its
+    minimum can end the stance (the SE going slack) between the ends of a step."""
+    if y[Y_SIG] <= 0.0:
+        return 0.0
+    c = p[P_LOPT] / (p[P_LSLACK] * p[P_EPSREF])
+    x = y[Y_SIG] * c
+    return 2.0 * x * c * dy[Y_SIG]
+
+
+# ---------------------------------------------------------------------------------------
+# the CE's force-velocity branches as modes (laws.muscle.ce_mode)
+
+@nb.njit(cache=True, error_model="numpy")
+def _force_and_drive(p, y):
+    """(f_se, act f_l) at stance state y."""
+    lam = ce_length(p, y[Y_RHO], y[Y_SIG])
+    return _se_force_of(p, y[Y_SIG]), y[Y_ACT] * force_length(lam * p[P_LOPT], p[P_LOPT],
+                                                               p[P_FLW], p[P_FLC])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _mode(p, y):
+    """The CE mode the muscle is in at state y."""
+    f, af = _force_and_drive(p, y)
+    return ce_mode(f, af, p[P_FVK], p[P_FVN], p[P_REG], p[P_AFLOOR])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def branch_switch(md0, md1):
+    """The f_v boundary a switch from mode md0 towards md1 crosses first (-1: none): 0 the
+    kink at q = 1, 1 the start of the tangent continuation q = q_lin; and the branch beyond."""
+    b0 = md0 - FLOORED if md0 >= FLOORED else md0
+    b1 = md1 - FLOORED if md1 >= FLOORED else md1
+    if b0 == b1:
+        return -1, b0
+    if b0 == FV_CONCENTRIC:
+        return 0, FV_ECCENTRIC
+    if b0 == FV_LINEAR:
+        return 1, FV_ECCENTRIC
+    return (0, FV_CONCENTRIC) if b1 == FV_CONCENTRIC else (1, FV_LINEAR)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def switch_value(p, y, kind):
+    """Switching function of a boundary at state y, zero on it: 0 and 1 the f_v boundaries
+    (:func:`branch_switch`), 2 the activation floor, 3 the force at which the fed-back
+    stimulation reaches its clip at 1."""
+    if kind == 3:
+        f_clip = (1.0 - p[P_STIM0]) / p[P_GAIN]
+        return y[Y_SIG] - math.sqrt(f_clip) * p[P_LSLACK] * p[P_EPSREF] / p[P_LOPT]
+    f, af = _force_and_drive(p, y)
+    if kind == 2:
+        return af - p[P_AFLOOR]
+    q = f / max(af, p[P_AFLOOR])
+    if kind == 0:
+        return q - 1.0
+    return q - p[P_REG] * fv_asymptote(p[P_FVK], p[P_FVN])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _switch_g(pk, y):
+    return switch_value(pk[0], y, pk[1])
+
+
+#: the CE switching functions as the event dense_root locates: value((p, kind), y)
+_SWITCH = Static("muscle.switch", value=_switch_g)
+
+
+@nb.njit(error_model="numpy")
+def _crossing(p, dn, kind, xa, xb):
+    """Fraction of the first sign change of switch_value(kind) in (xa, xb], or 2."""
+    y, F7, n, tmp = dn
+    interp(y, F7, xa, n, tmp)
+    ga = switch_value(p, tmp, kind)
+    interp(y, F7, xb, n, tmp)
+    gb = switch_value(p, tmp, kind)
+    if (ga > 0.0) == (gb > 0.0):
+        return 2.0
+    return dense_root(_SWITCH, (p, kind), dn, xa, ga, xb, gb)
+
+
+@nb.njit(error_model="numpy")
+def _switch(p, md, dn, ynew):
+    """The first CE mode switch inside an accepted step frozen in mode md: (fraction, mode
+    beyond it), or (2, md). The mode is probed at the step's middle and end, so a boundary
+    crossed and re-crossed within a half step is not seen (its effect is below the local
+    error: the frozen formula is the analytic continuation of the true one)."""
+    y, F7, n, tmp = dn
+    interp(y, F7, 0.5, n, tmp)
+    mid = _mode(p, tmp)
+    xa, xb, target = 0.0, 0.5, mid
+    if mid == md:
+        target = _mode(p, ynew)
+        if target == md:
+            return 2.0, md
+        xa, xb = 0.5, 1.0
+    best, new = 2.0, md
+    if (md >= FLOORED) != (target >= FLOORED):
+        x = _crossing(p, dn, 2, xa, xb)
+        if x < best:
+            best, new = x, md - FLOORED if md >= FLOORED else md + FLOORED
+    kind, branch = branch_switch(md, target)
+    if kind >= 0:
+        x = _crossing(p, dn, kind, xa, xb)
+        if x < best:
+            best, new = x, branch + (FLOORED if md >= FLOORED else 0)
+    return best, new
+
+
+@nb.njit(error_model="numpy")
+def _clip_echo(p, dn, x_end):
+    """Fraction in (0, x_end] where the MTC force crosses the level at which the fed-back
+    stimulation reaches its clip at 1 (stim0 + a f = 1), or 2. The stimulation's kink
+    follows one delay later: a breakpoint."""
+    if p[P_GAIN] <= 0.0 or p[P_STIM0] >= 1.0:
+        return 2.0
+    return _crossing(p, dn, 3, 0.0, x_end)
+
+
+MEMORY = memory("muscle", line=_line, clock=_clock, store=_store, rate=_rate, dense=True,
+                mode=_mode, switch=_switch)
+REFERENCE = reference_leg("muscle", n_states=6, touchdown=touchdown, rhs=rhs, liftoff=liftoff,
+                          report=report, memory=MEMORY)
+
+
+def setup_spec(spec, params: MuscleParams) -> None:
+    """The MJCF file's geometry from the parameters (a mujoco.MjSpec)."""
+    from .segmented import set_segments
+
+    set_segments(spec, params.segment_length, params.touchdown_knee_angle)
+
+
+#: the reference's default tolerance: chosen by accuracy, not speed alone: its one-stride
+#: errors against a converged solution (<= 7e-10 rad in delta, 3e-11 relative in v on a
+#: running stride, 2.5e-9 on the hop; benchmarks/bench_muscle.py) lie below the previous
+#: muscle kernel's at 1e-10
+RTOL = 1e-9
+
+LEG = Leg(
+    name="muscle", params=MuscleParams,
+    summary="two-segment leg driven by a Hill-type muscle with delayed positive force "
+            "feedback, eqs. (7)-(12)",
+    pack=pack, reference=REFERENCE, engine=None, mjcf="muscle.xml", setup_spec=setup_spec,
+    engine_settings={"stance_step": 1e-3, "flight_step": 0.05, "theta": 0.016},
+    conservative=False, reference_rtol=RTOL, label="two-segment leg with muscle",
+    colour="C2", visual="visual_muscle.xml", joints=("shank_angle", "knee"), actuator="mtc")

@@ -1,0 +1,83 @@
+"""The passive two-segment leg: thigh and shank of length s joined by a linear knee torsion
+spring, F = c (psi0 - psi) / (s cos(psi/2)) (the paper's eqs. 5-6).
+
+Everything about it is here: its parameters, packed vector, compiled force law and lift-off
+event, its energy, its MJCF file and engine settings. It conserves energy, so its touchdown
+map is 1-D.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from ..laws.legs import segmented_energy, segmented_force_continued
+from ..params import SegmentedParams
+from ..reference.layout import Y_RHO
+from .base import Leg, pack_common, reference_leg
+from ..slots import P_LEG, P_R0
+from .memoryless import MEMORYLESS, no_report, no_states
+
+#: packed slots: segment length s (m), knee stiffness c (N m/rad), rest angle psi0 (rad)
+P_S, P_C, P_PSI0 = P_LEG, P_LEG + 1, P_LEG + 2
+N_PACKED = P_LEG + 3
+
+
+def pack(params: SegmentedParams) -> np.ndarray:
+    p = pack_common(params, N_PACKED)
+    p[P_S] = params.segment_length
+    p[P_C] = params.knee_stiffness
+    p[P_PSI0] = params.knee_rest_angle
+    return p
+
+
+@nb.njit(cache=True, error_model="numpy")
+def stance_force(p, r):
+    """The leg force (N) at length r, eq. (6) continued smoothly past the rest angle."""
+    return segmented_force_continued(r, p[P_S], p[P_C], p[P_PSI0])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def rhs(p, vs, md, t, y, dy, line):
+    return stance_force(p, y[Y_RHO] * p[P_R0])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def liftoff(p, y):
+    """Lift-off: the knee back at its rest angle, the leg at its touchdown length."""
+    return 1.0 - y[Y_RHO]
+
+
+def energy(params: SegmentedParams, r: float) -> float:
+    """Energy (J) in the knee spring at leg length r (m)."""
+    return float(segmented_energy(r, params.segment_length, params.knee_stiffness,
+                                  params.knee_rest_angle))
+
+
+REFERENCE = reference_leg("segmented", n_states=4, touchdown=no_states, rhs=rhs, liftoff=liftoff,
+                          report=no_report, memory=MEMORYLESS)
+
+
+def setup_spec(spec, params: SegmentedParams) -> None:
+    """The MJCF file's geometry from the parameters (a mujoco.MjSpec): segments of length s,
+    the knee spring at rest at the touchdown angle."""
+    set_segments(spec, params.segment_length, params.knee_rest_angle)
+
+
+def set_segments(spec, s: float, knee_angle: float) -> None:
+    """Segments of length s (m) and the knee at rest at ``knee_angle`` (rad) in a
+    two-segment MJCF (models/_two_segment_runner.xml)."""
+    spec.body("thigh").pos = [0.0, 0.0, s]
+    spec.site("hip").pos = [0.0, 0.0, s]
+    for g in ("shank_geom", "thigh_geom"):
+        spec.geom(g).fromto = [0.0, 0.0, 0.0, 0.0, 0.0, s]
+    spec.joint("knee").springref = knee_angle
+
+
+LEG = Leg(
+    name="segmented", params=SegmentedParams,
+    summary="passive two-segment leg with a knee torsion spring, eqs. (5)-(6)",
+    pack=pack, reference=REFERENCE, engine=None, mjcf="segmented.xml", setup_spec=setup_spec,
+    engine_settings={"stance_step": 2e-3, "flight_step": 0.05, "theta": 0.005},
+    conservative=True, energy=energy, reference_rtol=1e-10, label="passive two-segment leg",
+    colour="C1", visual="visual_segmented.xml", joints=("shank_angle", "knee"))
