@@ -15,8 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .laws.legs import segmented_force, spring_force
-from .params import ModelParams, SegmentedParams, SlipParams
+from . import legs
+from .params import ModelParams
 
 
 @dataclass(frozen=True)
@@ -30,13 +30,11 @@ class BaselineStride:
 
 
 def _force(params: ModelParams):
-    if isinstance(params, SlipParams):
-        r0, k, nu = params.leg_length, params.stiffness, params.exponent
-        return lambda r: spring_force(r, r0, k, nu)
-    if isinstance(params, SegmentedParams):
-        s, c, psi0 = params.segment_length, params.knee_stiffness, params.knee_rest_angle
-        return lambda r: segmented_force(r, s, c, psi0)
-    raise TypeError("the baseline covers the passive legs only")
+    leg = legs.of(params)
+    if not leg.conservative or leg.has_states:
+        raise TypeError("the baseline covers legs whose force is a function of their length "
+                        f"alone (conservative), not {leg.name}")
+    return lambda r: leg.force(params, r)
 
 
 def baseline_stance(params: ModelParams, phi0: float, v: float, delta: float, times, *,

@@ -31,7 +31,7 @@ def make_map(params: ModelParams, phi0: float, *, engine: str = "reference",
     """The return map of the named engine at leg angle phi0 (rad).
 
     ``rtol`` (and the option ``atol``) are the reference integrator's tolerances (None: the
-    model's default, reference.map.DEFAULT_RTOL); ``engine_options`` go to the MuJoCo
+    leg's default, its Leg.reference_rtol); ``engine_options`` go to the MuJoCo
     engine (``settings``, ``terrain``, ``floor``: see engine.map.MujocoMap). An option the
     engine does not take is a TypeError, never ignored.
     """

@@ -358,6 +358,8 @@ class MuscleParams(ModelParams):
         return self.max_force * self.lever_arm / self.segment_length
 
 
+#: parameter classes by model name: the paper's three, and every leg registered with
+#: bipedmj.legs (register_leg adds its class here)
 MODELS: dict[str, type[ModelParams]] = {
     "slip": SlipParams,
     "segmented": SegmentedParams,

@@ -26,9 +26,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.interpolate import CubicHermiteSpline, PchipInterpolator
 
+from . import legs
 from .errors import InputError
-from .laws.packed import axial_force, pack_params
-from .params import ModelParams, MuscleParams, SegmentedParams, check_gait
+from .params import ModelParams, check_gait
 from .reference.map import ReferenceMap
 from .section import Outcome
 
@@ -82,14 +82,14 @@ class GaitTrajectory:
 
 
 def _segment(params: ModelParams) -> float | None:
-    return params.segment_length if isinstance(params, (SegmentedParams, MuscleParams)) else None
+    """The segment length (m) of a two-segment leg (drawn with a knee), else None."""
+    return getattr(params, "segment_length", None)
 
 
-def _force(params: ModelParams, r: np.ndarray, lam: np.ndarray) -> np.ndarray:
-    """Leg force (N) at leg lengths r (m); lam = l_ce/l_opt (muscle only)."""
-    code, packed = pack_params(params)
-    l_opt = getattr(params, "ce_opt_length", 0.0)
-    return np.array([axial_force(code, packed, ri, li * l_opt) for ri, li in zip(r, lam)])
+def _force(params: ModelParams, r: np.ndarray, state: np.ndarray) -> np.ndarray:
+    """Leg force (N) at leg lengths r (m) and the leg's own state (the muscle's l_ce/l_opt)."""
+    force = legs.of(params).force
+    return np.array([force(params, ri, si) for ri, si in zip(r, state)])
 
 
 def _stance_samples(params: ModelParams, rows: np.ndarray, tau: np.ndarray, v_scale: float
@@ -105,7 +105,7 @@ def _stance_samples(params: ModelParams, rows: np.ndarray, tau: np.ndarray, v_sc
         rho = CubicHermiteSpline(t, rows[:, 1], rows[:, 3] * per_s)(tau)
         phi = CubicHermiteSpline(t, rows[:, 2], rows[:, 4] * per_s)(tau)
     r = rho * r0
-    if isinstance(params, MuscleParams):
+    if legs.of(params).has_states:  # the force follows the leg's states, sampled at the steps
         f_rows = _force(params, rows[:, 1] * r0, rows[:, 6])
         force = PchipInterpolator(t, f_rows)(tau) if len(t) > 1 else np.full(len(tau), f_rows[0])
         force = np.maximum(force, 0.0)

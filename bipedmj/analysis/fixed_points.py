@@ -22,9 +22,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
+from .. import legs
 from ..errors import InputError
 from ..maps import make_map
-from ..params import ModelParams, MuscleParams, check_gait, is_whole
+from ..params import ModelParams, check_gait, is_whole
 from ..section import OK, ReturnMap
 
 #: finite-difference step of the Jacobian (rad for delta; relative for v). With the map
@@ -75,7 +76,9 @@ class _MapFailed(Exception):
 
 
 def is_conservative(params: ModelParams) -> bool:
-    return not isinstance(params, MuscleParams)
+    """Does the leg conserve energy (its touchdown map 1-D, the speed kept)? Its leg module
+    says so (:attr:`bipedmj.legs.Leg.conservative`)."""
+    return legs.of(params).conservative
 
 
 def fixed_points(params: ModelParams, v0: float, phi0: float, **options) -> list[FixedPoint]:

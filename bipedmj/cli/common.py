@@ -7,9 +7,10 @@ import json
 import math
 from typing import Any
 
+from .. import legs
 from ..engines import ENGINES, REFERENCE
 from ..errors import InputError
-from ..params import MODELS, ModelParams, params_for
+from ..params import ModelParams, params_for
 
 
 class UsageError(InputError):
@@ -33,12 +34,12 @@ def params_from(model: str, sets: list[tuple[str, str]] | None,
     """The model's parameters: defaults, the ``--preset``, then the ``--set`` overrides
     (InputError naming a bad one)."""
     base = params_for(model, preset) if preset is not None else None
-    return MODELS[model].from_cli(dict(sets or []), base=base)
+    return legs.get(model).params.from_cli(dict(sets or []), base=base)
 
 
 def add_model(p: argparse.ArgumentParser) -> None:
-    p.add_argument("model", choices=list(MODELS), metavar="MODEL",
-                   help="one of: " + ", ".join(MODELS))
+    names = legs.names()  # the registry: the paper's legs and any registered one
+    p.add_argument("model", choices=names, metavar="MODEL", help="one of: " + ", ".join(names))
 
 
 def add_set(p: argparse.ArgumentParser) -> None:

@@ -138,9 +138,12 @@ def run(args: argparse.Namespace) -> int:
     from ..analysis.fixed_points import search
     from ..params import MODELS, check_gait
 
-    if args.model == "muscle":
-        raise UsageError("continue: the muscle leg's map is 2-D (speed and direction); "
-                         "continuation covers slip and segmented only, not yet the muscle")
+    from .. import legs
+
+    if legs.get(args.model).map_dim != 1:
+        raise UsageError(f"continue: the {args.model} leg's map is 2-D (speed and direction); "
+                         "continuation covers legs that conserve energy (1-D maps) only, "
+                         "not yet 2-D maps")
     if args.engine == "mujoco":
         raise UsageError("continue --engine mujoco: the continuation runs on the reference "
                          "map only for now")

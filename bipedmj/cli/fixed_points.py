@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
+from .. import legs
 from .common import UsageError, add_gait, add_model, dump_json, multipliers_json, params_from
 
 HELP = "all fixed points of the touchdown return map, with their Floquet multipliers"
@@ -19,15 +20,17 @@ def register(sub) -> None:
     add_model(p)
     add_gait(p)
     p.add_argument("--v-range", default=None, metavar="LO:HI",
-                   help="muscle only: touchdown speeds searched (m/s), default 0.3*v0:2.5*v0")
+                   help="legs with a 2-D map (the muscle): touchdown speeds searched (m/s), default "
+                        "0.3*v0:2.5*v0")
 
 
 def _v_range(text: str | None, model: str) -> tuple[float, float] | None:
     if text is None:
         return None
-    if model != "muscle":
-        raise UsageError("--v-range applies to the muscle model only (the passive legs keep "
-                         "v = v0)")
+    if legs.get(model).map_dim == 1:
+        two_d = ", ".join(leg.name for leg in legs.legs() if leg.map_dim == 2)
+        raise UsageError(f"--v-range applies to legs with a 2-D map only ({two_d}); the "
+                         f"{model} leg conserves energy and keeps v = v0")
     try:
         lo, hi = (float(x) for x in text.split(":"))
     except ValueError:
@@ -45,15 +48,15 @@ def run(args: argparse.Namespace) -> int:
     phi0 = math.radians(args.phi0)
     check_gait(args.v0, phi0)
     v_range = _v_range(args.v_range, args.model)
-    slow = args.engine == "mujoco" or args.model == "muscle"
+    two_d = legs.get(args.model).map_dim == 2
+    slow = args.engine == "mujoco" or two_d
     rec = search(params, args.v0, phi0, engine=args.engine, v_range=v_range,
                  progress=slow and not args.quiet)
     fps = rec.points
     doc = {
         "model": args.model, "engine": args.engine, "v0": args.v0, "phi0_deg": args.phi0,
         "params": params.cli_dict(),
-        "v_range": list(v_range or (0.3 * args.v0, 2.5 * args.v0)) if args.model == "muscle"
-        else None,
+        "v_range": list(v_range or (0.3 * args.v0, 2.5 * args.v0)) if two_d else None,
         "fixed_points": [{"v": fp.v, "delta_deg": fp.delta_deg, "multipliers": multipliers_json(fp),
                           "stable": fp.stable, "refined": fp.refined} for fp in fps],
         "search": {"failed_brackets": rec.failed_brackets, "unrefined": rec.unrefined,

@@ -17,9 +17,9 @@ from __future__ import annotations
 
 import importlib
 import threading
-import warnings
 from importlib.metadata import entry_points
 
+from .. import params as _params
 from ..errors import InputError
 from .base import Leg
 
@@ -30,34 +30,41 @@ ENTRY_POINT_GROUP = "bipedmj.legs"
 
 _LEGS: dict[str, Leg] = {}
 _LOCK = threading.RLock()
-_LOADED = False
 
 
-def _load() -> None:
-    global _LOADED
+def _entry_points() -> dict:
+    """The legs other packages declare, by name, not loaded (their name must be the leg's)."""
+    return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def _load(name: str) -> Leg | None:
+    """The leg ``name``, importing its module on first use (so the CLI's --help and model
+    list import no compiled code)."""
     with _LOCK:
-        if _LOADED:
-            return
-        for name in BUILTIN:
-            leg = importlib.import_module(f"{__name__}.{name}").LEG
-            _LEGS.setdefault(leg.name, leg)
-        _LOADED = True  # before the entry points: a plug-in may import bipedmj itself
-        for ep in entry_points(group=ENTRY_POINT_GROUP):
-            try:
-                leg = ep.load()
-            except Exception as e:  # a broken plug-in must not break the paper's legs
-                warnings.warn(f"leg entry point {ep.name!r} ({ep.value}) failed to load: {e}",
-                              stacklevel=2)
-                continue
-            if not isinstance(leg, Leg):
-                warnings.warn(f"leg entry point {ep.name!r} ({ep.value}) is not a "
-                              f"bipedmj Leg: {leg!r}", stacklevel=2)
-                continue
-            if leg.name in _LEGS and _LEGS[leg.name] is not leg:
-                warnings.warn(f"leg entry point {ep.name!r}: a leg named {leg.name!r} is "
-                              "registered already; ignored", stacklevel=2)
-                continue
-            _LEGS[leg.name] = leg
+        if name in _LEGS:
+            return _LEGS[name]
+        if name in BUILTIN:
+            _add(importlib.import_module(f"{__name__}.{name}").LEG)
+            return _LEGS[name]
+        ep = _entry_points().get(name)
+    if ep is None:
+        return None
+    try:
+        leg = ep.load()
+    except Exception as e:  # a broken plug-in must not break the paper's legs
+        raise InputError(f"leg {name!r}: its entry point {ep.value} failed to load: {e}") from e
+    if not isinstance(leg, Leg) or leg.name != name:
+        raise InputError(f"leg entry point {name!r} ({ep.value}) must name a bipedmj Leg "
+                         f"called {name!r}, got {leg!r}")
+    with _LOCK:
+        if name not in _LEGS:
+            _add(leg)
+        return _LEGS[name]
+
+
+def _add(leg: Leg) -> None:
+    _LEGS[leg.name] = leg
+    _params.MODELS[leg.name] = leg.params  # so params_for and the CLI's --set know it
 
 
 def register_leg(leg: Leg, *, replace: bool = False) -> Leg:
@@ -65,46 +72,50 @@ def register_leg(leg: Leg, *, replace: bool = False) -> Leg:
     ``replace``); returns it."""
     if not isinstance(leg, Leg):
         raise TypeError(f"register_leg needs a bipedmj.legs.Leg, got {leg!r}")
-    _load()
+    if leg.name in BUILTIN and not replace:
+        raise ValueError(f"{leg.name!r} is one of the paper's legs (replace=True to replace it)")
     with _LOCK:
         if leg.name in _LEGS and _LEGS[leg.name] is not leg and not replace:
             raise ValueError(f"a leg named {leg.name!r} is registered already "
                              "(replace=True to replace it)")
-        _LEGS[leg.name] = leg
+        _add(leg)
     return leg
 
 
 def unregister_leg(name: str) -> None:
     """Remove a leg registered by name (the paper's legs cannot be removed)."""
-    _load()
     if name in BUILTIN:
         raise ValueError(f"the paper's leg {name!r} cannot be unregistered")
     with _LOCK:
         _LEGS.pop(name, None)
+        _params.MODELS.pop(name, None)
 
 
 def names() -> list[str]:
-    """The registered legs' names: the paper's first, then in order of registration."""
-    _load()
-    return list(_LEGS)
+    """Every leg's name: the paper's first, then those registered, then those declared by
+    entry points (none of them imported)."""
+    with _LOCK:
+        out = list(BUILTIN) + [n for n in _LEGS if n not in BUILTIN]
+    return out + [n for n in _entry_points() if n not in out]
 
 
 def legs() -> list[Leg]:
-    _load()
-    return list(_LEGS.values())
+    """Every leg (importing them)."""
+    return [get(n) for n in names()]
 
 
 def get(name: str) -> Leg:
-    """The leg registered as ``name`` (InputError naming the known ones)."""
-    _load()
-    try:
-        return _LEGS[name]
-    except (KeyError, TypeError):
-        raise InputError(f"unknown model {name!r}; choose one of {', '.join(_LEGS)}") from None
+    """The leg called ``name`` (InputError naming the known ones)."""
+    leg = _load(name) if isinstance(name, str) else None
+    if leg is None:
+        raise InputError(f"unknown model {name!r}; choose one of {', '.join(names())}")
+    return leg
 
 
 def of(params) -> Leg:
-    """The leg whose parameter class ``params`` is an instance of."""
+    """The leg whose parameter class ``params`` is an instance of (TypeError for anything
+    but a leg's parameters)."""
+    _params.check_params(params)
     leg = get(type(params).model)
     if not isinstance(params, leg.params):
         raise TypeError(f"{type(params).__name__} says model {type(params).model!r}, whose "

@@ -22,15 +22,15 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .._static import Static
 from ..params import ModelParams
 from ..slots import MAX_PARAMS, P_G, P_LEG, P_MASS, P_R0
 
-
+if TYPE_CHECKING:
+    from .._static import Static
 
 def reference_leg(name: str, *, n_states: int, touchdown, rhs, liftoff, report,
                   memory: Static) -> Static:
@@ -49,6 +49,8 @@ def reference_leg(name: str, *, n_states: int, touchdown, rhs, liftoff, report,
       record report them (the muscle: activation, CE length l_ce/l_opt; else 0, 0);
     * ``memory``: its memory and modes (:func:`bipedmj.legs.memoryless.memory`).
     """
+    from .._static import Static  # numba: not imported by the registry's listing
+
     if not 4 <= n_states <= 6:
         raise ValueError(f"leg {name}: n_states must lie in 4..6, got {n_states}")
     return Static(f"{name}.reference", n_states=n_states, touchdown=touchdown, rhs=rhs,
@@ -76,6 +78,10 @@ class Leg:
     conservative: bool = False              #: does its stance conserve energy?
     #: its elastic energy (J) at leg length r (m): energy(params, r); conservative legs only
     energy: Callable[[ModelParams, float], float] | None = None
+    #: its compressive axial force (N), plain Python: force(params, r, state) at leg length r
+    #: (m) and, for a leg with states of its own, the one that sets its force (the muscle:
+    #: l_ce/l_opt); 0 in extension
+    force: Callable[..., float] | None = None
     reference_rtol: float = 1e-10           #: the reference integrator's default tolerance
     label: str = ""                         #: figure label (default: the name)
     colour: str = "C0"                      #: figure colour
@@ -103,6 +109,11 @@ class Leg:
             raise ValueError(f"leg {self.name}: a conservative leg needs its energy function")
         if not self.label:
             object.__setattr__(self, "label", self.name)
+
+    @property
+    def has_states(self) -> bool:
+        """Has the leg stance states of its own (the muscle's activation and CE length)?"""
+        return self.reference.n_states > 4
 
     @property
     def map_dim(self) -> int:

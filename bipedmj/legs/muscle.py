@@ -17,6 +17,7 @@ steps it needs in l_ce (measured on a running stride).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numba as nb
@@ -35,6 +36,7 @@ from ..laws.muscle import (
     fv_asymptote,
     isometric_ce_length,
     mtc_length,
+    se_force,
     stimulation,
 )
 from ..params import MuscleParams
@@ -381,6 +383,30 @@ def _clip_echo(p, dn, x_end):
     return _crossing(p, dn, 3, 0.0, x_end)
 
 
+@nb.njit(cache=True, error_model="numpy")
+def axial_force(p, r, l_ce):
+    """Axial force (N) at leg length r and CE length l_ce (m): the SE force (eq. 8) through
+    the lever arm d at the knee (eq. 7), as an axial force by eq. (6)."""
+    s = p[P_S]
+    lever = knee_lever(r, s)
+    if lever <= 0.0:
+        return 0.0
+    l_mtc = mtc_length(knee_angle(r, s), p[P_LREF], p[P_D], p[P_PSIREF])
+    return p[P_D] * p[P_FMAX] * se_force(l_mtc - l_ce, p[P_LSLACK], p[P_EPSREF]) / lever
+
+
+@functools.lru_cache(maxsize=64)
+def _packed(params: MuscleParams) -> np.ndarray:
+    p = pack(params)
+    p.flags.writeable = False
+    return p
+
+
+def force(params: MuscleParams, r: float, state: float = 0.0) -> float:
+    """The leg force (N) at leg length r (m) with the CE at ``state`` l_opt."""
+    return float(axial_force(_packed(params), r, state * params.ce_opt_length))
+
+
 MEMORY = memory("muscle", line=_line, clock=_clock, store=_store, rate=_rate, dense=True,
                 mode=_mode, switch=_switch)
 REFERENCE = reference_leg("muscle", n_states=6, touchdown=touchdown, rhs=rhs, liftoff=liftoff,
@@ -406,5 +432,5 @@ LEG = Leg(
             "feedback, eqs. (7)-(12)",
     pack=pack, reference=REFERENCE, engine=None, mjcf="muscle.xml", setup_spec=setup_spec,
     engine_settings={"stance_step": 1e-3, "flight_step": 0.05, "theta": 0.016},
-    conservative=False, reference_rtol=RTOL, label="two-segment leg with muscle",
+    conservative=False, force=force, reference_rtol=RTOL, label="two-segment leg with muscle",
     colour="C2", visual="visual_muscle.xml", joints=("shank_angle", "knee"), actuator="mtc")

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..laws.legs import segmented_energy, segmented_force_continued
+from ..laws.legs import segmented_energy, segmented_force, segmented_force_continued
 from ..params import SegmentedParams
 from ..reference.layout import Y_RHO
 from .base import Leg, pack_common, reference_leg
@@ -54,6 +54,11 @@ def energy(params: SegmentedParams, r: float) -> float:
                                   params.knee_rest_angle))
 
 
+def force(params, r: float, state: float = 0.0) -> float:
+    """The compressive leg force (N) at leg length r (m); 0 in extension."""
+    return float(segmented_force(r, params.segment_length, params.knee_stiffness, params.knee_rest_angle))
+
+
 REFERENCE = reference_leg("segmented", n_states=4, touchdown=no_states, rhs=rhs, liftoff=liftoff,
                           report=no_report, memory=MEMORYLESS)
 
@@ -79,5 +84,5 @@ LEG = Leg(
     summary="passive two-segment leg with a knee torsion spring, eqs. (5)-(6)",
     pack=pack, reference=REFERENCE, engine=None, mjcf="segmented.xml", setup_spec=setup_spec,
     engine_settings={"stance_step": 2e-3, "flight_step": 0.05, "theta": 0.005},
-    conservative=True, energy=energy, reference_rtol=1e-10, label="passive two-segment leg",
+    conservative=True, energy=energy, force=force, reference_rtol=1e-10, label="passive two-segment leg",
     colour="C1", visual="visual_segmented.xml", joints=("shank_angle", "knee"))

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..laws.legs import spring_energy, spring_force_continued
+from ..laws.legs import spring_energy, spring_force, spring_force_continued
 from ..params import SlipParams
 from ..reference.layout import Y_RHO
 from .base import Leg, pack_common, reference_leg
@@ -53,6 +53,11 @@ def energy(params: SlipParams, r: float) -> float:
     return float(spring_energy(r, params.leg_length, params.stiffness, params.exponent))
 
 
+def force(params, r: float, state: float = 0.0) -> float:
+    """The compressive leg force (N) at leg length r (m); 0 in extension."""
+    return float(spring_force(r, params.leg_length, params.stiffness, params.exponent))
+
+
 REFERENCE = reference_leg("slip", n_states=4, touchdown=no_states, rhs=rhs, liftoff=liftoff,
                           report=no_report, memory=MEMORYLESS)
 
@@ -70,5 +75,5 @@ LEG = Leg(
     name="slip", params=SlipParams, summary="spring-mass model (SLIP), eqs. (3)-(4)",
     pack=pack, reference=REFERENCE, engine=None, mjcf="slip.xml", setup_spec=setup_spec,
     engine_settings={"stance_step": 1e-3, "flight_step": 0.05},
-    conservative=True, energy=energy, reference_rtol=1e-10, label="spring-mass model",
+    conservative=True, energy=energy, force=force, reference_rtol=1e-10, label="spring-mass model",
     colour="C0", visual="visual_slip.xml", joints=("leg_angle", "leg_length"))
