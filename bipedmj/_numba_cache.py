@@ -115,6 +115,20 @@ def specialised(py_func, qualname: str, key: str, **options):
     return dispatcher
 
 
+def specialised_cfunc(py_func, qualname: str, key: str, sig, **options):
+    """``numba.cfunc(sig, **options)`` of ``py_func`` (a C callback closing over a leg's
+    compiled functions) renamed ``qualname``, compiled now and cached on disk under ``key``."""
+    from numba.core import sigutils
+    from numba.core.ccallback import CFunc
+
+    py_func.__qualname__ = py_func.__name__ = qualname
+    cf = CFunc(py_func, sigutils.normalize_signature(sig), locals={},
+               options=dict(nopython=True, **options))
+    cf._cache = _SpecialisedCache(py_func, key)
+    cf.compile()
+    return cf
+
+
 def is_cached(dispatcher) -> bool:
     """Has ``dispatcher`` (from :func:`specialised`) an entry on disk for its key? Then its
     first call loads instead of compiling."""

@@ -71,6 +71,17 @@ def call_md(typingctx, fn, m, d):
 
 
 @intrinsic
+def call_act_dyn(typingctx, fn, m, d, i):
+    """mjtNum f(const mjModel*, const mjData*, int id) at address fn (an mjcb_act_dyn)."""
+    sig = types.float64(types.int64, types.int64, types.int64, types.int32)
+
+    def codegen(context, builder, signature, args):
+        fnty = ir.FunctionType(_F64, [_I64, _I64, _I32])
+        return builder.call(builder.inttoptr(args[0], fnty.as_pointer()), list(args[1:]))
+    return sig, codegen
+
+
+@intrinsic
 def call_state(typingctx, fn, m, d, state, spec):
     """void mj_getState / mj_setState(const mjModel*, mjData*, mjtNum* state, int spec)."""
     sig = types.void(types.int64, types.int64, types.int64, types.int64, types.int64)

@@ -5,24 +5,24 @@ mjData they are given (thread safe: one block per simulation):
 
 * U_MAGIC marks a block written by this engine (a blank mjData, or another model in the
   process, is left alone);
-* model code, phase (stance/flight), the foot's pin, the body's qpos/dof addresses, the
-  muscle's activation address, the last force, the delay line's length, and whether the
-  current step lies after the feedback's switch-on (steps before it see no feedback);
-* the packed parameters of :mod:`bipedmj.laws.packed` at U_P;
-* the muscle's delay line (times, forces, rates) at U_H, HISTORY entries each.
+* the addresses of the leg's own compiled callbacks (bit patterns of int64 in float64
+  slots, read by the process-global callbacks), phase (stance/flight), the foot's pin, the
+  body's qpos/dof addresses, the leg's first activation address, the last force and the
+  length of the packed vector;
+* the leg's packed parameters (its :attr:`bipedmj.legs.base.Leg.pack`) at U_P;
+* the leg's own userdata (e.g. the muscle's delay line) from U_LEG on, its
+  ``engine_userdata`` slots.
 """
 
 from __future__ import annotations
 
-from ..laws.packed import N_PARAMS
+from ..slots import MAX_PARAMS
 
-(U_MAGIC, U_MODEL, U_PHASE, U_PINX, U_PINZ, U_QX, U_QZ, U_DX, U_DZ, U_ACT, U_FORCE,
- U_NH, U_FEEDBACK) = range(13)
-U_P = 16                      #: packed parameters (laws.packed layout)
-U_H = U_P + N_PARAMS          #: delay line: times at U_H, forces at U_H + HISTORY, rates after
-HISTORY = 4096                #: delay-line entries (compacted to the last delay when full)
-NUD_PASSIVE = U_H
-NUD_MUSCLE = U_H + 3 * HISTORY
+(U_MAGIC, U_CONTROL, U_PHASE, U_PINX, U_PINZ, U_QX, U_QZ, U_DX, U_DZ, U_ACT, U_FORCE,
+ U_NP, U_ACT_DYN) = range(13)
+U_P = 16                      #: packed parameters (the leg's own layout)
+U_LEG = U_P + MAX_PARAMS      #: the leg's own userdata
+NUD_PASSIVE = U_LEG           #: the block every leg has
 #: marks a userdata block written by this engine
 MAGIC = 918273.6455463728
 FLIGHT, STANCE = 0.0, 1.0

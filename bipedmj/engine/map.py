@@ -18,18 +18,20 @@ from __future__ import annotations
 
 import math
 import threading
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
 
 from ..errors import InputError
-from ..laws.packed import MUSCLE, N_PARAMS, P_R0, pack_params
+from .. import legs
+from ..slots import MAX_PARAMS, P_R0
 from ..params import ModelParams, check_gait
 from ..section import OK, LiftoffState, Outcome, Reason, Stride, touchdown_velocity
 from . import ffi
 from .callback import installed
-from .kernel import stride
+from .kernels import kernels
 from .layout import (
     I_ACT,
     I_GFOOT,
@@ -73,10 +75,12 @@ from .layout import (
     S_PHI0,
     S_THETA,
     U_ACT,
+    U_ACT_DYN,
+    U_CONTROL,
     U_DX,
     U_DZ,
     U_MAGIC,
-    U_MODEL,
+    U_NP,
     U_P,
     U_QX,
     U_QZ,
@@ -102,15 +106,27 @@ class Settings:
             raise InputError(f"theta must be >= 0, got {self.theta!r}")
 
 
-#: per leg, from the convergence study (tests/test_engine.py): the largest steps that keep
-#: the one-stride errors against the reference below 1e-6 deg in delta and the event times
-#: below 1e-9 s on the validation states. The SLIP's stiffness is constant (a fixed step);
-#: the segmented leg is ~80x stiffer near the straight knee than in mid-stance (theta)
-DEFAULT_SETTINGS = {
-    "slip": Settings(stance_step=1e-3, flight_step=0.05),
-    "segmented": Settings(stance_step=2e-3, flight_step=0.05, theta=0.005),
-    "muscle": Settings(stance_step=1e-3, flight_step=0.05, theta=0.016),
-}
+class _DefaultSettings(Mapping):
+    """Each registered leg's settings (its Leg.engine_settings), by leg name. The paper's
+    were chosen by a convergence study (tests/test_engine.py): the largest steps that keep
+    the one-stride errors against the reference below 1e-6 deg in delta and the event times
+    below 1e-9 s on the validation states. The SLIP's stiffness is constant (a fixed step);
+    the segmented leg is ~80x stiffer near the straight knee than in mid-stance (theta)."""
+
+    def __getitem__(self, name: str) -> Settings:
+        found = legs.get(name).engine_settings
+        if found is None:
+            raise KeyError(f"leg {name!r} has no engine settings")
+        return found if isinstance(found, Settings) else Settings(**found)
+
+    def __iter__(self):
+        return iter([leg.name for leg in legs.legs() if leg.engine_settings is not None])
+
+    def __len__(self) -> int:
+        return len(list(iter(self)))
+
+
+DEFAULT_SETTINGS = _DefaultSettings()
 
 
 @dataclass(frozen=True)
@@ -140,7 +156,13 @@ class MujocoMap:
         self.phi0 = float(phi0)
         self.v_scale = float(v_scale)
         self.settings = settings or DEFAULT_SETTINGS[params.model]
-        self.code, self.p = pack_params(params)
+        self.leg = leg = legs.of(params)
+        if leg.engine is None:
+            raise InputError(f"leg {leg.name!r} has no MuJoCo engine functions")
+        self.p = np.asarray(leg.pack(params), dtype=float)
+        if self.p.size > MAX_PARAMS:
+            raise InputError(f"leg {leg.name!r}: its packed vector is longer than {MAX_PARAMS}")
+        self.kernels = kernels(leg.name, leg.engine)
         self.model = m = build_model(params, terrain=terrain, floor=floor)
         self.data = d = mujoco.MjData(m)
         ffi.check_data(d)
@@ -160,10 +182,9 @@ class MujocoMap:
 
     def _index_table(self, m: mujoco.MjModel) -> np.ndarray:
         ia = np.full(N_IA, -1, dtype=np.int64)
-        slip = self.params.model == "slip"
+        angle, length = self.leg.joints
         names = {I_QX: "body_x", I_QZ: "body_z", I_QFX: "foot_x", I_QFZ: "foot_z",
-                 I_QA: "leg_angle" if slip else "shank_angle",
-                 I_QL: "leg_length" if slip else "knee"}
+                 I_QA: angle, I_QL: length}
         dofs = {I_QX: I_VX, I_QZ: I_VZ, I_QFX: I_VFX, I_QFZ: I_VFZ, I_QA: I_VA, I_QL: I_VL}
         for slot, name in names.items():
             ia[slot] = m.joint(name).qposadr[0]
@@ -173,18 +194,21 @@ class MujocoMap:
         ia[I_NGROUND] = len(ground)
         ia[I_GROUND:I_GROUND + len(ground)] = ground
         ia[I_NQ], ia[I_NV] = m.nq, m.nv
-        if self.code == MUSCLE:
-            ia[I_ACT] = int(m.actuator("mtc").actadr[0])
+        if self.leg.actuator is not None:
+            ia[I_ACT] = int(m.actuator(self.leg.actuator).actadr[0])
         return ia
 
     def _init_userdata(self) -> None:
         u = self.data.userdata
         u[:] = 0.0
-        u[U_MODEL] = self.code
+        bits = u.view(np.int64)  # the leg's callbacks, called by the global ones
+        bits[U_CONTROL] = self.kernels.control.address
+        bits[U_ACT_DYN] = self.kernels.act_dyn.address if self.leg.engine.n_act else 0
         u[U_QX], u[U_QZ] = self.ia[I_QX], self.ia[I_QZ]
         u[U_DX], u[U_DZ] = self.ia[I_VX], self.ia[I_VZ]
         u[U_ACT] = self.ia[I_ACT]
-        u[U_P:U_P + N_PARAMS] = self.p
+        u[U_NP] = self.p.size
+        u[U_P:U_P + self.p.size] = self.p
         u[U_MAGIC] = MAGIC  # last: the callbacks act only on a complete block
 
     @property
@@ -196,8 +220,8 @@ class MujocoMap:
     def _run(self, v: float, delta: float, traj: np.ndarray) -> int:
         """One stride on this engine's model and data (the caller holds ``self._lock``)."""
         with installed():
-            return stride(ffi.FN, *self._addr, self.ia, self.st, self.save,
-                          *touchdown_velocity(v, delta), self.out, traj)
+            return self.kernels.stride((ffi.FN, *self._addr), self.ia, self.st, self.save,
+                                       touchdown_velocity(v, delta), self.out, traj)
 
     def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
         """Fast path: (outcome code, v', delta')."""

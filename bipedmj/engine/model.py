@@ -12,7 +12,7 @@ massless leg, by switching off what the leg's own dynamics would add:
   never act on the body (the mass matrix is block diagonal);
 * MuJoCo's automatic reset on a bad acceleration is disabled: it would wipe the parameter
   block in ``userdata``;
-* the muscle model gets the userdata room of its delay line.
+* the userdata block gets the leg's own room (the muscle's delay line).
 
 Terrain for touchdown is a list of geoms (the floor plane, and e.g. boxes for a step); the
 foot's distance to the nearest one is the touchdown event function.
@@ -23,16 +23,17 @@ from __future__ import annotations
 import contextlib
 import importlib.resources
 import math
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import mujoco
 
 from ..errors import InputError
-from ..params import ModelParams, MuscleParams, SegmentedParams, SlipParams
-from .layout import MAX_GROUND, NUD_MUSCLE, NUD_PASSIVE
+from .. import legs
+from ..params import ModelParams
+from .layout import MAX_GROUND, NUD_PASSIVE
 
-FILES = {"slip": "slip.xml", "segmented": "segmented.xml", "muscle": "muscle.xml"}
 #: radius of the foot sphere (m); the floor plane lies this much below z = 0 so the foot
 #: point touches down at z = 0, the reference's ground
 FOOT_RADIUS = 0.02
@@ -40,7 +41,11 @@ FOOT_RADIUS = 0.02
 
 @contextlib.contextmanager
 def model_file(name: str):
-    """Filesystem path of a packaged model file (found with importlib.resources)."""
+    """Filesystem path of a packaged model file (found with importlib.resources), or of a
+    leg's own file given by its path."""
+    if os.path.isabs(name) or os.sep in name:
+        yield name
+        return
     ref = importlib.resources.files("bipedmj.models") / name
     with importlib.resources.as_file(ref) as path:
         yield path
@@ -60,34 +65,20 @@ class Box:
             raise InputError(f"a terrain box needs x0 < x1 and a finite top, got {self}")
 
 
-def touchdown_knee_angle(params: ModelParams) -> float:
-    if isinstance(params, SegmentedParams):
-        return params.knee_rest_angle
-    if isinstance(params, MuscleParams):
-        return params.touchdown_knee_angle
-    return math.pi
+def mjcf_files() -> dict[str, str]:
+    """Each registered leg's MJCF file (its Leg.mjcf)."""
+    return {leg.name: leg.mjcf for leg in legs.legs()}
 
 
 def load_spec(params: ModelParams) -> mujoco.MjSpec:
-    """The packaged file of this model with its geometry set from ``params`` (plain MuJoCo:
-    the physical model of the file, springs included)."""
-    with model_file(FILES[params.model]) as path:
+    """The leg's file (its Leg.mjcf) with its geometry set from ``params`` by the leg's
+    setup_spec (plain MuJoCo: the physical model of the file, springs included)."""
+    leg = legs.of(params)
+    with model_file(leg.mjcf) as path:
         spec = mujoco.MjSpec.from_file(str(path))
     spec.option.gravity = [0.0, 0.0, -params.gravity]
     spec.body("body").mass = params.mass
-    if isinstance(params, SlipParams):
-        r0 = params.leg_length
-        spec.body("leg_upper").pos = [0.0, 0.0, r0]
-        spec.joint("leg_length").ref = r0
-        spec.joint("leg_length").springref = r0
-        spec.joint("leg_length").stiffness = [params.stiffness, 0.0, 0.0]
-    else:
-        s = params.segment_length
-        spec.body("thigh").pos = [0.0, 0.0, s]
-        spec.site("hip").pos = [0.0, 0.0, s]
-        for g in ("shank_geom", "thigh_geom"):
-            spec.geom(g).fromto = [0.0, 0.0, 0.0, 0.0, 0.0, s]
-        spec.joint("knee").springref = touchdown_knee_angle(params)
+    leg.setup_spec(spec, params)
     return spec
 
 
@@ -111,7 +102,7 @@ def build_model(params: ModelParams, *, terrain: Sequence[Box] = (), floor: floa
     for g in spec.geoms:  # nothing collides: touchdown is mj_geomDistance, no contact force
         g.contype = 0
         g.conaffinity = 0
-    spec.nuserdata = NUD_MUSCLE if isinstance(params, MuscleParams) else NUD_PASSIVE
+    spec.nuserdata = NUD_PASSIVE + legs.of(params).engine_userdata
     spec.geom("floor").pos = [0.0, 0.0, floor - FOOT_RADIUS]
     for k, box in enumerate(terrain):
         half = 0.5 * (box.x1 - box.x0)

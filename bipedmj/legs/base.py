@@ -56,6 +56,43 @@ def reference_leg(name: str, *, n_states: int, touchdown, rhs, liftoff, report,
                   lift=Static(f"{name}.liftoff", value=liftoff))
 
 
+def engine_leg(name: str, *, force, place, liftoff, n_act: int = 0, n_userdata: int = 0,
+               step=None, land=None, touchdown=None, feedback=None, after_step=None,
+               finite=None, act_dyn=None) -> Static:
+    """A leg's compiled functions for the MuJoCo engine (:mod:`bipedmj.engine.kernels`), as
+    a record the engine's stride and callbacks are specialised on. ``p`` is the packed
+    vector, ``r`` the leg length (m), ``rdot`` its rate (m/s), ``t`` the time since
+    touchdown (s), ``s`` the leg's own states in ``mjData.act`` (``n_act`` of them from the
+    leg actuator's first), ``ext`` the leg's own ``n_userdata`` userdata slots:
+
+    * ``force(p, r, s) -> F``: the compressive leg force (N), continued smoothly past
+      lift-off (the control callback applies it along the leg);
+    * ``place(p, r, phi) -> (qa, ql)``: the MJCF joints (leg angle, leg length: slider or
+      knee) of a leg of length r at angle phi;
+    * ``liftoff(p, r, rdot, s) -> (g, dg/dt)``: the lift-off event function, positive while
+      loaded, and its time derivative;
+    * ``step(p, r, rdot, t, s, theta) -> h``: the leg's own bound on the next stance step
+      (1e300: none); ``land(p, t, h) -> h``: the step cut to land on the leg's breakpoints;
+    * ``touchdown(p, r, rdot, s, ext)``: its states at touchdown; ``feedback(p, t, ext)``:
+      before a stance step from t (the muscle's feedback switch-on);
+      ``after_step(p, t, h, r, rdot, s, ext) -> ok``: after an accepted step (False: its
+      memory overflowed); ``finite(s) -> ok``: are its states steppable;
+    * ``act_dyn(p, r, t, s, sdot, ext)``: the rates of its states in stance (mjcb_act_dyn).
+
+    Hooks not given are those of a leg without states (:mod:`.memoryless`).
+    """
+    from . import memoryless as ml
+
+    hooks = dict(step=step or ml.no_step, land=land or ml.no_land,
+                 touchdown=touchdown or ml.no_touchdown, feedback=feedback or ml.no_feedback,
+                 after_step=after_step or ml.no_after_step, finite=finite or ml.no_finite,
+                 act_dyn=act_dyn or ml.no_act_dyn)
+    if n_act and act_dyn is None:
+        raise ValueError(f"leg {name}: a leg with activation states needs act_dyn")
+    return Static(f"{name}.engine", force=force, place=place, liftoff=liftoff,
+                  n_act=int(n_act), n_userdata=int(n_userdata), **hooks)
+
+
 @dataclass(frozen=True)
 class Leg:
     """Everything about one leg (module doc). Register it with :func:`bipedmj.register_leg`

@@ -15,6 +15,7 @@ import numba as nb
 from .._static import Static
 
 from ..reference.layout import W_Y0
+from ..slots import P_R0
 
 
 def memory(name: str, *, line, clock, store, rate, dense: bool, mode, switch) -> Static:
@@ -81,3 +82,47 @@ def no_states(p, y):
 def no_report(p, y):
     """The report hook of a leg without states of its own."""
     return 0.0, 0.0
+
+
+# ---------------------------------------------------------------------------------------
+# the MuJoCo engine's hooks of a leg without states of its own (legs.base.engine_leg)
+
+@nb.njit(cache=True, error_model="numpy")
+def compression_liftoff(p, r, rdot, s):
+    """Lift-off of a passive leg: the compression 1 - r/r0 (unloaded at rest length)."""
+    return 1.0 - r / p[P_R0], -rdot / p[P_R0]
+
+
+@nb.njit(cache=True)
+def no_step(p, r, rdot, t, s, theta):
+    return 1e300
+
+
+@nb.njit(cache=True)
+def no_land(p, t, h):
+    return h
+
+
+@nb.njit(cache=True)
+def no_touchdown(p, r, rdot, s, ext):
+    pass
+
+
+@nb.njit(cache=True)
+def no_feedback(p, t, ext):
+    pass
+
+
+@nb.njit(cache=True)
+def no_after_step(p, t, h, r, rdot, s, ext):
+    return True
+
+
+@nb.njit(cache=True)
+def no_finite(s):
+    return True
+
+
+@nb.njit(cache=True)
+def no_act_dyn(p, r, t, s, sdot, ext):
+    pass

@@ -22,7 +22,7 @@ import math
 import numba as nb
 import numpy as np
 
-from ..laws.delay import row_at
+from ..laws.delay import history_value, row_at
 from ..laws.legs import knee_angle, knee_lever
 from ..laws.muscle import (
     FLOORED,
@@ -30,11 +30,13 @@ from ..laws.muscle import (
     FV_ECCENTRIC,
     FV_LINEAR,
     ce_mode,
+    ce_velocity_of_state,
     ce_velocity_frozen,
     force_length,
     fv_asymptote,
     isometric_ce_length,
     mtc_length,
+    se_force,
     stimulation,
 )
 from ..params import MuscleParams
@@ -42,7 +44,7 @@ from ..reference.dop853 import interp
 from ..reference.history import dense_root, push_break
 from ..reference.layout import Y_ACT, Y_DRHO, Y_RHO, Y_SIG
 from .._static import Static
-from .base import Leg, pack_common, reference_leg
+from .base import Leg, engine_leg, pack_common, reference_leg
 from ..slots import P_LEG, P_R0
 from .memoryless import memory
 
@@ -387,6 +389,204 @@ REFERENCE = reference_leg("muscle", n_states=6, touchdown=touchdown, rhs=rhs, li
                           report=report, memory=MEMORY)
 
 
+# ---------------------------------------------------------------------------------------
+# the MuJoCo engine: activation and l_ce/l_opt are the MJCF actuator's two activations
+# (s[0], s[1]), integrated by MuJoCo's RK4; the delay line of the MTC force and its rate is
+# the leg's own userdata (ext)
+
+#: the leg's userdata: the delay line's length, the feedback flag (the current step lies
+#: after the feedback's switch-on: steps before it see none), then HISTORY times, forces
+#: and rates
+E_NH, E_FEEDBACK, E_H = 0, 1, 2
+HISTORY = 4096                #: delay-line entries (compacted to the last delay when full)
+N_USERDATA = E_H + 3 * HISTORY
+#: the CE's stiffness bound: h <= CE_RATE theta / |dv_ce/dl_ce| (RK4 is stable to
+#: |h lambda| = 2.8; CE_RATE theta = 0.4 at the default theta)
+CE_RATE = 50.0
+#: the SE's bound: a stretching elastic element's elongation may grow by at most SE_STEP
+#: theta of itself in a step (a nearly slack tendon's force changes fastest relative to
+#: itself: right after touchdown, with the CE near the activation floor)
+SE_STEP = 2.5
+
+
+@nb.njit(cache=True, error_model="numpy")
+def leg_force(p, r, l_ce):
+    """Axial force (N) at leg length r and CE length l_ce (m): the SE force (eq. 8) through
+    the lever arm d at the knee (eq. 7), as an axial force by eq. (6)."""
+    s = p[P_S]
+    lever = knee_lever(r, s)
+    if lever <= 0.0:
+        return 0.0
+    l_mtc = mtc_length(knee_angle(r, s), p[P_LREF], p[P_D], p[P_PSIREF])
+    return p[P_D] * p[P_FMAX] * se_force(l_mtc - l_ce, p[P_LSLACK], p[P_EPSREF]) / lever
+
+
+@nb.njit(cache=True, error_model="numpy")
+def engine_force(p, r, s):
+    return leg_force(p, r, s[1] * p[P_LOPT])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def place(p, r, phi):
+    """The MJCF's joints: the shank's angle and the knee angle of a leg of length r."""
+    psi = knee_angle(r, p[P_S])
+    return phi - 0.5 * (math.pi - psi), psi
+
+
+@nb.njit(cache=True, error_model="numpy")
+def ce_velocity(p, r, lam, a):
+    """CE velocity (m/s) of force equilibrium at leg length r, CE length lam l_opt and
+    activation a (eq. 12)."""
+    l_mtc = mtc_length(knee_angle(r, p[P_S]), p[P_LREF], p[P_D], p[P_PSIREF])
+    return ce_velocity_of_state(l_mtc, lam * p[P_LOPT], a, p[P_LSLACK], p[P_EPSREF],
+                                p[P_LOPT], p[P_FLW], p[P_FLC], p[P_VMAX], p[P_FVK], p[P_FVN],
+                                p[P_REG], p[P_AFLOOR])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def engine_liftoff(p, r, rdot, s):
+    """Lift-off event (:func:`liftoff_value`) and its time derivative."""
+    g = liftoff_value(p, r, s[1] * p[P_LOPT])
+    lever = knee_lever(r, p[P_S])  # 0 past the straight knee (a step across the lock)
+    psidot = rdot / lever if lever > 1e-12 else math.copysign(1e12, rdot)
+    psi = knee_angle(r, p[P_S])
+    l_mtc = mtc_length(psi, p[P_LREF], p[P_D], p[P_PSIREF])
+    eps = (l_mtc - s[1] * p[P_LOPT] - p[P_LSLACK]) / p[P_LSLACK]
+    if g == eps:
+        return g, (-p[P_D] * psidot - ce_velocity(p, r, s[1], s[0])) / p[P_LSLACK]
+    return g, -psidot
+
+
+@nb.njit(cache=True, error_model="numpy")
+def force_rate(p, r, rdot, s):
+    """Normalised MTC force f_se and its time derivative (1/s)."""
+    l_mtc = mtc_length(knee_angle(r, p[P_S]), p[P_LREF], p[P_D], p[P_PSIREF])
+    l_se = l_mtc - s[1] * p[P_LOPT]
+    eps = (l_se - p[P_LSLACK]) / p[P_LSLACK]
+    if eps <= 0.0:
+        return 0.0, 0.0
+    er = p[P_EPSREF]
+    lever = knee_lever(r, p[P_S])
+    psidot = rdot / lever if lever > 1e-12 else math.copysign(1e12, rdot)
+    deps = (-p[P_D] * psidot - ce_velocity(p, r, s[1], s[0])) / p[P_LSLACK]
+    return se_force(l_se, p[P_LSLACK], er), 2.0 * eps / (er * er) * deps
+
+
+@nb.njit(cache=True, error_model="numpy")
+def history_append(ext, t, f, df, keep_from):
+    """Store an accepted step in the delay line; when full, drop the entries before
+    ``keep_from`` (older than the delay needs). False if nothing can be dropped."""
+    H = HISTORY
+    n = int(ext[E_NH])
+    if n == H:
+        k = 0
+        while k < n - 1 and ext[E_H + k + 1] <= keep_from:
+            k += 1
+        if k == 0:
+            return False
+        for j in range(n - k):
+            ext[E_H + j] = ext[E_H + k + j]
+            ext[E_H + H + j] = ext[E_H + H + k + j]
+            ext[E_H + 2 * H + j] = ext[E_H + 2 * H + k + j]
+        n -= k
+    ext[E_H + n] = t
+    ext[E_H + H + n] = f
+    ext[E_H + 2 * H + n] = df
+    ext[E_NH] = n + 1
+    return True
+
+
+@nb.njit(cache=True, error_model="numpy")
+def engine_touchdown(p, r, rdot, s, ext):
+    """The CE at its touchdown length, activated at stim0; the delay line's first entry."""
+    s[0] = p[P_STIM0]
+    s[1] = p[P_LCE_TD]
+    f, df = force_rate(p, r, rdot, s)
+    ext[E_NH] = 0.0
+    history_append(ext, 0.0, f, df, 0.0)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def feedback(p, t, ext):
+    """Does the step from t lie after the feedback's switch-on t = delay?"""
+    ext[E_FEEDBACK] = 1.0 if t >= p[P_DELAY] * (1.0 - 1e-12) else 0.0
+
+
+@nb.njit(cache=True, error_model="numpy")
+def after_step(p, t, h, r, rdot, s, ext):
+    f, df = force_rate(p, r, rdot, s)
+    return history_append(ext, t, f, df, t - p[P_DELAY] - 2.0 * h)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _se_step(p, r, rdot, s, theta):
+    """Step bound from the SE's relative elongation rate: h <= SE_STEP theta / (d ln x/dt)
+    with x = l_se - l_slack while x grows (a smooth function of the state there)."""
+    lever = knee_lever(r, p[P_S])
+    psidot = rdot / lever if lever > 1e-12 else 0.0
+    l_mtc = mtc_length(knee_angle(r, p[P_S]), p[P_LREF], p[P_D], p[P_PSIREF])
+    x = l_mtc - s[1] * p[P_LOPT] - p[P_LSLACK]
+    rate = -p[P_D] * psidot - ce_velocity(p, r, s[1], s[0])  # dx/dt
+    if x <= 0.0 or rate <= 0.0:  # a slackening tendon is the lift-off event's business
+        return 1e300
+    return SE_STEP * theta * x / rate
+
+
+@nb.njit(cache=True, error_model="numpy")
+def engine_step(p, r, rdot, t, s, theta):
+    """With theta > 0: at most theta CE_RATE / |dv_ce/dl_ce| and the SE's bound."""
+    h = 1e300
+    if theta > 0.0:
+        lam, a = s[1], s[0]
+        dl = 1e-6
+        rate = abs(ce_velocity(p, r, lam + dl, a) - ce_velocity(p, r, lam - dl, a)) / (
+            2.0 * dl * p[P_LOPT])
+        if rate > 0.0 and CE_RATE * theta / rate < h:
+            h = CE_RATE * theta / rate
+        h = min(h, _se_step(p, r, rdot, s, theta))
+    return h
+
+
+@nb.njit(cache=True, error_model="numpy")
+def land(p, t, h):
+    """At most the delay (the delay line is read only in the past), landing on the
+    feedback's switch-on t = delay."""
+    delay = p[P_DELAY]
+    if h > delay:
+        h = delay
+    if t < delay * (1.0 - 1e-12) and t + h > delay:
+        h = delay - t
+    return h
+
+
+@nb.njit(cache=True)
+def finite(s):
+    return math.isfinite(s[0]) and math.isfinite(s[1])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def act_dyn(p, r, t, s, sdot, ext):
+    """Rates of activation (eq. 10, the delayed feedback of eq. 11 from the delay line, in
+    steps after its switch-on) and l_ce/l_opt (eq. 12)."""
+    l_opt = p[P_LOPT]
+    v_ce = ce_velocity(p, r, s[1], s[0])
+    nh = int(ext[E_NH])
+    f_del = 0.0
+    if ext[E_FEEDBACK] != 0.0 and nh > 0:
+        tq = max(t - p[P_DELAY], 0.0)  # time since touchdown - delay
+        H = HISTORY
+        f_del = history_value(ext[E_H:E_H + H], ext[E_H + H:E_H + 2 * H],
+                              ext[E_H + 2 * H:E_H + 3 * H], nh, tq)
+    sdot[0] = (stimulation(f_del, p[P_STIM0], p[P_GAIN]) - s[0]) / p[P_TACT]
+    sdot[1] = v_ce / l_opt
+
+
+ENGINE = engine_leg("muscle", force=engine_force, place=place, liftoff=engine_liftoff,
+                    n_act=2, n_userdata=N_USERDATA, step=engine_step, land=land,
+                    touchdown=engine_touchdown, feedback=feedback, after_step=after_step,
+                    finite=finite, act_dyn=act_dyn)
+
+
 def setup_spec(spec, params: MuscleParams) -> None:
     """The MJCF file's geometry from the parameters (a mujoco.MjSpec)."""
     from .segmented import set_segments
@@ -404,7 +604,8 @@ LEG = Leg(
     name="muscle", params=MuscleParams,
     summary="two-segment leg driven by a Hill-type muscle with delayed positive force "
             "feedback, eqs. (7)-(12)",
-    pack=pack, reference=REFERENCE, engine=None, mjcf="muscle.xml", setup_spec=setup_spec,
+    pack=pack, reference=REFERENCE, engine=ENGINE, mjcf="muscle.xml", setup_spec=setup_spec,
     engine_settings={"stance_step": 1e-3, "flight_step": 0.05, "theta": 0.016},
     conservative=False, reference_rtol=RTOL, label="two-segment leg with muscle",
-    colour="C2", visual="visual_muscle.xml", joints=("shank_angle", "knee"), actuator="mtc")
+    colour="C2", visual="visual_muscle.xml", joints=("shank_angle", "knee"), actuator="mtc",
+    engine_userdata=N_USERDATA)

@@ -8,15 +8,17 @@ map is 1-D.
 
 from __future__ import annotations
 
+import math
+
 import numba as nb
 import numpy as np
 
-from ..laws.legs import segmented_energy, segmented_force_continued
+from ..laws.legs import knee_angle, segmented_energy, segmented_force_continued
 from ..params import SegmentedParams
 from ..reference.layout import Y_RHO
-from .base import Leg, pack_common, reference_leg
+from .base import Leg, engine_leg, pack_common, reference_leg
 from ..slots import P_LEG, P_R0
-from .memoryless import MEMORYLESS, no_report, no_states
+from .memoryless import MEMORYLESS, compression_liftoff, no_report, no_states
 
 #: packed slots: segment length s (m), knee stiffness c (N m/rad), rest angle psi0 (rad)
 P_S, P_C, P_PSI0 = P_LEG, P_LEG + 1, P_LEG + 2
@@ -58,6 +60,21 @@ REFERENCE = reference_leg("segmented", n_states=4, touchdown=no_states, rhs=rhs,
                           report=no_report, memory=MEMORYLESS)
 
 
+@nb.njit(cache=True, error_model="numpy")
+def engine_force(p, r, s):
+    return stance_force(p, r)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def place(p, r, phi):
+    """The MJCF's joints: the shank's angle and the knee angle of a leg of length r."""
+    psi = knee_angle(r, p[P_S])
+    return phi - 0.5 * (math.pi - psi), psi
+
+
+ENGINE = engine_leg("segmented", force=engine_force, place=place, liftoff=compression_liftoff)
+
+
 def setup_spec(spec, params: SegmentedParams) -> None:
     """The MJCF file's geometry from the parameters (a mujoco.MjSpec): segments of length s,
     the knee spring at rest at the touchdown angle."""
@@ -77,7 +94,7 @@ def set_segments(spec, s: float, knee_angle: float) -> None:
 LEG = Leg(
     name="segmented", params=SegmentedParams,
     summary="passive two-segment leg with a knee torsion spring, eqs. (5)-(6)",
-    pack=pack, reference=REFERENCE, engine=None, mjcf="segmented.xml", setup_spec=setup_spec,
+    pack=pack, reference=REFERENCE, engine=ENGINE, mjcf="segmented.xml", setup_spec=setup_spec,
     engine_settings={"stance_step": 2e-3, "flight_step": 0.05, "theta": 0.005},
     conservative=True, energy=energy, reference_rtol=1e-10, label="passive two-segment leg",
     colour="C1", visual="visual_segmented.xml", joints=("shank_angle", "knee"))

@@ -8,15 +8,17 @@ map is 1-D.
 
 from __future__ import annotations
 
+import math
+
 import numba as nb
 import numpy as np
 
 from ..laws.legs import spring_energy, spring_force_continued
 from ..params import SlipParams
 from ..reference.layout import Y_RHO
-from .base import Leg, pack_common, reference_leg
+from .base import Leg, engine_leg, pack_common, reference_leg
 from ..slots import P_LEG, P_R0
-from .memoryless import MEMORYLESS, no_report, no_states
+from .memoryless import MEMORYLESS, compression_liftoff, no_report, no_states
 
 #: packed slots: stiffness k (N/m), exponent nu
 P_K, P_NU = P_LEG, P_LEG + 1
@@ -57,6 +59,44 @@ REFERENCE = reference_leg("slip", n_states=4, touchdown=no_states, rhs=rhs, lift
                           report=no_report, memory=MEMORYLESS)
 
 
+#: a SLIP leg with a non-integer exponent nu (eq. 4): f = (1 - rho)^nu is not smooth where
+#: the leg reaches its rest length (a derivative of order ceil(nu) is infinite at touchdown
+#: and at lift-off), and the engine's fixed RK4 steps lose their order there (one stride at
+#: nu = 0.5 gained 2.6e-5 in v). Steps are graded towards both ends: at most GRADE x the
+#: time to the nearer one (since touchdown; to the lift-off predicted from the leg's
+#: lengthening rate), at least GRADE_MIN s (which lets the last step cross lift-off,
+#: re-taken at its root)
+GRADE = 0.05
+GRADE_MIN = 1e-9
+
+
+@nb.njit(cache=True, error_model="numpy")
+def engine_force(p, r, s):
+    return spring_force_continued(r, p[P_R0], p[P_K], p[P_NU])
+
+
+@nb.njit(cache=True, error_model="numpy")
+def place(p, r, phi):
+    """The MJCF's joints: the leg angle and the slider's length."""
+    return phi, r
+
+
+@nb.njit(cache=True, error_model="numpy")
+def graded_step(p, r, rdot, t, s, theta):
+    """Step bound of a leg whose force law is not smooth at rest length (GRADE)."""
+    nu = p[P_NU]
+    if nu == math.floor(nu):
+        return 1e300
+    tau = t  # time since touchdown (the stride's clock starts there)
+    if rdot > 0.0:
+        tau = min(tau, (p[P_R0] - r) / rdot)
+    return max(GRADE * tau, GRADE_MIN)
+
+
+ENGINE = engine_leg("slip", force=engine_force, place=place, liftoff=compression_liftoff,
+                    step=graded_step)
+
+
 def setup_spec(spec, params: SlipParams) -> None:
     """The MJCF file's geometry and spring from the parameters (a mujoco.MjSpec)."""
     r0 = params.leg_length
@@ -68,7 +108,7 @@ def setup_spec(spec, params: SlipParams) -> None:
 
 LEG = Leg(
     name="slip", params=SlipParams, summary="spring-mass model (SLIP), eqs. (3)-(4)",
-    pack=pack, reference=REFERENCE, engine=None, mjcf="slip.xml", setup_spec=setup_spec,
+    pack=pack, reference=REFERENCE, engine=ENGINE, mjcf="slip.xml", setup_spec=setup_spec,
     engine_settings={"stance_step": 1e-3, "flight_step": 0.05},
     conservative=True, energy=energy, reference_rtol=1e-10, label="spring-mass model",
     colour="C0", visual="visual_slip.xml", joints=("leg_angle", "leg_length"))

@@ -1,0 +1,126 @@
+"""The engine's compiled entry points for one leg, made on first use and cached on disk.
+
+:func:`kernels` closes the leg-generic :func:`~.kernel.stride` and the leg's MuJoCo
+callbacks over one leg's engine record (:func:`bipedmj.legs.base.engine_leg`), so numba
+specialises them on its functions and compiles only the legs a run uses. The callbacks are
+C functions (numba ``cfunc``s) whose addresses go into each mjData's userdata block: the
+process-global ``mjcb_control`` and ``mjcb_act_dyn`` of :mod:`.callback` call the one of the
+data they are given, so legs stepping in several threads at once never share a slot. All
+are cached on disk under a stamp of the leg's sources (:func:`bipedmj._numba_cache.leg_stamp`).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from typing import NamedTuple
+
+from numba import types
+
+from .._numba_cache import leg_stamp, specialised, specialised_cfunc
+from .ffi import (
+    D_ACT,
+    D_ACT_DOT,
+    D_QFRC_APPLIED,
+    D_QPOS,
+    D_TIME,
+    D_USERDATA,
+    M_NUSERDATA,
+    f64view,
+    load_i64,
+)
+from .kernel import stride
+from .layout import (
+    MAGIC,
+    NUD_PASSIVE,
+    STANCE,
+    U_ACT,
+    U_DX,
+    U_DZ,
+    U_FORCE,
+    U_MAGIC,
+    U_NP,
+    U_P,
+    U_PHASE,
+    U_PINX,
+    U_PINZ,
+    U_QX,
+    U_QZ,
+)
+
+CONTROL_SIG = types.void(types.int64, types.int64)
+ACT_DYN_SIG = types.float64(types.int64, types.int64, types.int32)
+
+
+class Kernels(NamedTuple):
+    #: stride((fn, m, d), ia, st, save, (vx0, vz0), out, traj) -> outcome code
+    stride: object
+    #: the leg's mjcb_control (a numba cfunc; its address at .address)
+    control: object
+    #: the leg's mjcb_act_dyn
+    act_dyn: object
+
+
+@functools.lru_cache(maxsize=None)
+def kernels(name: str, record) -> Kernels:
+    """The entry points of the leg ``name`` whose engine record is ``record``."""
+    leg = record
+    key = leg_stamp(name, record)
+    need = NUD_PASSIVE + leg.n_userdata
+
+    def stride_entry(mj, ia, st, save, v0, out, traj):
+        return stride(leg, mj, ia, st, save, v0, out, traj)
+
+    def control_entry(m, d):
+        u = f64view(load_i64(d + D_USERDATA), NUD_PASSIVE)
+        qx, qz, dx, dz = int(u[U_QX]), int(u[U_QZ]), int(u[U_DX]), int(u[U_DZ])
+        qpos = f64view(load_i64(d + D_QPOS), max(qx, qz) + 1)
+        qfrc = f64view(load_i64(d + D_QFRC_APPLIED), max(dx, dz) + 1)
+        fx = 0.0
+        fz = 0.0
+        F = 0.0
+        if u[U_PHASE] == STANCE:
+            p = u[U_P:U_P + int(u[U_NP])]
+            ex = qpos[qx] - u[U_PINX]
+            ez = qpos[qz] - u[U_PINZ]
+            r = math.sqrt(ex * ex + ez * ez)
+            a = int(u[U_ACT])
+            if leg.n_act > 0:
+                s = f64view(load_i64(d + D_ACT) + 8 * a, leg.n_act)
+            else:
+                s = qpos[:1]
+            F = leg.force(p, r, s)
+            fx = F * ex / r
+            fz = F * ez / r
+        qfrc[dx] = fx
+        qfrc[dz] = fz
+        u[U_FORCE] = F
+
+    def act_dyn_entry(m, d, i):
+        if leg.n_act == 0 or load_i64(m + M_NUSERDATA) < need:
+            return 0.0
+        full = f64view(load_i64(d + D_USERDATA), need)
+        u = full[:NUD_PASSIVE]
+        if u[U_MAGIC] != MAGIC:
+            return 0.0
+        a = int(u[U_ACT])
+        s = f64view(load_i64(d + D_ACT) + 8 * a, max(leg.n_act, 1))
+        sdot = f64view(load_i64(d + D_ACT_DOT) + 8 * a, max(leg.n_act, 1))
+        if u[U_PHASE] != STANCE:
+            for j in range(leg.n_act):
+                sdot[j] = 0.0
+            return 0.0
+        p = u[U_P:U_P + int(u[U_NP])]
+        qx, qz = int(u[U_QX]), int(u[U_QZ])
+        qpos = f64view(load_i64(d + D_QPOS), max(qx, qz) + 1)
+        ex = qpos[qx] - u[U_PINX]
+        ez = qpos[qz] - u[U_PINZ]
+        r = math.sqrt(ex * ex + ez * ez)
+        leg.act_dyn(p, r, f64view(d + D_TIME, 1)[0], s, sdot, full[NUD_PASSIVE:])
+        return 0.0
+
+    opts = dict(error_model="numpy")
+    return Kernels(
+        specialised(stride_entry, f"engine_stride_{name}", key, nogil=True, **opts),
+        specialised_cfunc(control_entry, f"engine_control_{name}", key, CONTROL_SIG, **opts),
+        specialised_cfunc(act_dyn_entry, f"engine_act_dyn_{name}", key, ACT_DYN_SIG, **opts))
