@@ -19,7 +19,7 @@ from bipedmj import ReferenceMap, fixed_points
 from bipedmj.baseline import baseline_stride
 from bipedmj.engine import MujocoMap, Settings
 from bipedmj.engine.callback import installed
-from bipedmj.engine.model import FILES, build_model, model_file
+from bipedmj.engine.model import build_model, mjcf_files, model_file
 from bipedmj.laws.legs import segmented_energy, spring_energy
 from bipedmj.params import MuscleParams, SegmentedParams, SlipParams
 from bipedmj.section import Outcome
@@ -60,6 +60,9 @@ def _off_orbit(v, d):
 
 # ---------------------------------------------------------------------------------------
 # the model files
+
+
+FILES = mjcf_files()
 
 
 @pytest.mark.parametrize("model", sorted(FILES))

@@ -2,9 +2,10 @@
 
 * :mod:`.ffi` -- libmujoco from compiled code (function pointers, struct offsets);
 * :mod:`.layout` -- the userdata block and the kernel's arrays;
-* :mod:`.callback` -- the leg force (mjcb_control) and the muscle states (mjcb_act_dyn);
+* :mod:`.callback` -- the process-global mjcb_control and mjcb_act_dyn, calling the leg's own;
 * :mod:`.model` -- the packaged MJCF files compiled as the paper's model;
 * :mod:`.kernel` -- the compiled stride: RK4, events re-taken at their root;
+* :mod:`.kernels` -- the stride and callbacks specialised on one leg's engine record;
 * :mod:`.map` -- :class:`MujocoMap`, the ReturnMap of this engine.
 """
 

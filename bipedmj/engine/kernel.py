@@ -45,6 +45,7 @@ from ..section import (
     R_STEP_LIMIT,
     STUMBLED,
 )
+from ..slots import P_G, P_MASS, P_R0
 from .ffi import (
     D_ACT,
     D_QPOS,
@@ -130,7 +131,6 @@ from .layout import (
     U_PINX,
     U_PINZ,
 )
-from ..slots import P_G, P_MASS, P_R0
 
 #: a flight longer than this (s) never comes down to the terrain: the leg can't be placed
 MAX_FLIGHT_TIME = 20.0

@@ -61,15 +61,25 @@ class Kernels(NamedTuple):
     act_dyn: object
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def kernels(name: str, record) -> Kernels:
     """The entry points of the leg ``name`` whose engine record is ``record``."""
     leg = record
     key = leg_stamp(name, record)
-    need = NUD_PASSIVE + leg.n_userdata
 
     def stride_entry(mj, ia, st, save, v0, out, traj):
         return stride(leg, mj, ia, st, save, v0, out, traj)
+
+    opts = dict(error_model="numpy")
+    return Kernels(
+        specialised(stride_entry, f"engine_stride_{name}", key, nogil=True, **opts),
+        specialised_cfunc(_control(leg), f"engine_control_{name}", key, CONTROL_SIG, **opts),
+        specialised_cfunc(_act_dyn(leg), f"engine_act_dyn_{name}", key, ACT_DYN_SIG, **opts))
+
+
+def _control(leg):
+    """The leg's mjcb_control: in stance its force along (body - pin) into qfrc_applied of
+    the body's slide dofs, zero in flight (the global callback checked the block)."""
 
     def control_entry(m, d):
         u = f64view(load_i64(d + D_USERDATA), NUD_PASSIVE)
@@ -96,6 +106,14 @@ def kernels(name: str, record) -> Kernels:
         qfrc[dz] = fz
         u[U_FORCE] = F
 
+    return control_entry
+
+
+def _act_dyn(leg):
+    """The leg's mjcb_act_dyn: its states' rates in stance (its ``act_dyn``), zero in
+    flight; nothing on a model without the leg's userdata room."""
+    need = NUD_PASSIVE + leg.n_userdata
+
     def act_dyn_entry(m, d, i):
         if leg.n_act == 0 or load_i64(m + M_NUSERDATA) < need:
             return 0.0
@@ -119,8 +137,4 @@ def kernels(name: str, record) -> Kernels:
         leg.act_dyn(p, r, f64view(d + D_TIME, 1)[0], s, sdot, full[NUD_PASSIVE:])
         return 0.0
 
-    opts = dict(error_model="numpy")
-    return Kernels(
-        specialised(stride_entry, f"engine_stride_{name}", key, nogil=True, **opts),
-        specialised_cfunc(control_entry, f"engine_control_{name}", key, CONTROL_SIG, **opts),
-        specialised_cfunc(act_dyn_entry, f"engine_act_dyn_{name}", key, ACT_DYN_SIG, **opts))
+    return act_dyn_entry

@@ -24,11 +24,11 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from ..errors import InputError
 from .. import legs
-from ..slots import MAX_PARAMS, P_R0
+from ..errors import InputError
 from ..params import ModelParams, check_gait
 from ..section import OK, LiftoffState, Outcome, Reason, Stride, touchdown_velocity
+from ..slots import MAX_PARAMS, P_R0
 from . import ffi
 from .callback import installed
 from .kernels import kernels

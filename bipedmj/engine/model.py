@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import mujoco
 
-from ..errors import InputError
 from .. import legs
+from ..errors import InputError
 from ..params import ModelParams
 from .layout import MAX_GROUND, NUD_PASSIVE
 

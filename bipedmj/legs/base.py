@@ -31,7 +31,6 @@ from ..params import ModelParams
 from ..slots import MAX_PARAMS, P_G, P_LEG, P_MASS, P_R0
 
 
-
 def reference_leg(name: str, *, n_states: int, touchdown, rhs, liftoff, report,
                   memory: Static) -> Static:
     """A leg's compiled functions for the reference stance, as the record the kernels are

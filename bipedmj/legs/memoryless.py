@@ -13,7 +13,6 @@ from __future__ import annotations
 import numba as nb
 
 from .._static import Static
-
 from ..reference.layout import W_Y0
 from ..slots import P_R0
 

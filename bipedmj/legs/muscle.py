@@ -22,6 +22,7 @@ import math
 import numba as nb
 import numpy as np
 
+from .._static import Static
 from ..laws.delay import history_value, row_at
 from ..laws.legs import knee_angle, knee_lever
 from ..laws.muscle import (
@@ -30,8 +31,8 @@ from ..laws.muscle import (
     FV_ECCENTRIC,
     FV_LINEAR,
     ce_mode,
-    ce_velocity_of_state,
     ce_velocity_frozen,
+    ce_velocity_of_state,
     force_length,
     fv_asymptote,
     isometric_ce_length,
@@ -43,9 +44,8 @@ from ..params import MuscleParams
 from ..reference.dop853 import interp
 from ..reference.history import dense_root, push_break
 from ..reference.layout import Y_ACT, Y_DRHO, Y_RHO, Y_SIG
-from .._static import Static
-from .base import Leg, engine_leg, pack_common, reference_leg
 from ..slots import P_LEG, P_R0
+from .base import Leg, engine_leg, pack_common, reference_leg
 from .memoryless import memory
 
 # packed slots

@@ -16,8 +16,8 @@ import numpy as np
 from ..laws.legs import knee_angle, segmented_energy, segmented_force_continued
 from ..params import SegmentedParams
 from ..reference.layout import Y_RHO
-from .base import Leg, engine_leg, pack_common, reference_leg
 from ..slots import P_LEG, P_R0
+from .base import Leg, engine_leg, pack_common, reference_leg
 from .memoryless import MEMORYLESS, compression_liftoff, no_report, no_states
 
 #: packed slots: segment length s (m), knee stiffness c (N m/rad), rest angle psi0 (rad)

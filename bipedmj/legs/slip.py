@@ -16,8 +16,8 @@ import numpy as np
 from ..laws.legs import spring_energy, spring_force_continued
 from ..params import SlipParams
 from ..reference.layout import Y_RHO
-from .base import Leg, engine_leg, pack_common, reference_leg
 from ..slots import P_LEG, P_R0
+from .base import Leg, engine_leg, pack_common, reference_leg
 from .memoryless import MEMORYLESS, compression_liftoff, no_report, no_states
 
 #: packed slots: stiffness k (N/m), exponent nu
