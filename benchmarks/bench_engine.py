@@ -22,7 +22,10 @@ from legacy import legacy_package
 
 from bipedmj import ReferenceMap
 from bipedmj.engine import MujocoMap
-from bipedmj.params import MuscleParams, SegmentedParams, SlipParams, params_for
+from bipedmj.legs import params_for
+from bipedmj.legs.muscle import MuscleParams
+from bipedmj.legs.segmented import SegmentedParams
+from bipedmj.legs.slip import SlipParams
 
 DEG = math.pi / 180
 #: the last revision with the first-generation engine

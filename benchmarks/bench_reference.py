@@ -22,7 +22,7 @@ import numpy as np
 
 from bipedmj import SegmentedParams, SlipParams
 from bipedmj.baseline import baseline_stride
-from bipedmj.params import params_for
+from bipedmj.legs import params_for
 from bipedmj.reference import layout as L
 from bipedmj.reference.dop853 import new_work
 from bipedmj.reference.map import ReferenceMap

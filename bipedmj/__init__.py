@@ -16,8 +16,9 @@ __version__ = "0.2.0"
 
 #: public name -> module that defines it
 _API = {
-    "MODELS": "params", "ModelParams": "params", "SlipParams": "params",
-    "SegmentedParams": "params", "MuscleParams": "params", "params_for": "params",
+    "MODELS": "params", "ModelParams": "params", "SlipParams": "legs.slip",
+    "SegmentedParams": "legs.segmented", "MuscleParams": "legs.muscle", "params_for": "legs",
+    "Leg": "legs.base", "register_leg": "legs", "legs": "legs",
     "InputError": "errors", "GridPointError": "errors",
     "Outcome": "section", "Reason": "section", "Stride": "section", "LiftoffState": "section",
     "ReturnMap": "section", "SimulationResult": "section",
@@ -39,7 +40,7 @@ def __getattr__(name: str):
     if name not in _API:
         raise AttributeError(f"module 'bipedmj' has no attribute {name!r}")
     module = importlib.import_module(f".{_API[name]}", __name__)
-    value = getattr(module, _ALIASES.get(name, name))
+    value = module if _API[name] == name else getattr(module, _ALIASES.get(name, name))
     globals()[name] = value
     return value
 

@@ -296,19 +296,18 @@ class GridGait:
 def _sweep_params(attrs: dict, model: str, sets: dict[str, str]) -> ModelParams:
     import json
 
-    from .params import MODELS
 
     values: dict[str, str] = {}
     if "params_json" in attrs:
         values = {k: str(v) for k, v in json.loads(attrs["params_json"]).items()}
     else:
-        known = {r["name"] for r in MODELS[model].describe()}
+        known = {r["name"] for r in legs.get(model).params.describe()}
         for key, val in attrs.items():
             name = key[6:] if key.startswith("param_") else key
             if name in known:
                 values[name] = str(val)
     values.update(sets)
-    return MODELS[model].from_cli(values)
+    return legs.get(model).params.from_cli(values)
 
 
 def gait_from_results(path: str, model: str, at: tuple[float, float], *,

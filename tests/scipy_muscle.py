@@ -11,9 +11,10 @@ import math
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from bipedmj.laws import packed as P
+from bipedmj import slots as S
 from bipedmj.laws.legs import knee_angle
 from bipedmj.laws.muscle import ce_velocity_of_state, mtc_length, se_force, stimulation
+from bipedmj.legs import muscle as P
 
 
 def _force(p, r, l_ce):
@@ -25,8 +26,8 @@ def _force(p, r, l_ce):
 def muscle_stance(params, v: float, delta: float, phi0: float, rtol: float = 1e-12):
     """(stance time s, lift-off velocity (vx, vy) m/s) of one stance from touchdown speed v
     at angle delta below the horizontal, leg angle phi0."""
-    code, p = P.pack_params(params)
-    m, g, tau = p[P.P_MASS], p[P.P_G], p[P.P_DELAY]
+    p = P.pack(params)
+    m, g, tau = p[S.P_MASS], p[S.P_G], p[P.P_DELAY]
     past = []  # dense solutions of the finished delay intervals
 
     def f_delayed(t):
@@ -41,7 +42,7 @@ def muscle_stance(params, v: float, delta: float, phi0: float, rtol: float = 1e-
     def rhs(t, s):
         x, z, vx, vz, act, l_ce = s
         r = math.hypot(x, z)
-        F = P.axial_force(code, p, r, l_ce)
+        F = P.axial_force(p, r, l_ce)
         l_mtc = mtc_length(knee_angle(r, p[P.P_S]), p[P.P_LREF], p[P.P_D], p[P.P_PSIREF])
         v_ce = ce_velocity_of_state(l_mtc, l_ce, act, p[P.P_LSLACK], p[P.P_EPSREF],
                                     p[P.P_LOPT], p[P.P_FLW], p[P.P_FLC], p[P.P_VMAX],
@@ -51,10 +52,10 @@ def muscle_stance(params, v: float, delta: float, phi0: float, rtol: float = 1e-
         return [vx, vz, F / m * x / r, F / m * z / r - g, (stim - act) / p[P.P_TACT], v_ce]
 
     def liftoff(t, s):
-        return P.liftoff_event(code, p, math.hypot(s[0], s[1]), s[5])
+        return P.liftoff_value(p, math.hypot(s[0], s[1]), s[5])
     liftoff.terminal, liftoff.direction = True, -1
 
-    r0 = p[P.P_R0]
+    r0 = p[S.P_R0]
     s = np.array([-r0 * math.sin(phi0), r0 * math.cos(phi0), v * math.cos(delta),
                   -v * math.sin(delta), p[P.P_STIM0], p[P.P_LCE_TD] * p[P.P_LOPT]])
     t0 = 0.0

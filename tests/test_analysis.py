@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from bipedmj import Outcome, ReferenceMap, SlipParams, fixed_points, simulate, simulate_map
-from bipedmj.params import params_for
+from bipedmj.legs import params_for
 
 #: Geyer et al. 2003's hopping muscle
 GEYER = params_for("muscle", "geyer2003")
@@ -252,7 +252,7 @@ def test_muscle_multipliers_have_the_sign_of_forward_iteration():
     integration noise at rtol 1e-12 ~1e-7, so the ratios hold to 1e-3; the signs differ by
     1.8."""
     from bipedmj.analysis.fixed_points import nearest_fixed_point
-    from bipedmj.params import MuscleParams
+    from bipedmj.legs.muscle import MuscleParams
 
     params, phi0 = MuscleParams(), math.radians(7.5)
     fp = nearest_fixed_point(params, phi0, 6.045, math.radians(5.24))

@@ -10,8 +10,9 @@ from scipy.optimize import brentq
 from bipedmj.analysis.continuation import continue_fixed_points
 from bipedmj.analysis.fixed_points import fixed_points, nearest_fixed_point
 from bipedmj.errors import InputError
+from bipedmj.legs.muscle import MuscleParams
+from bipedmj.legs.slip import SlipParams
 from bipedmj.maps import make_map
-from bipedmj.params import MuscleParams, SlipParams
 
 V = 5.0
 RTOL = 1e-12

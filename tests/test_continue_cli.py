@@ -11,8 +11,9 @@ import pytest
 from bipedmj.analysis.continuation import continue_fixed_points
 from bipedmj.analysis.fixed_points import search
 from bipedmj.cli import main
+from bipedmj.legs.segmented import SegmentedParams
+from bipedmj.legs.slip import SlipParams
 from bipedmj.maps import make_map
-from bipedmj.params import SegmentedParams, SlipParams
 
 V = 5.0
 PHI0_DEG = 22.0

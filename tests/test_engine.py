@@ -21,7 +21,9 @@ from bipedmj.engine import MujocoMap, Settings
 from bipedmj.engine.callback import installed
 from bipedmj.engine.model import build_model, mjcf_files, model_file
 from bipedmj.laws.legs import segmented_energy, spring_energy
-from bipedmj.params import MuscleParams, SegmentedParams, SlipParams
+from bipedmj.legs.muscle import MuscleParams
+from bipedmj.legs.segmented import SegmentedParams
+from bipedmj.legs.slip import SlipParams
 from bipedmj.section import Outcome
 
 DEG = math.pi / 180.0

@@ -73,7 +73,7 @@ def test_fig5_draws_the_steady_states_and_the_outcomes(tmp_path, data):
 def test_fig3_is_the_virtual_work_of_the_knee_spring(tmp_path):
     # independent of eq. (6): F = -dE/dr for the knee spring energy E = c (psi0 - psi)^2 / 2
     # and the law of cosines; a central difference (h = 1e-7 m) is accurate to ~1e-8 relative
-    from bipedmj.params import SegmentedParams
+    from bipedmj.legs.segmented import SegmentedParams
 
     fig = make_figure("fig3", [], str(tmp_path / "f3.png"), keep=True)
     b = fig.axes[1]

@@ -12,9 +12,8 @@ import sys
 import numpy as np
 import pytest
 
-from bipedmj import Outcome, simulate, simulate_map
+from bipedmj import Outcome, legs, simulate, simulate_map
 from bipedmj.errors import InputError
-from bipedmj.params import MODELS
 from bipedmj.section import Reason, Stride
 
 PHI0 = math.radians(22.0)
@@ -24,11 +23,11 @@ PHI0 = math.radians(22.0)
 # non-finite states
 
 @pytest.mark.parametrize("engine", ["reference", "mujoco"])
-@pytest.mark.parametrize("model", sorted(MODELS))
+@pytest.mark.parametrize("model", legs.names())
 def test_a_speed_beyond_the_floating_point_range_is_numerical_nonfinite(model, engine):
     # at 1e300 m/s the reference's dimensionless gravity g r0 / v^2 underflows to 0 (its
     # flight time is inf), and MuJoCo can't hold a velocity above mjMAXVAL = 1e10
-    r = simulate(MODELS[model](), 1e300, PHI0, engine=engine)
+    r = simulate(legs.get(model).params(), 1e300, PHI0, engine=engine)
     assert (r.outcome, r.reason) == (Outcome.NUMERICAL, Reason.NONFINITE)
     assert r.steady is None and r.strides == 0
     assert np.isfinite(r.touchdowns).all()  # no NaN touchdown is reported
@@ -53,7 +52,7 @@ def test_a_map_is_unharmed_by_a_nonfinite_stride():
     bit for bit, and has raised no MuJoCo warning."""
     from bipedmj.engine import MujocoMap
 
-    params, v, d = MODELS["slip"](), 5.0, math.radians(6.687)
+    params, v, d = legs.get("slip").params(), 5.0, math.radians(6.687)
     mm = MujocoMap(params, PHI0, v_scale=v)
     for bad in (1e300, 2e10, math.inf, math.nan):
         s = mm.step(bad, 0.0)
@@ -66,7 +65,7 @@ def test_a_map_is_unharmed_by_a_nonfinite_stride():
 def test_the_reference_stride_of_a_nonfinite_state_is_nonfinite(bad):
     from bipedmj import ReferenceMap
 
-    rmap = ReferenceMap(MODELS["slip"](), PHI0)
+    rmap = ReferenceMap(legs.get("slip").params(), PHI0)
     for v, d in ((bad, 0.1), (5.0, bad)):
         s = rmap.step(v, d)
         assert (s.outcome, s.reason) == (Outcome.NUMERICAL, Reason.NONFINITE)
@@ -77,7 +76,7 @@ def test_forward_iteration_stops_at_a_nonfinite_stride_of_any_engine():
     # an engine whose stride reports success with a non-finite state (speed, direction or
     # duration): the run ends there as NUMERICAL / NONFINITE, not as a RUNNING with NaNs
     class Blowup:
-        params, phi0, engine = MODELS["slip"](), PHI0, "toy"
+        params, phi0, engine = legs.get("slip").params(), PHI0, "toy"
 
         def __init__(self, field):
             self.field, self.n = field, 0
@@ -108,7 +107,7 @@ def test_a_nonfinite_speed_is_refused_on_the_command_line(capsys, value):
 # ---------------------------------------------------------------------------------------
 # library arguments: refused at the call, naming the value
 
-SLIP = MODELS["slip"]()
+SLIP = legs.get("slip").params()
 
 
 @pytest.mark.parametrize("kwargs, error, needle", [
@@ -180,7 +179,7 @@ def test_fixed_points_pass_their_options_or_refuse_them():
     with pytest.raises(InputError, match="n_delta must be a whole number >= 3, got 2"):
         fixed_points(SLIP, 5.0, PHI0, n_delta=2)
     with pytest.raises(InputError, match="n_v must be a whole number >= 1, got 0"):
-        fixed_points(MODELS["muscle"](), 5.0, PHI0, n_v=0)
+        fixed_points(legs.get("muscle").params(), 5.0, PHI0, n_v=0)
 
 
 def test_a_sweep_refuses_an_empty_fixed_point_grid():

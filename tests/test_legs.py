@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from bipedmj.laws.legs import knee_angle, segmented_energy, segmented_force, spring_energy, spring_force
-from bipedmj.params import SegmentedParams
+from bipedmj.legs.segmented import SegmentedParams
 
 
 def test_spring_is_linear_and_unilateral():

@@ -15,7 +15,8 @@ from bipedmj.laws.muscle import (
     se_force,
     stimulation,
 )
-from bipedmj.params import MuscleParams, params_for
+from bipedmj.legs import params_for
+from bipedmj.legs.muscle import MuscleParams
 
 P = params_for("muscle", "geyer2003")  # Geyer et al.'s hopping muscle
 VMAX, K, N = P.ce_max_velocity, P.fv_curvature, P.fv_eccentric

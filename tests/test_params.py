@@ -3,7 +3,11 @@ import math
 
 import pytest
 
-from bipedmj.params import MODELS, MuscleParams, SegmentedParams, SlipParams, check_gait
+from bipedmj import legs
+from bipedmj.legs.muscle import MuscleParams
+from bipedmj.legs.segmented import SegmentedParams
+from bipedmj.legs.slip import SlipParams
+from bipedmj.params import check_gait
 
 
 def test_defaults_are_the_documented_values():
@@ -76,6 +80,6 @@ def test_cli_names_and_degrees():
         SlipParams.from_cli({"bogus": "1"})
     with pytest.raises(ValueError, match="'abc'"):
         SlipParams.from_cli({"stiffness": "abc"})
-    for cls in MODELS.values():
+    for cls in (legs.get(n).params for n in legs.names()):
         names = [r["name"] for r in cls.describe()]
         assert len(names) == len(set(names))

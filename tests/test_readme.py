@@ -7,13 +7,13 @@ from pathlib import Path
 
 import pytest
 
-from bipedmj.params import MODELS
+from bipedmj import legs
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 pytestmark = pytest.mark.skipif(not README.exists(), reason="README not shipped")
 
 
-@pytest.mark.parametrize("model", sorted(MODELS))
+@pytest.mark.parametrize("model", legs.names())
 def test_parameter_table_matches_the_dataclasses(model):
     text = README.read_text()
     block = text.split(f"**{model}**", 1)[1].split("\n\n", 2)[1]
@@ -23,7 +23,7 @@ def test_parameter_table_matches_the_dataclasses(model):
         if m:  # "derived": a parameter whose default is computed from the others
             value = None if m.group(2).strip() == "derived" else float(m.group(2))
             rows[m.group(1)] = (value, m.group(3).strip())
-    described = MODELS[model].describe()
+    described = legs.get(model).params.describe()
     assert set(rows) == {r["name"] for r in described}
     for r in described:
         value, unit = rows[r["name"]]

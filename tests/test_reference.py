@@ -8,7 +8,7 @@ import pytest
 from bipedmj import MuscleParams, Outcome, ReferenceMap, SegmentedParams, SlipParams, fixed_points
 from bipedmj.baseline import baseline_stride
 from bipedmj.laws.legs import segmented_energy, spring_energy
-from bipedmj.params import params_for
+from bipedmj.legs import params_for
 
 #: Geyer et al. 2003's hopping muscle
 GEYER = params_for("muscle", "geyer2003")

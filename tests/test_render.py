@@ -23,7 +23,8 @@ from bipedmj import (
 )
 from bipedmj.cli import main  # noqa: E402
 from bipedmj.laws.legs import segmented_force  # noqa: E402
-from bipedmj.params import SegmentedParams, SlipParams  # noqa: E402
+from bipedmj.legs.segmented import SegmentedParams  # noqa: E402
+from bipedmj.legs.slip import SlipParams  # noqa: E402
 from bipedmj.trajectory import gait_from_results, sample_reference  # noqa: E402
 
 W, H = 96, 64
@@ -320,7 +321,7 @@ def test_renders_headless_even_if_mujoco_was_imported_first():
     """Another module (the engine) may import mujoco before MUJOCO_GL is set."""
     code = ("import mujoco, math\n"
             "from bipedmj import render\n"
-            "from bipedmj.params import SlipParams\n"
+            "from bipedmj.legs.slip import SlipParams\n"
             "from bipedmj.trajectory import sample_reference\n"
             "p = SlipParams()\n"
             "tr = sample_reference(p, 5.0, math.radians(22), dt=0.05, strides=1)\n"

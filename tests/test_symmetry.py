@@ -19,8 +19,8 @@ from bipedmj.analysis.symmetry import (
     stride_symmetry,
 )
 from bipedmj.errors import InputError
+from bipedmj.legs import params_for
 from bipedmj.maps import make_map
-from bipedmj.params import params_for
 
 TOL = default_tol(ORBIT_RTOL)
 

@@ -93,7 +93,7 @@ def test_the_fastest_stable_orbit_counts_survivors_next_to_a_floquet_stable_fixe
     import math
 
     from bipedmj import ReferenceMap
-    from bipedmj.params import MuscleParams
+    from bipedmj.legs.muscle import MuscleParams
 
     params = MuscleParams()
     c = O.evaluate(params, v0=(5.5,), phi0=(7.5,))

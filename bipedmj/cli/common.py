@@ -10,7 +10,8 @@ from typing import Any
 from .. import legs
 from ..engines import ENGINES, REFERENCE
 from ..errors import InputError
-from ..params import ModelParams, params_for
+from ..legs import params_for
+from ..params import ModelParams
 
 
 class UsageError(InputError):

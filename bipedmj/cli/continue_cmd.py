@@ -134,11 +134,10 @@ def _stretches(points) -> list[tuple[float, float]]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from .. import legs
     from ..analysis.continuation import continue_fixed_points
     from ..analysis.fixed_points import search
-    from ..params import MODELS, check_gait
-
-    from .. import legs
+    from ..params import check_gait
 
     if legs.get(args.model).map_dim != 1:
         raise UsageError(f"continue: the {args.model} leg's map is 2-D (speed and direction); "
@@ -148,7 +147,7 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("continue --engine mujoco: the continuation runs on the reference "
                          "map only for now")
     v0, phi0_deg = _start(args.start)
-    field, deg = _field(MODELS[args.model], args.param)
+    field, deg = _field(legs.get(args.model).params, args.param)
     params = params_from(args.model, args.sets, args.preset)
     phi0 = math.radians(phi0_deg)
     check_gait(v0, phi0)

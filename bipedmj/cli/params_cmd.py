@@ -5,7 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from ..params import MODELS, PRESETS, preset_values
+from .. import legs
+from ..legs import preset_values
 from .common import add_model, dump_json, params_from
 
 HELP = "list a model's parameters, units, defaults, sources and named presets"
@@ -34,7 +35,7 @@ def _shortest(x: float) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    cls = MODELS[args.model]
+    cls = legs.get(args.model).params
     params = params_from(args.model, None, args.preset)
     values = params.cli_dict()
     derived = _derived(params)
@@ -48,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
         if r["name"] in preset:  # the preset's value, not the default's source
             r["source"] = f"preset {args.preset}"
     presets = {name: {"description": desc, "values": cls().with_values(**vals).cli_dict()}
-               for name, (desc, vals) in PRESETS.get(args.model, {}).items()}
+               for name, (desc, vals) in legs.get(args.model).presets.items()}
     if args.json:
         print(dump_json({"model": args.model, "preset": args.preset, "params": rows,
                          "presets": presets}))

@@ -8,8 +8,8 @@ import math
 import sys
 
 from ..engines import ENGINES, REFERENCE
-from ..params import MODELS, ModelParams
-from .common import UsageError, add_set, params_from
+from ..params import ModelParams
+from .common import UsageError, add_model, add_set, params_from
 
 log = logging.getLogger(__name__)
 
@@ -22,8 +22,7 @@ HELP = "offscreen video (mp4 or gif) of a gait, drawn by MuJoCo"
 
 def register(sub) -> None:
     p = sub.add_parser("render", help=HELP, description=HELP)
-    p.add_argument("model", choices=list(MODELS), metavar="MODEL",
-                   help="one of: " + ", ".join(MODELS))
+    add_model(p)
     p.add_argument("--v0", type=float, help="touchdown speed (m/s)")
     p.add_argument("--phi0", type=float, help="leg angle to the vertical at touchdown (deg)")
     p.add_argument("--delta0", type=float, default=None,

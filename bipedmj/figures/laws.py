@@ -16,7 +16,8 @@ if TYPE_CHECKING:
 def fig3(out: str, data=()) -> Figure:
     """Leg force against compression of the passive segmented leg, with the SLIP line."""
     from ..laws.legs import segmented_force, spring_force
-    from ..params import SegmentedParams, SlipParams
+    from ..legs.segmented import SegmentedParams
+    from ..legs.slip import SlipParams
 
     seg, slip = SegmentedParams(), SlipParams()
     r0s = seg.touchdown_length
@@ -50,7 +51,7 @@ def fig3(out: str, data=()) -> Figure:
 def fig4(out: str, data=()) -> Figure:
     """CE force-velocity relation with its asymptotes 0 (fast shortening) and ~1.5."""
     from ..laws.muscle import force_velocity, fv_asymptote
-    from ..params import MuscleParams
+    from ..legs.muscle import MuscleParams
 
     p = MuscleParams()
     vmax, K, N = p.ce_max_velocity, p.fv_curvature, p.fv_eccentric

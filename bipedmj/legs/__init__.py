@@ -123,5 +123,21 @@ def of(params) -> Leg:
     return leg
 
 
-__all__ = ["BUILTIN", "ENTRY_POINT_GROUP", "Leg", "get", "legs", "names", "of",
-           "register_leg", "unregister_leg"]
+def preset_values(model: str, name: str) -> dict[str, float]:
+    """The values of a named preset of ``model`` (InputError naming the known ones)."""
+    known = get(model).presets
+    if name not in known:
+        names_ = ", ".join(known) or "none"
+        raise InputError(f"unknown preset {name!r} for model {model}; known: {names_}")
+    return dict(known[name][1])
+
+
+def params_for(model: str, preset: str | None = None, **values: float):
+    """The parameters of ``model``: defaults, then the named ``preset``, then ``values``."""
+    leg = get(model)
+    base = preset_values(model, preset) if preset is not None else {}
+    return leg.params(**{**base, **values})
+
+
+__all__ = ["BUILTIN", "ENTRY_POINT_GROUP", "Leg", "get", "legs", "names", "of", "params_for",
+           "preset_values", "register_leg", "unregister_leg"]

@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import functools
 import math
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numba as nb
 import numpy as np
@@ -41,13 +43,163 @@ from ..laws.muscle import (
     se_force,
     stimulation,
 )
-from ..params import MuscleParams
+from ..params import ModelParams, angle_in, parameter, positive, require
 from ..reference.dop853 import interp
 from ..reference.history import dense_root, push_break
 from ..reference.layout import Y_ACT, Y_DRHO, Y_RHO, Y_SIG
 from ..slots import P_LEG, P_R0
 from .base import Leg, engine_leg, pack_common, reference_leg
 from .memoryless import memory
+
+#: Source of the muscle defaults found by the activation search (README, "Muscle defaults").
+_TUNED = "bipedmj tune muscle --objective area (seed 0, 720 evaluations), rounded"
+
+
+@dataclass(frozen=True)
+class MuscleParams(ModelParams):
+    """Two-segment leg driven by one muscle-tendon complex with delayed positive force feedback.
+
+    The muscle of Geyer, Seyfarth & Blickhan 2003 (Proc R Soc B 270:2173) as read in public
+    re-implementations (see README), at the paper's operating point: the CE rests at
+    ``ce_touchdown_length`` (l_opt) at touchdown, where "primarily the nonlinearity of the
+    force-strain-rate dependency has an effect" (paper, Sect. 2.3). The reference knee angle
+    psi_ref is derived from the touchdown geometry, so it follows ``leg_length`` and
+    ``segment_length``. Geyer et al.'s hopping sets are presets (:data:`PRESETS`).
+    """
+
+    model: ClassVar[str] = "muscle"
+
+    segment_length: float = parameter(0.5, "m", "length s of thigh and of shank", "Geyer et al. 2003")
+    leg_length: float = parameter(0.99, "m", "leg length at touchdown r0 (knee angle from geometry)",
+                           "Geyer et al. 2003")
+    lever_arm: float = parameter(0.04, "m", "effective knee lever arm d of the MTC, eq. (7)",
+                          "Geyer et al. 2003")
+    mtc_ref_length: float = parameter(0.5, "m", "MTC length l_ref at the reference knee angle",
+                               "Geyer et al. 2003")
+    knee_ref_angle: float = parameter(math.nan, "rad",
+                               "reference knee angle psi_ref: l_mtc = l_ref - d (psi - psi_ref); "
+                               "nan (default): derived, the CE resting at ce_touchdown_length "
+                               "at touchdown",
+                               "derived (Geyer et al. 2003: 110 deg, preset geyer2003)",
+                               deg=True, derived=True)
+    ce_touchdown_length: float = parameter(0.9286, "l_opt",
+                                    "CE length at touchdown, at rest at stim0 (sets psi_ref "
+                                    "unless knee_ref_angle is given)",
+                                    _TUNED + "; paper Sect. 2.3: on the plateau of f_l")
+    max_force: float = parameter(22000.0, "N", "maximum isometric force F_max", "Geyer et al. 2003")
+    ce_opt_length: float = parameter(0.10, "m", "optimal CE length l_opt", "Geyer et al. 2003")
+    se_slack_length: float = parameter(0.40, "m", "SE slack length l_slack", "Geyer et al. 2003")
+    ce_max_velocity: float = parameter(1.2, "m/s", "maximum CE shortening velocity v_max (12 l_opt/s)",
+                                "Geyer et al. 2003")
+    fv_curvature: float = parameter(5.0, "1", "force-velocity curvature K", "Geyer et al. 2003")
+    fv_eccentric: float = parameter(1.5, "1", "eccentric force-enhancement N", "Geyer et al. 2003")
+    se_ref_strain: float = parameter(0.04, "1", "SE strain at F_max: f_ee = (eps/eps_ref)^2",
+                              "Geyer et al. 2003")
+    fl_width: float = parameter(0.4, "1", "width w of the force-length relation", "Geyer et al. 2003")
+    fl_residual: float = parameter(0.05, "1", "f_l at l_ce = l_opt (1 +- w): c = ln(this)",
+                            "Geyer et al. 2003")
+    activation_time: float = parameter(0.01109, "s", "activation time constant T, eq. (10)",
+                                _TUNED + " (Geyer et al. 2003: 0.01)")
+    stim0: float = parameter(0.2344, "1", "pre-stimulation STIM0, eq. (11)",
+                      _TUNED + " (Geyer et al. 2003: 0.01-0.145, presets)")
+    feedback_gain: float = parameter(2.153, "1", "dimensionless reflex gain a = G F_max, eq. (11)",
+                              _TUNED + " (Geyer et al. 2003: 1.84-2.94)")
+    delay: float = parameter(0.02923, "s", "reflex delay tau_delay, eq. (11)",
+                      _TUNED + " (Geyer et al. 2003: 0.015)")
+    fv_regularization: float = parameter(0.95, "1",
+                                  "fraction of the eccentric asymptote above which the inverse "
+                                  "force-velocity relation is continued linearly",
+                                  "this package (documented regularisation)")
+    activation_floor: float = parameter(1e-3, "1",
+                                 "lower bound of act*f_l in the CE velocity inversion",
+                                 "this package (documented regularisation)")
+
+    def _validate(self) -> None:
+        positive(self, "segment_length", "leg_length", "lever_arm", "mtc_ref_length",
+                  "max_force", "ce_opt_length", "se_slack_length", "ce_max_velocity",
+                  "fv_curvature", "se_ref_strain", "fl_width", "activation_time", "delay",
+                  "activation_floor")
+        require(self.leg_length < 2.0 * self.segment_length, "leg_length",
+                 f"leg_length must be < 2*segment_length = {2 * self.segment_length:g} m "
+                 f"(the segments can't reach it), got {self.leg_length:g} m")
+        if math.isfinite(self.knee_ref_angle):
+            angle_in(self, "knee_ref_angle", 0.0, math.pi)
+        require(1.0 - self.fl_width < self.ce_touchdown_length < 1.0 + self.fl_width,
+                 "ce_touchdown_length",
+                 f"ce_touchdown_length must lie in (1 - fl_width, 1 + fl_width) = "
+                 f"({1 - self.fl_width:g}, {1 + self.fl_width:g}) l_opt, got "
+                 f"{self.ce_touchdown_length!r}")
+        require(self.fv_eccentric > 1.0, "fv_eccentric",
+                 f"fv_eccentric must be > 1, got {self.fv_eccentric!r}")
+        require(0.0 < self.fl_residual < 1.0, "fl_residual",
+                 f"fl_residual must lie in (0, 1), got {self.fl_residual!r}")
+        require(0.0 <= self.stim0 <= 1.0, "stim0", f"stim0 must lie in [0, 1], got {self.stim0!r}")
+        require(self.feedback_gain >= 0.0, "feedback_gain",
+                 f"feedback_gain must be >= 0, got {self.feedback_gain!r}")
+        require(0.0 < self.fv_regularization < 1.0, "fv_regularization",
+                 f"fv_regularization must lie in (0, 1), got {self.fv_regularization!r}")
+        require(self.activation_floor < 1.0, "activation_floor",
+                 f"activation_floor must be < 1, got {self.activation_floor!r}")
+        require(self.touchdown_mtc_length > self.se_slack_length, "mtc_ref_length",
+                 f"MTC length at touchdown {self.touchdown_mtc_length:g} m must exceed "
+                 f"se_slack_length {self.se_slack_length:g} m")
+
+    @property
+    def touchdown_length(self) -> float:
+        return self.leg_length
+
+    @property
+    def touchdown_knee_angle(self) -> float:
+        """Knee angle psi at touchdown (rad), from rho = 2 s sin(psi/2)."""
+        return 2.0 * math.asin(self.leg_length / (2.0 * self.segment_length))
+
+    @property
+    def reference_knee_angle(self) -> float:
+        """psi_ref (rad): ``knee_ref_angle`` if given, else derived from the touchdown rest
+        state: with the CE at lambda = ce_touchdown_length (l_opt) and v_ce = 0 at act =
+        stim0, the SE carries f = max(stim0 f_l(lambda), activation_floor) (eqs. 8, 12), so
+        l_mtc(psi_td) = lambda l_opt + l_slack (1 + eps_ref sqrt(f)) fixes psi_ref."""
+        if math.isfinite(self.knee_ref_angle):
+            return self.knee_ref_angle
+        lam = self.ce_touchdown_length
+        f_l = math.exp(math.log(self.fl_residual) * abs((lam - 1.0) / self.fl_width) ** 3)
+        f = max(self.stim0 * f_l, self.activation_floor)
+        l_mtc = lam * self.ce_opt_length + self.se_slack_length * (
+            1.0 + self.se_ref_strain * math.sqrt(f))
+        return self.touchdown_knee_angle + (l_mtc - self.mtc_ref_length) / self.lever_arm
+
+    @property
+    def touchdown_mtc_length(self) -> float:
+        return self.mtc_ref_length - self.lever_arm * (self.touchdown_knee_angle
+                                                       - self.reference_knee_angle)
+
+    def reference_force(self) -> float:
+        # F_max acting through the lever arm d on a segment of length s
+        return self.max_force * self.lever_arm / self.segment_length
+
+
+#: Geyer et al. 2003's geometry and activation dynamics (their hopping muscle)
+_GEYER = {"knee_ref_angle": math.radians(110.0), "activation_time": 0.01, "delay": 0.015}
+#: named parameter sets of the muscle: (description, values over the defaults)
+PRESETS: dict[str, tuple[str, dict[str, float]]] = {
+    "geyer2003": ("Geyer et al. 2003's hopping muscle: psi_ref 110 deg, (STIM0, G) = "
+                  "(0.01, 2.64/F_max); the CE at 0.62 l_opt at touchdown",
+                  {**_GEYER, "stim0": 0.01, "feedback_gain": 2.64}),
+    "geyer2003-stim0.03": ("Geyer et al. 2003's geometry with the published set "
+                           "(STIM0, G) = (0.03, 2.94/F_max)",
+                           {**_GEYER, "stim0": 0.03, "feedback_gain": 2.94}),
+    "geyer2003-stim0.145": ("Geyer et al. 2003's geometry with the published set "
+                            "(STIM0, G) = (0.145, 1.84/F_max)",
+                            {**_GEYER, "stim0": 0.145, "feedback_gain": 1.84}),
+    # full precision: the orbit's multiplier 1 - 1.3e-3 moves it ~750x any change of the
+    # map, so the 2-4 digits the README rounds to would shift it by ~0.1 m/s
+    "vmax": ("the fastest stable orbit of `tune muscle --objective vmax` (seed 0, 400 "
+             "evaluations; renders/tune-vmax/best.json): 11.535 m/s at phi0 9.25 deg",
+             {"stim0": 0.36910393536947506, "feedback_gain": 0.9403743909477652,
+              "activation_time": 0.008209994234031199, "delay": 0.0055191509319079245,
+              "ce_touchdown_length": 1.0223533976528956}),
+}
+
 
 # packed slots
 (P_S, P_D, P_LREF, P_PSIREF, P_FMAX, P_LOPT, P_LSLACK, P_VMAX, P_FVK, P_FVN, P_EPSREF, P_FLW,
@@ -633,4 +785,4 @@ LEG = Leg(
     engine_settings={"stance_step": 1e-3, "flight_step": 0.05, "theta": 0.016},
     conservative=False, force=force, reference_rtol=RTOL, label="two-segment leg with muscle",
     colour="C2", visual="visual_muscle.xml", joints=("shank_angle", "knee"), actuator="mtc",
-    engine_userdata=N_USERDATA)
+    engine_userdata=N_USERDATA, presets=PRESETS)

@@ -9,16 +9,46 @@ map is 1-D.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numba as nb
 import numpy as np
 
 from ..laws.legs import knee_angle, segmented_energy, segmented_force, segmented_force_continued
-from ..params import SegmentedParams
+from ..params import ModelParams, angle_in, parameter, positive
 from ..reference.layout import Y_RHO
 from ..slots import P_LEG, P_R0
 from .base import Leg, engine_leg, pack_common, reference_leg
 from .memoryless import MEMORYLESS, compression_liftoff, no_report, no_states
+
+
+@dataclass(frozen=True)
+class SegmentedParams(ModelParams):
+    """Passive two-segment leg with a linear knee torsion spring, eqs. (5)-(6)."""
+
+    model: ClassVar[str] = "segmented"
+
+    segment_length: float = parameter(0.5, "m", "length s of thigh and of shank",
+                               "Geyer et al. 2003; Rummel & Seyfarth 2008")
+    knee_rest_angle: float = parameter(math.radians(170.0), "rad",
+                                "torque-free knee angle psi0, also the touchdown knee angle",
+                                "vibly/nslip re-implementation of Rummel & Seyfarth 2008", deg=True)
+    knee_stiffness: float = parameter(705.0, "N m/rad", "knee torsion-spring stiffness c",
+                               "vibly/nslip re-implementation of Rummel & Seyfarth 2008")
+
+    def _validate(self) -> None:
+        positive(self, "segment_length", "knee_stiffness")
+        angle_in(self, "knee_rest_angle", 0.0, math.pi)
+
+    @property
+    def touchdown_length(self) -> float:
+        return 2.0 * self.segment_length * math.sin(0.5 * self.knee_rest_angle)
+
+    def reference_force(self) -> float:
+        # torque per radian over the segment length: the force scale of eq. (6)
+        return self.knee_stiffness / self.segment_length
+
 
 #: packed slots: segment length s (m), knee stiffness c (N m/rad), rest angle psi0 (rad)
 P_S, P_C, P_PSI0 = P_LEG, P_LEG + 1, P_LEG + 2

@@ -9,16 +9,42 @@ map is 1-D.
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
+from typing import ClassVar
 
 import numba as nb
 import numpy as np
 
 from ..laws.legs import spring_energy, spring_force, spring_force_continued
-from ..params import SlipParams
+from ..params import ModelParams, parameter, positive
 from ..reference.layout import Y_RHO
 from ..slots import P_LEG, P_R0
 from .base import Leg, engine_leg, pack_common, reference_leg
 from .memoryless import MEMORYLESS, compression_liftoff, no_report, no_states
+
+
+@dataclass(frozen=True)
+class SlipParams(ModelParams):
+    """Spring-mass model (SLIP): f_leg = (1 - rho)^nu, eqs. (3)-(4)."""
+
+    model: ClassVar[str] = "slip"
+
+    leg_length: float = parameter(1.0, "m", "rest (= touchdown) leg length r0",
+                           "Seyfarth, Geyer, Blickhan & Lipfert 2002 (J Biomech 35:649)")
+    stiffness: float = parameter(20000.0, "N/m", "leg stiffness k", "Seyfarth et al. 2002")
+    exponent: float = parameter(1.0, "1", "exponent nu of f = (1 - rho)^nu, eq. (4); 1 is eq. (3)",
+                         "paper eq. (3); nu != 1 is the paper's uninvestigated extension")
+
+    def _validate(self) -> None:
+        positive(self, "leg_length", "stiffness", "exponent")
+
+    @property
+    def touchdown_length(self) -> float:
+        return self.leg_length
+
+    def reference_force(self) -> float:
+        return self.stiffness * self.leg_length
+
 
 #: packed slots: stiffness k (N/m), exponent nu
 P_K, P_NU = P_LEG, P_LEG + 1

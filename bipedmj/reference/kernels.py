@@ -25,7 +25,7 @@ class Kernels(NamedTuple):
     simulate: object
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def kernels(name: str, functions: tuple) -> Kernels:
     """The entry points of the leg ``name`` whose compiled reference functions are
     ``functions`` (its :class:`bipedmj.legs.base.ReferenceLeg`)."""

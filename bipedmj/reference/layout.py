@@ -1,7 +1,7 @@
 """Array layouts of the reference kernels: stance state, stride output, scratch rows.
 
 One place for the indices the compiled kernels and their Python wrapper share (the packed
-parameter vector's layout is :mod:`bipedmj.laws.packed`).
+parameter vector's layout is :mod:`bipedmj.slots` and each leg's module).
 """
 
 from __future__ import annotations

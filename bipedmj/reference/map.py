@@ -7,9 +7,8 @@ import threading
 
 import numpy as np
 
-from ..errors import InputError
 from .. import legs
-from ..slots import P_GROUND, P_R0
+from ..errors import InputError
 from ..params import ModelParams, check_gait, is_real
 from ..section import (
     NUMERICAL,
@@ -24,6 +23,7 @@ from ..section import (
     Stride,
     touchdown_velocity,
 )
+from ..slots import P_GROUND, P_R0
 from .dop853 import new_work
 from .kernels import kernels
 from .layout import (
@@ -44,6 +44,7 @@ from .layout import (
     O_VX,
     O_VY,
 )
+
 
 class ReferenceMap:
     """The reference engine's return map (compiled stance, analytic flight).

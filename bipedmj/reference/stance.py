@@ -22,7 +22,6 @@ import math
 import numba as nb
 import numpy as np
 
-from ..slots import P_R0
 from ..section import (
     BACKDROPPED,
     MAX_STANCE_TIME,
@@ -36,6 +35,7 @@ from ..section import (
     R_STEP_UNDERFLOW,
     STUMBLED,
 )
+from ..slots import P_R0
 from .dop853 import DENSE_ROWS, NS, ORDER_EXP, dense, interp, step
 from .history import dense_root, next_break, pop_break, push_break, window
 from .layout import (

@@ -7,7 +7,6 @@ import math
 
 import numba as nb
 
-from ..slots import P_G, P_GROUND, P_R0
 from ..section import (
     BACKDROPPED,
     NUMERICAL,
@@ -18,6 +17,7 @@ from ..section import (
     R_NONFINITE,
     STUMBLED,
 )
+from ..slots import P_G, P_GROUND, P_R0
 from .layout import (
     N_OUT,
     O_APEX,

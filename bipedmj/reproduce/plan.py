@@ -12,8 +12,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import legs
 from ..engines import ENGINES, REFERENCE
-from ..params import MODELS, TIME_SPAN, ModelParams, preset_values
+from ..legs import preset_values
+from ..params import TIME_SPAN, ModelParams
 from ..sweep.spec import SweepSpec
 
 MODELS_3 = ("slip", "segmented", "muscle")
@@ -100,18 +102,18 @@ def _plan(quick: bool) -> Plan:
 def nu_values(nu: float) -> dict[str, float]:
     """SLIP parameters of exponent nu with the linear leg's force at NU_MATCH_COMPRESSION:
     k_nu r0 c^nu = k r0 c, so k_nu = k c^(1 - nu)."""
-    k = MODELS["slip"]().stiffness
+    k = legs.get("slip").params().stiffness
     return {"exponent": nu, "stiffness": k * NU_MATCH_COMPRESSION ** (1.0 - nu)}
 
 
 def act_values(f: float, g: float) -> dict[str, float]:
     """The default muscle's (STIM0, a) scaled by (f, g)."""
-    m = MODELS["muscle"]()
+    m = legs.get("muscle").params()
     return {"stim0": min(1.0, f * m.stim0), "feedback_gain": g * m.feedback_gain}
 
 
 def _params(model: str, **values) -> ModelParams:
-    return MODELS[model]().with_values(**values)
+    return legs.get(model).params().with_values(**values)
 
 
 def _spec(model: str, v, phi, time: float, **kw) -> SweepSpec:

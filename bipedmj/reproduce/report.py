@@ -363,7 +363,7 @@ def _muscle(w, f: Findings) -> None:
 
 
 def _muscle_values() -> str:
-    from ..params import MuscleParams
+    from ..legs.muscle import MuscleParams
 
     p = MuscleParams()
     return (f"STIM0 {p.stim0:.3g}, a {p.feedback_gain:.3g}, T {1e3 * p.activation_time:.3g} ms, "

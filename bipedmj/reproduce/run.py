@@ -14,8 +14,8 @@ import os
 import time as _time
 from dataclasses import dataclass
 
+from .. import legs
 from ..errors import InputError
-from ..params import MODELS
 from ..sweep.checkpoint import atomic_write_text
 from ..sweep.dataset import load
 from ..sweep.dataset import write as write_dataset
@@ -185,7 +185,7 @@ def _perturbations(out: str, plan, data: dict, run: _Runner) -> dict:
         gaits["muscle"] = mg
     records, basins = {}, {}
     for m, (v0, phi) in gaits.items():
-        params = MODELS[m]()
+        params = legs.get(m).params()
         for engine in plan.robust_engines:
             for kind in KINDS:
                 records[(m, engine, kind)] = robustness(params, v0, math.radians(phi),
@@ -268,7 +268,7 @@ def judge(plan, data: dict, history=None, perturb=None) -> Findings:
     presets = [(name, data[f"muscle-{name}"]) for name in GEYER_PRESETS]
     runs = [(act_values(f, g)["stim0"], act_values(f, g)["feedback_gain"],
              data[f"fp-muscle-act{f:g}x{g:g}"]) for f, g in plan.act_factors]
-    seg, muscle = MODELS["segmented"](), MODELS["muscle"]()
+    seg, muscle = legs.get("segmented").params(), legs.get("muscle").params()
     return Findings(
         plan=plan, fig5=C.summarize_fig5(main), energy=C.judge_energy(main),
         area=C.judge_area(main, data["sens-slip"], sens,
@@ -281,7 +281,7 @@ def judge(plan, data: dict, history=None, perturb=None) -> Findings:
         activation=C.judge_activation(runs, (0.3 * ORBIT_V0, 2.5 * ORBIT_V0)),
         tuning=C.judge_tuning(history),
         mass=C.judge_mass({m: data[f"mass-{m}"] for m in MODELS_3}),
-        symmetry=C.judge_symmetry({m: (MODELS[m](), ds) for m, ds in fp.items()}),
+        symmetry=C.judge_symmetry({m: (legs.get(m).params(), ds) for m, ds in fp.items()}),
         nu=C.judge_nu({nu: (data[f"nu-slip-{nu:g}"], data.get(f"nu-slip-{nu:g}-mujoco"))
                        for nu in NU_VALUES},
                       {nu: (data[f"nu-band-slip-{nu:g}"],
@@ -292,4 +292,4 @@ def judge(plan, data: dict, history=None, perturb=None) -> Findings:
         engines=C.judge_engines({m: (data[r], data[e]) for m, (r, e) in
                                  engine_pairs(plan).items()}),
         knee=Knee(seg.knee_stiffness, math.degrees(seg.knee_rest_angle), seg.segment_length),
-        slip_stiffness=MODELS["slip"]().stiffness)
+        slip_stiffness=legs.get("slip").params().stiffness)

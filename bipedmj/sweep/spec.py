@@ -11,10 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
+from .. import __version__, legs
 from ..errors import InputError
 from ..maps import ENGINES
-from ..params import MODELS, TIME_SPAN, ModelParams, check_gait, check_params, is_whole
+from ..params import TIME_SPAN, ModelParams, check_gait, check_params, is_whole
 
 #: the largest grid a sweep accepts (points over all axes): its assembled dataset, about
 #: 150 bytes a point without fixed points, stays well inside a laptop's memory, and a study
@@ -195,7 +195,7 @@ def spec_from_args(model: str, params: ModelParams, *, v0: str, phi0: str, mass:
                    delta0_deg: float, time: float, engine: str, fixed_points: bool,
                    robustness: bool = False, basins: bool = False) -> SweepSpec:
     """Build and validate a spec from command-line range strings (InputError on bad input)."""
-    if model not in MODELS:
+    if model not in legs.names():
         raise InputError(f"unknown model {model!r}")
     v = parse_range(v0, "v0")
     p = parse_range(phi0, "phi0")

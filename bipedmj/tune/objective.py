@@ -19,7 +19,8 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..analysis.metrics import is_accelerated, is_near_orbit
-from ..params import TIME_SPAN, MuscleParams
+from ..legs.muscle import MuscleParams
+from ..params import TIME_SPAN
 from ..section import Outcome
 from ..sweep.point import evaluate_point
 from . import OBJECTIVES  # noqa: F401 (re-exported: the scores by name)

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import InputError
-from ..params import MuscleParams
+from ..legs.muscle import MuscleParams
 from . import objective as O
 from .space import NAMES, SPACE, bounds, params_of
 

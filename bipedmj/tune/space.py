@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..params import MuscleParams
+from ..legs.muscle import MuscleParams
 
 
 @dataclass(frozen=True)
