@@ -394,7 +394,7 @@ def _stance_step(leg, k, t, dt, theta):
         h = b
     if theta > 0.0:
         dr = 1e-6 * p[P_R0]
-        stiff = abs(leg.force(p, r + dr, s) - leg.force(p, r - dr, s)) / (2.0 * dr)
+        stiff = abs(leg.force(p, r + dr, rdot, s) - leg.force(p, r - dr, rdot, s)) / (2.0 * dr)
         w = math.sqrt(stiff / p[P_MASS])
         if w > 0.0 and theta / w < h:
             h = theta / w
@@ -426,11 +426,8 @@ def _record(leg, traj, out, t, k, phase, F):
 @nb.njit(error_model="numpy")
 def _leg(leg, k):
     """(leg length r, compressive leg force F) at the current stance state."""
-    ia, p, u, ext, qpos, qvel, s = k
-    ex = qpos[ia[I_QX]] - u[U_PINX]
-    ez = qpos[ia[I_QZ]] - u[U_PINZ]
-    r = math.sqrt(ex * ex + ez * ez)
-    return r, max(leg.force(p, r, s), 0.0)
+    r, rdot = _length(k)
+    return r, max(leg.force(k[1], r, rdot, k[6]), 0.0)
 
 
 @nb.njit(error_model="numpy")

@@ -23,6 +23,7 @@ from .ffi import (
     D_ACT_DOT,
     D_QFRC_APPLIED,
     D_QPOS,
+    D_QVEL,
     D_TIME,
     D_USERDATA,
     M_NUSERDATA,
@@ -78,8 +79,9 @@ def kernels(name: str, record) -> Kernels:
 
 
 def _control(leg):
-    """The leg's mjcb_control: in stance its force along (body - pin) into qfrc_applied of
-    the body's slide dofs, zero in flight (the global callback checked the block)."""
+    """The leg's mjcb_control: in stance its force along (body - pin) (and its force across
+    the leg, if it has one) into qfrc_applied of the body's slide dofs, zero in flight (the
+    global callback checked the block)."""
 
     def control_entry(m, d):
         u = f64view(load_i64(d + D_USERDATA), NUD_PASSIVE)
@@ -99,9 +101,15 @@ def _control(leg):
                 s = f64view(load_i64(d + D_ACT) + 8 * a, leg.n_act)
             else:
                 s = qpos[:1]
-            F = leg.force(p, r, s)
+            qvel = f64view(load_i64(d + D_QVEL), max(dx, dz) + 1)
+            rdot = (ex * qvel[dx] + ez * qvel[dz]) / r
+            F = leg.force(p, r, rdot, s)
             fx = F * ex / r
             fz = F * ez / r
+            if leg.torque:  # a force across the leg, positive forwards: along (ez, -ex) / r
+                T = leg.tangential(p, r, rdot, s)
+                fx += T * ez / r
+                fz -= T * ex / r
         qfrc[dx] = fx
         qfrc[dz] = fz
         u[U_FORCE] = F

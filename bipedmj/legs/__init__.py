@@ -1,5 +1,5 @@
-"""The registry of legs: the paper's three, those a user registers, those other packages
-declare in the ``bipedmj.legs`` entry-point group.
+"""The registry of legs: those of this package (the paper's three first), those a user
+registers, those other packages declare in the ``bipedmj.legs`` entry-point group.
 
 A leg is one module that defines everything about it as one :class:`~.base.Leg`
 (:mod:`.base`); :mod:`.slip`, :mod:`.segmented` and :mod:`.muscle` are the paper's. The
@@ -16,6 +16,7 @@ or, in a script, ``bipedmj.register_leg(LEG)``.
 from __future__ import annotations
 
 import importlib
+import pkgutil
 import threading
 from importlib.metadata import entry_points
 
@@ -23,8 +24,23 @@ from .. import params as _params
 from ..errors import InputError
 from .base import Leg
 
-#: the paper's legs, in the paper's order (module, attribute)
-BUILTIN = ("slip", "segmented", "muscle")
+#: the paper's legs, in the paper's order
+PAPER = ("slip", "segmented", "muscle")
+#: modules of this package that are not legs
+_SUPPORT = {"base", "memoryless"}
+
+
+def _builtin() -> tuple[str, ...]:
+    """The legs shipped in this package: every module of it with a leg (its name the leg's),
+    the paper's first. Found by listing the folder, so a new leg module needs no edit here,
+    and nothing is imported to list them."""
+    found = {m.name for m in pkgutil.iter_modules(__path__)
+             if not m.name.startswith("_") and m.name not in _SUPPORT}
+    return tuple(n for n in PAPER if n in found) + tuple(sorted(found - set(PAPER)))
+
+
+#: the legs shipped in this package, by module name
+BUILTIN = _builtin()
 #: the entry-point group through which other packages declare legs
 ENTRY_POINT_GROUP = "bipedmj.legs"
 
@@ -73,7 +89,8 @@ def register_leg(leg: Leg, *, replace: bool = False) -> Leg:
     if not isinstance(leg, Leg):
         raise TypeError(f"register_leg needs a bipedmj.legs.Leg, got {leg!r}")
     if leg.name in BUILTIN and not replace:
-        raise ValueError(f"{leg.name!r} is one of the paper's legs (replace=True to replace it)")
+        raise ValueError(f"{leg.name!r} is one of the package's legs (replace=True to replace "
+                         "it)")
     with _LOCK:
         if leg.name in _LEGS and _LEGS[leg.name] is not leg and not replace:
             raise ValueError(f"a leg named {leg.name!r} is registered already "
@@ -85,7 +102,7 @@ def register_leg(leg: Leg, *, replace: bool = False) -> Leg:
 def unregister_leg(name: str) -> None:
     """Remove a leg registered by name (the paper's legs cannot be removed)."""
     if name in BUILTIN:
-        raise ValueError(f"the paper's leg {name!r} cannot be unregistered")
+        raise ValueError(f"the package's leg {name!r} cannot be unregistered")
     with _LOCK:
         _LEGS.pop(name, None)
         _params.MODELS.pop(name, None)

@@ -34,7 +34,7 @@ if TYPE_CHECKING:
 
 
 def reference_leg(name: str, *, n_states: int, touchdown, rhs, liftoff, report,
-                  memory: Static) -> Static:
+                  memory: Static, tangential=None) -> Static:
     """A leg's compiled functions for the reference stance, as the record the kernels are
     specialised on (:mod:`bipedmj._static`); ``p`` is the packed vector, ``y`` the stance
     state (rho, phi, rho', phi', then the leg's own states, dimensionless, time unit
@@ -48,28 +48,35 @@ def reference_leg(name: str, *, n_states: int, touchdown, rhs, liftoff, report,
     * ``liftoff(p, y) -> g``: positive while the leg is loaded, zero at lift-off;
     * ``report(p, y) -> (a, b)``: the leg's own states as trajectories and the lift-off
       record report them (the muscle: activation, CE length l_ce/l_opt; else 0, 0);
-    * ``memory``: its memory and modes (:func:`bipedmj.legs.memoryless.memory`).
+    * ``memory``: its memory and modes (:func:`bipedmj.legs.memoryless.memory`);
+    * ``tangential(p, vs, y) -> T``: optional, a force (N) on the mass across the leg,
+      positive forwards (in the direction of increasing phi: a hip torque tau gives tau / r).
     """
     from .._static import Static  # numba: not imported by the registry's listing
 
     if not 4 <= n_states <= 6:
         raise ValueError(f"leg {name}: n_states must lie in 4..6, got {n_states}")
+    from .memoryless import no_tangential
+
     return Static(f"{name}.reference", n_states=n_states, touchdown=touchdown, rhs=rhs,
                   liftoff=liftoff, report=report, memory=memory,
+                  tangential=tangential or no_tangential, torque=tangential is not None,
                   lift=Static(f"{name}.liftoff", value=liftoff))
 
 
 def engine_leg(name: str, *, force, place, liftoff, n_act: int = 0, n_userdata: int = 0,
                step=None, land=None, touchdown=None, feedback=None, after_step=None,
-               finite=None, act_dyn=None) -> Static:
+               finite=None, act_dyn=None, tangential=None) -> Static:
     """A leg's compiled functions for the MuJoCo engine (:mod:`bipedmj.engine.kernels`), as
     a record the engine's stride and callbacks are specialised on. ``p`` is the packed
     vector, ``r`` the leg length (m), ``rdot`` its rate (m/s), ``t`` the time since
     touchdown (s), ``s`` the leg's own states in ``mjData.act`` (``n_act`` of them from the
     leg actuator's first), ``ext`` the leg's own ``n_userdata`` userdata slots:
 
-    * ``force(p, r, s) -> F``: the compressive leg force (N), continued smoothly past
+    * ``force(p, r, rdot, s) -> F``: the compressive leg force (N), continued smoothly past
       lift-off (the control callback applies it along the leg);
+    * ``tangential(p, r, rdot, s) -> T``: optional, a force (N) on the mass across the leg,
+      positive forwards (a hip torque tau between leg and body: T = tau / r);
     * ``place(p, r, phi) -> (qa, ql)``: the MJCF joints (leg angle, leg length: slider or
       knee) of a leg of length r at angle phi;
     * ``liftoff(p, r, rdot, s) -> (g, dg/dt)``: the lift-off event function, positive while
@@ -90,7 +97,8 @@ def engine_leg(name: str, *, force, place, liftoff, n_act: int = 0, n_userdata: 
     hooks = dict(step=step or ml.no_step, land=land or ml.no_land,
                  touchdown=touchdown or ml.no_touchdown, feedback=feedback or ml.no_feedback,
                  after_step=after_step or ml.no_after_step, finite=finite or ml.no_finite,
-                 act_dyn=act_dyn or ml.no_act_dyn)
+                 act_dyn=act_dyn or ml.no_act_dyn,
+                 tangential=tangential or ml.no_engine_tangential, torque=tangential is not None)
     if n_act and act_dyn is None:
         raise ValueError(f"leg {name}: a leg with activation states needs act_dyn")
     return Static(f"{name}.engine", force=force, place=place, liftoff=liftoff,

@@ -73,6 +73,18 @@ MEMORYLESS = memory("memoryless", line=_line, clock=_clock, store=_store, rate=_
 
 
 @nb.njit(cache=True)
+def no_tangential(p, vs, y):
+    """The reference's tangential-force hook of a leg without a hip torque."""
+    return 0.0
+
+
+@nb.njit(cache=True)
+def no_engine_tangential(p, r, rdot, s):
+    """The engine's tangential-force hook of a leg without a hip torque."""
+    return 0.0
+
+
+@nb.njit(cache=True)
 def no_states(p, y):
     """The touchdown hook of a leg without states of its own."""
 

@@ -599,7 +599,7 @@ def leg_force(p, r, l_ce):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def engine_force(p, r, s):
+def engine_force(p, r, rdot, s):
     return leg_force(p, r, s[1] * p[P_LOPT])
 
 

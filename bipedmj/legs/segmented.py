@@ -96,7 +96,7 @@ REFERENCE = reference_leg("segmented", n_states=4, touchdown=no_states, rhs=rhs,
 
 
 @nb.njit(cache=True, error_model="numpy")
-def engine_force(p, r, s):
+def engine_force(p, r, rdot, s):
     return stance_force(p, r)
 
 

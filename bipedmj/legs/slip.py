@@ -102,7 +102,7 @@ GRADE_MIN = 1e-9
 
 
 @nb.njit(cache=True, error_model="numpy")
-def engine_force(p, r, s):
+def engine_force(p, r, rdot, s):
     return spring_force_continued(r, p[P_R0], p[P_K], p[P_NU])
 
 

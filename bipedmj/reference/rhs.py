@@ -44,5 +44,9 @@ def rhs(sy, fz, t, y, dy):
     dy[Y_RHO] = drho
     dy[Y_PHI] = dphi
     dy[Y_DRHO] = rho * dphi * dphi + F * r0 / (p[P_MASS] * vs * vs) - gam * math.cos(phi)
-    dy[Y_DPHI] = (-2.0 * drho * dphi + gam * math.sin(phi)) / rho
+    if leg.torque:  # a force across the leg (a hip torque), positive forwards
+        T = leg.tangential(p, vs, y) * r0 / (p[P_MASS] * vs * vs)
+        dy[Y_DPHI] = (-2.0 * drho * dphi + gam * math.sin(phi) + T) / rho
+    else:
+        dy[Y_DPHI] = (-2.0 * drho * dphi + gam * math.sin(phi)) / rho
     return F
