@@ -44,9 +44,9 @@ def muscle_stance(params, v: float, delta: float, phi0: float, rtol: float = 1e-
         r = math.hypot(x, z)
         F = P.axial_force(p, r, l_ce)
         l_mtc = mtc_length(knee_angle(r, p[P.P_S]), p[P.P_LREF], p[P.P_D], p[P.P_PSIREF])
-        v_ce = ce_velocity_of_state(l_mtc, l_ce, act, p[P.P_LSLACK], p[P.P_EPSREF],
-                                    p[P.P_LOPT], p[P.P_FLW], p[P.P_FLC], p[P.P_VMAX],
-                                    p[P.P_FVK], p[P.P_FVN], p[P.P_REG], p[P.P_AFLOOR])
+        v_ce = ce_velocity_of_state(l_mtc, l_ce, act, (p[P.P_LSLACK], p[P.P_EPSREF]),
+                                    (p[P.P_LOPT], p[P.P_FLW], p[P.P_FLC], p[P.P_VMAX],
+                                     p[P.P_FVK], p[P.P_FVN], p[P.P_REG], p[P.P_AFLOOR]))
         fd = f_delayed(t)
         stim = p[P.P_STIM0] if fd is None else stimulation(fd, p[P.P_STIM0], p[P.P_GAIN])
         return [vx, vz, F / m * x / r, F / m * z / r - g, (stim - act) / p[P.P_TACT], v_ce]

@@ -87,9 +87,9 @@ def test_touchdown_state_is_a_rest_state_of_the_integrated_ce(stim0):
     p = MuscleParams(stim0=stim0)
     l_ce = isometric_ce_length(p)
     l_mtc = p.touchdown_mtc_length
-    v = ce_velocity_of_state(l_mtc, l_ce, p.stim0, p.se_slack_length, p.se_ref_strain,
-                             p.ce_opt_length, p.fl_width, C, VMAX, K, N, p.fv_regularization,
-                             p.activation_floor)
+    v = ce_velocity_of_state(l_mtc, l_ce, p.stim0, (p.se_slack_length, p.se_ref_strain),
+                             (p.ce_opt_length, p.fl_width, C, VMAX, K, N, p.fv_regularization,
+                              p.activation_floor))
     assert abs(v) < 1e-12
     f_se = se_force(l_mtc - l_ce, P.se_slack_length, P.se_ref_strain)
     f_ce = max(p.stim0 * force_length(l_ce, P.ce_opt_length, P.fl_width, C), p.activation_floor)

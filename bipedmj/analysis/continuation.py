@@ -334,6 +334,38 @@ def _bifurcations(curve: _Curve, nodes: list[_Node], scale: float, v: float
     return bifs, unlocated
 
 
+def _first(curve: _Curve, params: ModelParams, p0_delta0: tuple[float, float], start):
+    """The start of a branch: (u0, delta, (f, fu, fd, lam)) of the fixed point nearest
+    ``delta0`` at the parameter value ``p0`` (InputError if there is none)."""
+    p0, delta0 = p0_delta0
+    if curve.param == "phi0":
+        at_p0, fixed_phi0 = params, p0
+    else:
+        at_p0 = params.with_values(**{curve.param: p0})  # ParameterError names a bad p0
+        fixed_phi0 = curve.phi0
+    fp = nearest_fixed_point(at_p0, fixed_phi0, curve.v, delta0, rtol=curve.rtol)
+    if fp is None:
+        raise InputError(f"no fixed point found from start={start!r} at v={curve.v!r} m/s")
+    u0 = p0 / curve.scale
+    try:
+        return u0, fp.delta, curve.derivatives(u0, fp.delta)
+    except _Failed:
+        raise InputError(f"the fixed point from start={start!r} lies at the edge of the "
+                         f"map's domain") from None
+
+
+def _join(runs: dict, ways: tuple) -> tuple[list, tuple]:
+    """One branch from the runs away from the start: (nodes, why each end stopped). Both
+    ways: the down run reversed, then the up run, one curve ordered by arclength (the down
+    run's tangents flipped to point along that order)."""
+    if len(ways) == 2:
+        down, up = runs[-1.0], runs[1.0]
+        rev = [_Node(n.x, -n.t, n.lam, n.residual) for n in reversed(down[0])]
+        return rev + up[0][1:], (down[1], up[1])
+    nodes, why = runs[ways[0]]
+    return nodes, ("start", why)
+
+
 def continue_fixed_points(params: ModelParams, v: float, *, start: tuple[float, float],
                           lo: float, hi: float, param: str = "phi0",
                           phi0: float | None = None, direction: str = "both",
@@ -365,41 +397,16 @@ def continue_fixed_points(params: ModelParams, v: float, *, start: tuple[float, 
         scale = 1.0 if param == "phi0" or p0 == 0.0 else abs(float(p0))
     scale = _check_positive("scale", scale)
     check_gait(v, p0 if param == "phi0" else phi0, min(max(delta0, 0.0), 0.5 * math.pi))
-    if param == "phi0":
-        at_p0 = params
-        fixed_phi0 = float(p0)
-    else:
-        at_p0 = params.with_values(**{param: float(p0)})  # ParameterError names a bad p0
-        fixed_phi0 = float(phi0)
-
-    fp = nearest_fixed_point(at_p0, fixed_phi0, v, float(delta0), rtol=rtol)
-    if fp is None:
-        raise InputError(f"no fixed point found from start={start!r} at v={v!r} m/s")
-    curve = _Curve(params, float(v), param, None if param == "phi0" else fixed_phi0, scale,
+    curve = _Curve(params, float(v), param, None if param == "phi0" else float(phi0), scale,
                    rtol, bool(richardson))
-    u0 = float(p0) / scale
-    try:
-        f, fu, fd, lam = curve.derivatives(u0, fp.delta)
-    except _Failed:
-        raise InputError(f"the fixed point from start={start!r} lies at the edge of the "
-                         f"map's domain") from None
+    u0, delta, (f, fu, fd, lam) = _first(curve, params, (float(p0), float(delta0)), start)
     u_lo, u_hi = lo / scale, hi / scale
     ways = {"both": (-1.0, 1.0), "up": (1.0,), "down": (-1.0,)}[direction]
-    legs = {}
+    runs = {}
     for sign in ways:
-        first = _Node(np.array([u0, fp.delta]), _tangent(fu, fd, None, sign), lam, abs(f))
-        legs[sign] = _follow(curve, first, u_lo, u_hi, step,
-                             min_step, max_step, max_points)
-    if direction == "both":
-        down, up = legs[-1.0], legs[1.0]
-        # the down leg reversed, then the up leg: one curve ordered by arclength; tangents
-        # of the down leg are flipped to point along that order
-        rev = [_Node(n.x, -n.t, n.lam, n.residual) for n in reversed(down[0])]
-        nodes = rev + up[0][1:]
-        ends = (down[1], up[1])
-    else:
-        nodes, why = legs[ways[0]]
-        ends = ("start", why)
+        first = _Node(np.array([u0, delta]), _tangent(fu, fd, None, sign), lam, abs(f))
+        runs[sign] = _follow(curve, first, u_lo, u_hi, step, min_step, max_step, max_points)
+    nodes, ends = _join(runs, ways)
     bifs, unlocated = _bifurcations(curve, nodes, scale, v)
     points = tuple(BranchPoint(float(n.x[0] * scale), float(v), float(n.x[1]), n.lam,
                                abs(n.lam) < 1.0, n.residual) for n in nodes)

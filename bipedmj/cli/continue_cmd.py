@@ -133,6 +133,28 @@ def _stretches(points) -> list[tuple[float, float]]:
     return out
 
 
+def _bounds(args: argparse.Namespace, field: str, params, phi0_deg: float
+            ) -> tuple[float, float, float]:
+    """The parameter's start value and range in CLI units (deg where the CLI takes deg)."""
+    if field == "phi0":
+        p0_cli = phi0_deg
+        default = (max(PHI0_MIN, phi0_deg - PHI0_SPAN), min(PHI0_MAX, phi0_deg + PHI0_SPAN))
+    else:
+        p0_cli = params.cli_dict()[args.param]
+        default = (p0_cli - PARAM_SPAN * abs(p0_cli), p0_cli + PARAM_SPAN * abs(p0_cli))
+    if args.range is not None:
+        lo_cli, hi_cli = _range(args.range)
+    else:
+        lo_cli, hi_cli = default
+        if not lo_cli < hi_cli:
+            raise UsageError(f"--param {args.param}: no default range around {p0_cli:g}; "
+                             f"give --range LO:HI")
+    if not lo_cli <= p0_cli <= hi_cli:
+        raise UsageError(f"the start {args.param} = {p0_cli:g} lies outside the range "
+                         f"[{lo_cli:g}, {hi_cli:g}]")
+    return p0_cli, lo_cli, hi_cli
+
+
 def run(args: argparse.Namespace) -> int:
     from .. import legs
     from ..analysis.continuation import continue_fixed_points
@@ -152,23 +174,7 @@ def run(args: argparse.Namespace) -> int:
     phi0 = math.radians(phi0_deg)
     check_gait(v0, phi0)
 
-    # the parameter's start value and range in CLI units (deg where ``deg``)
-    if field == "phi0":
-        p0_cli = phi0_deg
-        default = (max(PHI0_MIN, phi0_deg - PHI0_SPAN), min(PHI0_MAX, phi0_deg + PHI0_SPAN))
-    else:
-        p0_cli = params.cli_dict()[args.param]
-        default = (p0_cli - PARAM_SPAN * abs(p0_cli), p0_cli + PARAM_SPAN * abs(p0_cli))
-    if args.range is not None:
-        lo_cli, hi_cli = _range(args.range)
-    else:
-        lo_cli, hi_cli = default
-        if not lo_cli < hi_cli:
-            raise UsageError(f"--param {args.param}: no default range around {p0_cli:g}; "
-                             f"give --range LO:HI")
-    if not lo_cli <= p0_cli <= hi_cli:
-        raise UsageError(f"the start {args.param} = {p0_cli:g} lies outside the range "
-                         f"[{lo_cli:g}, {hi_cli:g}]")
+    p0_cli, lo_cli, hi_cli = _bounds(args, field, params, phi0_deg)
     out = _check_out(args.out, args.force)
 
     to_lib = math.radians if deg else float

@@ -12,11 +12,24 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .. import legs
 from ..analysis.metrics import accelerated, near_orbit, outcome_names, periodic
 from ..errors import InputError
 
-MODEL_TITLES = {"slip": "spring-mass model", "segmented": "passive two-segment leg",
-                "muscle": "two-segment leg with muscle"}
+
+def model_title(model: str) -> str:
+    """A leg's figure label (its Leg.label); a dataset of a leg not registered here keeps
+    its name."""
+    try:
+        return legs.get(model).label
+    except InputError:
+        return model
+
+
+def model_order(names) -> list[str]:
+    """``names`` in the registry's order (the paper's legs first), unknown ones last."""
+    known = legs.names()
+    return sorted(set(names), key=lambda m: (known.index(m) if m in known else len(known), m))
 #: fill of grid points without a stable period-1 orbit, by outcome name
 OUTCOME_STYLE = {
     "STUMBLED": ("#4d4d4d", "stumbled (mass hit the ground)"),

@@ -13,9 +13,10 @@ from ..engines import ENGINES
 from ..errors import InputError
 from .common import (
     LAST,
-    MODEL_TITLES,
     data_files,
     edges,
+    model_order,
+    model_title,
     near_orbit_layer,
     new_figure,
     open_all,
@@ -61,7 +62,7 @@ def fig5(out: str, data: Sequence[str]) -> Figure:
     from matplotlib.patches import Patch
 
     sets = one_per_model(data)
-    models = [m for m in MODEL_TITLES if m in sets]
+    models = model_order(sets)
     if not models:
         raise InputError("fig5 needs sweep files (--data) of one or more of the slip, "
                          "segmented, muscle models (a row of panels per model found)")
@@ -90,7 +91,7 @@ def fig5(out: str, data: Sequence[str]) -> Figure:
             mesh = value_layer(ax, ds, var, cmap, *lim)
             for h in near_orbit_layer(ax, ds, var, cmap, *lim):
                 handles[h.get_label()] = h
-            ax.set_title(f"({'abcdef'[2 * i + j]}) {MODEL_TITLES[m]}: {lab}\n"
+            ax.set_title(f"({'abcdef'[2 * i + j]}) {model_title(m)}: {lab}\n"
                          f"{_counts(ds)}", fontsize=8)
             if j == 0:
                 ax.set_ylabel(r"leg angle $\varphi_0$ (deg)")
@@ -133,7 +134,7 @@ def multipliers(out: str, data: Sequence[str]) -> Figure:
                       rf"max$|\lambda|$ = {np.nanmin(lam):.3f}")
         else:
             census = f"no stable fixed point at\nany of the {lam.size} grid points"
-        ax.set_title(f"({'abc'[k]}) {MODEL_TITLES.get(ds.attrs['model'], ds.attrs['model'])}"
+        ax.set_title(f"({'abc'[k]}) {model_title(ds.attrs['model'])}"
                      f"\n{census}", fontsize=8)
         ax.set_xlabel(r"initial speed $v_0$ (m/s)")
     axes[0, 0].set_ylabel(r"leg angle $\varphi_0$ (deg)")
@@ -157,7 +158,7 @@ def engines(out: str, data: Sequence[str]) -> Figure:
     pairs: dict = {}
     for ds in sets:
         pairs.setdefault(ds.attrs["model"], {})[ds.attrs["engine"]] = single_grid(ds)
-    models = [m for m in MODEL_TITLES if set(ENGINES) <= set(pairs.get(m, {}))]
+    models = [m for m in model_order(pairs) if set(ENGINES) <= set(pairs[m])]
     if not models:
         raise InputError("the engines figure needs a reference and a mujoco sweep of one model "
                          "on the same grid (--data)")
@@ -185,7 +186,7 @@ def engines(out: str, data: Sequence[str]) -> Figure:
             ax.legend(loc="upper right", fontsize=6.5, title="reference -> MuJoCo",
                       title_fontsize=6.5)
         n = ref["outcome"].size
-        ax.set_title(f"{MODEL_TITLES[m]}\n{n - len(diff)}/{n} points with the same outcome")
+        ax.set_title(f"{model_title(m)}\n{n - len(diff)}/{n} points with the same outcome")
         ax.set_xlabel(r"initial speed $v_0$ (m/s)")
     axes[0].set_ylabel(r"leg angle $\varphi_0$ (deg)")
     fig.colorbar(mesh, ax=list(axes), shrink=0.9).set_label(

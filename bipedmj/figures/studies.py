@@ -9,20 +9,21 @@ import numpy as np
 
 from ..analysis.metrics import stable_area, stable_area_per_mass
 from ..errors import InputError
-from .common import MODEL_TITLES, new_figure, open_all
+from .common import model_title, new_figure, open_all
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 
 def sensitivity(out: str, data: Sequence[str]) -> Figure:
-    """Stable-area ratio segmented/SLIP against knee stiffness (one SLIP sweep on the same grid)."""
+    """Stable-area ratio against knee stiffness: the sweeps of a leg with a knee spring (the
+    segmented leg), each over the one sweep of a leg without one (the SLIP) on the same grid."""
     sets = open_all(data)
-    slip = [s for s in sets if s.attrs["model"] == "slip"]
-    seg = [s for s in sets if s.attrs["model"] == "segmented"]
-    if not slip or not seg:
-        raise InputError("the sensitivity figure needs one slip sweep and segmented sweeps "
-                         "(--data)")
+    seg = [s for s in sets if "param_knee_stiffness" in s.attrs]
+    slip = [s for s in sets if "param_knee_stiffness" not in s.attrs]
+    if len(slip) != 1 or not seg:
+        raise InputError("the sensitivity figure needs sweeps of a leg with a knee stiffness "
+                         "(segmented) and one sweep of a leg without one (slip) (--data)")
     a0 = stable_area(slip[0])
     rows = sorted((float(s.attrs["param_knee_stiffness"]),
                    float(s.attrs["param_knee_rest_angle_deg"]), stable_area(s)) for s in seg)
@@ -34,7 +35,8 @@ def sensitivity(out: str, data: Sequence[str]) -> Figure:
         ax.plot(xs, ys, "o-", label=rf"$\psi_0$ = {psi:g}°")
     ax.axhline(2.0, color="k", ls="--", lw=0.8, label="paper: at least 2")
     ax.axhline(1.0, color="0.5", ls=":", lw=0.8)
-    ax.set(xlabel="knee stiffness $c$ (N m/rad)", ylabel="stable area: segmented / spring-mass",
+    ratio = f"{model_title(seg[0].attrs['model'])} / {model_title(slip[0].attrs['model'])}"
+    ax.set(xlabel="knee stiffness $c$ (N m/rad)", ylabel=f"stable area: {ratio}",
            title="Stable-area enlargement vs knee stiffness")
     ax.legend()
     ax.grid(alpha=0.3)
@@ -51,7 +53,7 @@ def mass(out: str, data: Sequence[str]) -> Figure:
     ax = fig.subplots()
     for ds in sets:
         ax.plot(ds.mass.values, stable_area_per_mass(ds), "o-",
-                label=MODEL_TITLES.get(ds.attrs["model"]))
+                label=model_title(ds.attrs["model"]))
     ax.set(xlabel="body mass m (kg)", ylabel=r"stable area (m/s $\times$ deg)",
            title="Stable area against body mass", ylim=(0, None))
     ax.legend()
@@ -67,7 +69,7 @@ def nu(out: str, data: Sequence[str]) -> Figure:
     from ..analysis.metrics import band
 
     sets = open_all(data)
-    slips = [s for s in sets if s.attrs["model"] == "slip"]
+    slips = [s for s in sets if "param_exponent" in s.attrs]  # legs with the eq. (4) exponent
     if not slips:
         raise InputError("the nu figure needs spring-mass sweeps with different exponents "
                          "(--data)")
@@ -83,12 +85,13 @@ def nu(out: str, data: Sequence[str]) -> Figure:
             a.plot(*zip(*area), marker, label=label)
         if width:
             b.plot(*zip(*width), marker, label=label)
-    for s in sets:
-        if s.attrs["model"] == "segmented":
+    for s in sets:  # the other legs among the files: reference lines on the same grids
+        if "param_exponent" not in s.attrs:
+            label = model_title(s.attrs["model"])
             if s.sizes["v0"] > 1:
-                a.axhline(stable_area(s), color="C2", ls=":", label="two-segment leg")
+                a.axhline(stable_area(s), color="C2", ls=":", label=label)
             elif 5.0 in s.v0.values:
-                b.axhline(band(s, 5.0)["width"], color="C2", ls=":", label="two-segment leg")
+                b.axhline(band(s, 5.0)["width"], color="C2", ls=":", label=label)
     a.set(xlabel=r"spring exponent $\nu$ in $f = (1-\rho)^\nu$",
           ylabel=r"stable area (m/s $\times$ deg)", title="(a) stable area", ylim=(0, None))
     b.set(xlabel=r"spring exponent $\nu$", ylabel=r"width of stable $\varphi_0$ (deg)",
@@ -133,7 +136,7 @@ def robustness(out: str, data: Sequence[str]) -> Figure:
                                  rasterized=True)
             fig.colorbar(mesh, ax=ax, shrink=0.9).set_label(label, fontsize=7)
             ax.set(xlim=(ex[0], ex[-1]), ylim=(ey[0], ey[-1]),
-                   title=f"({'abcdef'[3 * i + j]}) {MODEL_TITLES[ds.attrs['model']]}")
+                   title=f"({'abcdef'[3 * i + j]}) {model_title(ds.attrs['model'])}")
             ax.set_xlabel(r"initial speed $v_0$ (m/s)")
             if j == 0:
                 ax.set_ylabel(r"leg angle $\varphi_0$ (deg)")
@@ -155,7 +158,7 @@ def basins(out: str, data: Sequence[str]) -> Figure:
     axes = fig.subplots(1, len(sets), squeeze=False)[0]
     for k, (ax, ds) in enumerate(zip(axes, sets)):
         att = ds["attracted"].values.astype(bool)
-        title = (f"({'abc'[k]}) {MODEL_TITLES[ds.attrs['model']]}\n"
+        title = (f"({'abc'[k]}) {model_title(ds.attrs['model'])}\n"
                  f"orbit at v0 {ds.attrs['v0']:.3g} m/s, phi0 {ds.attrs['phi0_deg']:.3g} deg: "
                  f"{ds.attrs['basin_size']:.3g} {ds.attrs['basin_units']}")
         if att.ndim == 1:

@@ -121,10 +121,12 @@ def ce_velocity(q: float, vmax: float, K: float, N: float, reg: float) -> float:
 
 
 @nb.njit(cache=True, error_model="numpy")
-def ce_velocity_of_state(l_mtc: float, l_ce: float, act: float, l_slack: float, eps_ref: float,
-                         l_opt: float, w: float, c: float, vmax: float, K: float, N: float,
-                         reg: float, act_floor: float) -> float:
-    """CE velocity from force equilibrium f_ce = f_se (eq. 12) at the given MTC state."""
+def ce_velocity_of_state(l_mtc: float, l_ce: float, act: float, se: tuple, ce: tuple) -> float:
+    """CE velocity from force equilibrium f_ce = f_se (eq. 12) at the given MTC state: MTC
+    length l_mtc, CE length l_ce (m), activation act; the SE's constants ``se = (l_slack,
+    eps_ref)`` and the CE's ``ce = (l_opt, w, c, vmax, K, N, reg, act_floor)``."""
+    l_slack, eps_ref = se
+    l_opt, w, c, vmax, K, N, reg, act_floor = ce
     f_se = se_force(l_mtc - l_ce, l_slack, eps_ref)
     denom = act * force_length(l_ce, l_opt, w, c)
     if denom < act_floor:

@@ -615,9 +615,9 @@ def ce_velocity(p, r, lam, a):
     """CE velocity (m/s) of force equilibrium at leg length r, CE length lam l_opt and
     activation a (eq. 12)."""
     l_mtc = mtc_length(knee_angle(r, p[P_S]), p[P_LREF], p[P_D], p[P_PSIREF])
-    return ce_velocity_of_state(l_mtc, lam * p[P_LOPT], a, p[P_LSLACK], p[P_EPSREF],
-                                p[P_LOPT], p[P_FLW], p[P_FLC], p[P_VMAX], p[P_FVK], p[P_FVN],
-                                p[P_REG], p[P_AFLOOR])
+    return ce_velocity_of_state(l_mtc, lam * p[P_LOPT], a, (p[P_LSLACK], p[P_EPSREF]),
+                                (p[P_LOPT], p[P_FLW], p[P_FLC], p[P_VMAX], p[P_FVK], p[P_FVN],
+                                 p[P_REG], p[P_AFLOOR]))
 
 
 @nb.njit(cache=True, error_model="numpy")

@@ -265,26 +265,66 @@ def _start(sy, y0, out, traj, work):
 
 
 @nb.njit(error_model="numpy")
+def _cut(sy, md, line, dn, brk, clk, f0):
+    """A mode switch at the fraction x of an accepted step: the step ends there, the next
+    starts in the new mode md. Keep the step, push the
+    switch's echo one delay later, move there. ``brk = (bp, nbp)``, ``clk = (t, h, x, tau,
+    t_on)``. Returns (line, nbp, t, (F, g, rate)) in the new mode md."""
+    leg, p, vs = sy
+    bp, nbp = brk
+    t, h, x, tau, t_on = clk
+    line, nbp = leg.memory.store(p, t, h, dn, brk, x, tau, line)
+    nbp = push_break(bp, nbp, t + x * h + tau)
+    _move_to(dn[0], dn[1], x, dn[2], dn[3])
+    t = t + x * h
+    return line, nbp, t, _refresh(sy, md, line, t, dn[0], f0, t_on)
+
+
+@nb.njit(error_model="numpy")
+def _accept(sy, md, line, dn, brk, clk, w, ev):
+    """Accept the whole step: keep it, take its end state and (FSAL) derivative; at a
+    breakpoint (a derivative jumps there) f from the right. ``clk = (t, h, land, tau,
+    t_on)``, ``ev``: the step's end (F, g, rate). Returns (line, nbp, t, (F, g, rate))."""
+    leg, p, vs = sy
+    bp, nbp = brk
+    t, h, land, tau, t_on = clk
+    y, f0 = dn[0], w[3]
+    line, nbp = leg.memory.store(p, t, h, dn, brk, 1.0, tau, line)
+    t = next_break(bp, nbp) if land else t + h
+    _take(y, w[1], f0, w[0], dn[2])
+    if land:
+        nbp = pop_break(bp, nbp)
+        ev = _refresh(sy, md, line, t, y, f0, t_on)
+    return line, nbp, t, ev
+
+
+@nb.njit(cache=True)
+def _limit(out, steps, t, t_max):
+    """A stance that took too many steps or too long: its outcome code, or -1."""
+    if steps >= MAX_STEPS:
+        return _finish(out, steps, NUMERICAL, R_STEP_LIMIT)
+    if t >= t_max:
+        return _finish(out, steps, STUMBLED, R_COLLAPSE)
+    return -1
+
+
+@nb.njit(error_model="numpy")
 def stance(leg, p, vs, y0, tol, out, traj, work):
-    """Integrate one stance from touchdown state y0 to lift-off or failure: (outcome,
-    t_liftoff), OK for a regular lift-off, its state in out[O_RHO_LO:...], a failure's reason
-    in out[O_REASON]. ``tol = (rtol, atol)``; ``traj`` (k x 7: t, y[0:6]) receives the
-    accepted steps if k > 0; ``work`` is a (W_ROWS x 6) scratch array (dop853.new_work)."""
+    """One stance from touchdown state y0 to lift-off or failure: (outcome, t_liftoff); the
+    lift-off state in out[O_RHO_LO:...], a failure's reason in out[O_REASON]; ``tol = (rtol,
+    atol)``; ``traj`` (k x 7) the accepted steps; ``work``: dop853.new_work()."""
     sy, n = (leg, p, vs), leg.n_states
-    w = (work[W_K:W_K + 16], work[W_YNEW], work[W_TMP])
+    w = (work[W_K:W_K + 16], work[W_YNEW], work[W_TMP], work[W_F0])
     F7, y, f0 = work[W_F7:W_F7 + DENSE_ROWS], work[W_Y], work[W_F0]
     line, (bp, h_max, t_on, tau, nbp), md, (F, g, dfm_prev), itraj = _start(sy, y0, out, traj,
                                                                             work)
-    tscale = p[P_R0] / vs
     t = h_prev = err_prev = 0.0
     h = min(0.2 * tol[0] ** 0.125, h_max)  # ~0.011 at rtol 1e-10: a few % of a stance
-    steps = flips = 0
-    rejected = free_prev = False
+    steps, flips, rejected, free_prev = 0, 0, False, False
     while True:
-        if steps >= MAX_STEPS:
-            return _finish(out, steps, NUMERICAL, R_STEP_LIMIT), t
-        if t >= MAX_STANCE_TIME / tscale:
-            return _finish(out, steps, STUMBLED, R_COLLAPSE), t
+        code = _limit(out, steps, t, MAX_STANCE_TIME / (p[P_R0] / vs))
+        if code >= 0:
+            return code, t
         steps += 1
         if next_break(bp, nbp) - t <= 1e-12 * max(1.0, t):
             # the clock is at a breakpoint (a cut step ended a rounding error short of it)
@@ -296,12 +336,12 @@ def stance(leg, p, vs, y0, tol, out, traj, work):
         if h < 1e-14 * max(1.0, t):
             return _finish(out, steps, NUMERICAL, R_STEP_UNDERFLOW), t
         fz = (md, window(line[0], line[1], line[2], t - t_on, t >= t_on))  # t_on: the delay
-        err, F_new = step(sy, fz, t, y, f0, h, w, tol)
+        err, F_new = step(sy, fz, t, y, f0, h, w[:3], tol)
         if not err <= 1.0:  # also catches NaN
             h *= 0.2 if not err == err else max(0.2, 0.9 * err ** (-1.0 / ORDER_EXP))
             rejected = True
             continue
-        gnew, dfm, x_lo, x_sw, md_new = _events(sy, fz, t, y, h, w, F7, (g, dfm_prev))
+        gnew, dfm, x_lo, x_sw, md_new = _events(sy, fz, t, y, h, w[:3], F7, (g, dfm_prev))
         dn = (y, F7, n, w[2])
         if x_sw <= x_lo and x_sw <= 1.0:
             md = md_new
@@ -310,23 +350,15 @@ def stance(leg, p, vs, y0, tol, out, traj, work):
                 flips += 1
                 F, g, dfm_prev = _refresh(sy, md, line, t, y, f0, t_on)
                 continue
-            # a mode switch: the step ends there, the next one starts in the new mode
-            line, nbp = leg.memory.store(p, t, h, dn, (bp, nbp), x_sw, tau, line)
-            nbp = push_break(bp, nbp, t + x_sw * h + tau)  # its echo one delay later
-            _move_to(y, F7, x_sw, n, w[2])
-            t = t + x_sw * h
-            F, g, dfm_prev = _refresh(sy, md, line, t, y, f0, t_on)
+            line, nbp, t, (F, g, dfm_prev) = _cut(sy, md, line, dn, (bp, nbp),
+                                                  (t, h, x_sw, tau, t_on), f0)
         elif x_lo <= 1.0:
             _move_to(y, F7, x_lo, n, w[2])
             return _liftoff(leg, p, out, y, traj, itraj, t + x_lo * h, steps), t + x_lo * h
-        else:  # accept the whole step
-            line, nbp = leg.memory.store(p, t, h, dn, (bp, nbp), 1.0, tau, line)
-            t = next_break(bp, nbp) if land else t + h
-            _take(y, w[1], f0, w[0], n)
-            F, g, dfm_prev = F_new, gnew, dfm
-            if land:  # a derivative jumps here: f from the right, not FSAL
-                nbp = pop_break(bp, nbp)
-                F, g, dfm_prev = _refresh(sy, md, line, t, y, f0, t_on)
+        else:
+            line, nbp, t, (F, g, dfm_prev) = _accept(sy, md, line, dn, (bp, nbp),
+                                                     (t, h, land, tau, t_on), w,
+                                                     (F_new, gnew, dfm))
         flips = 0
         itraj = _record(leg, p, traj, itraj, t, y)
         code, reason = _after_step(out, y, F)
@@ -334,7 +366,6 @@ def stance(leg, p, vs, y0, tol, out, traj, work):
             return _finish(out, steps, code, reason), t
         free = x_sw > 1.0 and not land  # a step not truncated by an event or breakpoint
         fac = _growth(err, rejected, free, free_prev, h, h_prev, err_prev)
-        free_prev, h_prev, err_prev = free, h, err
-        rejected = False
+        free_prev, h_prev, err_prev, rejected = free, h, err, False
         if x_sw > 1.0:
             h *= fac

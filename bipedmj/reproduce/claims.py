@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import legs
 from ..analysis.metrics import (
     ACCELERATED,
     band,
@@ -227,7 +228,7 @@ def summarize_multipliers(fp: dict) -> MultiplierSummary:
         rows.append(MultiplierRow(m, ds.sizes["v0"], ds.sizes["phi0_deg"], int(ok.sum()),
                                   float(np.nanmin(lam)) if ok.any() else math.nan,
                                   float(np.nanmedian(lam)) if ok.any() else math.nan))
-        if m == "muscle":
+        if legs.get(m).map_dim == 2:  # the sweep's outcome criterion is the 1-D maps' only
             continue
         st = periodic(ds)
         same = st == ok

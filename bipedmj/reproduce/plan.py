@@ -148,7 +148,8 @@ def studies(plan: Plan) -> dict[str, SweepSpec]:
     """Every sweep of the reproduction by dataset name, in the order they run."""
     V, P = lin(*plan.v_range, plan.n_main), lin(*plan.phi_range, plan.n_main)
     Vc, Pc = lin(*plan.v_range, plan.n_coarse), lin(*plan.phi_range, plan.n_coarse)
-    t_of = {m: plan.time_muscle if m == "muscle" else plan.time for m in MODELS_3}
+    # a leg with a 2-D map (the muscle) runs its own span (its strides cost ~10x)
+    t_of = {m: plan.time_muscle if legs.get(m).map_dim == 2 else plan.time for m in MODELS_3}
     out: dict[str, SweepSpec] = {}
     for m in MODELS_3:                                          # 1. Fig. 5
         out[f"fig5-{m}"] = _spec(m, V, P, t_of[m])

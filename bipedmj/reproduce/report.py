@@ -40,7 +40,7 @@ from .claims import (
     TuningClaim,
     verdict_of,
 )
-from .plan import EXACT_FV, Plan
+from .plan import EXACT_FV, MODELS_3, Plan
 
 
 @dataclass(frozen=True)
@@ -306,7 +306,7 @@ def _multipliers(w, mu, figs) -> None:
     for r in mu.rows:
         w(f"| {r.model} | {r.n_v0} x {r.n_phi0} | {r.n_stable} | {fmt(r.lowest)} | "
           f"{fmt(r.median)} |")
-    if "muscle" not in [r.model for r in mu.rows]:
+    if len(mu.rows) < len(MODELS_3):
         w("\nThe muscle model's 2-D fixed-point search (~5-8 s per grid point) is skipped in the "
           "quick run.")
     for g in mu.agreement:

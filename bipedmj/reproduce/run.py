@@ -191,11 +191,12 @@ def _perturbations(out: str, plan, data: dict, run: _Runner) -> dict:
                 records[(m, engine, kind)] = robustness(params, v0, math.radians(phi),
                                                         kind=kind, engine=engine,
                                                         time=plan.time)
-        if m != "muscle" or plan.muscle_basin is not None:
+        two_d = legs.get(m).map_dim == 2  # a basin over (v, delta), not delta alone
+        if not two_d or plan.muscle_basin is not None:
             nv, nd = plan.muscle_basin or (21, 46)
             orbit = stable_orbit(params, v0, math.radians(phi))
             basins[m] = basin_dataset(params, v0, math.radians(phi), orbit, time=plan.time,
-                                      n_v=nv, n_delta=None if m != "muscle" else nd)
+                                      n_v=nv, n_delta=nd if two_d else None)
             write_dataset(basins[m], os.path.join(out, "data", f"basin-{m}.nc"))
     doc = [{"model": m, "engine": e, "kind": k, "v0": r.v0, "phi0_deg": math.degrees(r.phi0),
             "orbit_v": r.orbit.v, "orbit_delta_deg": r.orbit.delta_deg,

@@ -1,0 +1,90 @@
+"""The house rules the leg design rests on, checked on the source (AST), so a change that
+breaks one fails here rather than in review:
+
+* nothing outside bipedmj/legs/ asks which leg it has: no comparison with a leg's name, no
+  isinstance on a leg's parameter class (the registry's Leg records say everything);
+* no function longer than 60 lines;
+* no compiled function (numba njit / cfunc) with more than 8 positional arguments (group
+  them into tuples or records instead).
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+from bipedmj import legs
+
+PACKAGE = Path(__file__).resolve().parents[1] / "bipedmj"
+MAX_LINES = 60
+MAX_ARGS = 8
+
+
+def _sources(skip_legs: bool = False):
+    for path in sorted(PACKAGE.rglob("*.py")):
+        if skip_legs and path.parent.name == "legs":
+            continue
+        yield path, ast.parse(path.read_text(), str(path))
+
+
+def _leg_names() -> set[str]:
+    names = set(legs.names())
+    return names | {n.upper() for n in names}
+
+
+def _param_classes() -> set[str]:
+    return {legs.get(n).params.__name__ for n in legs.names()}
+
+
+def test_no_module_outside_the_legs_branches_on_which_leg_it_is():
+    names, classes = _leg_names(), _param_classes()
+    hits = []
+    for path, tree in _sources(skip_legs=True):
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Compare) and any(
+                    isinstance(o, (ast.Eq, ast.NotEq, ast.In, ast.NotIn, ast.Is, ast.IsNot))
+                    for o in node.ops):
+                for side in [node.left, *node.comparators]:
+                    if (isinstance(side, ast.Constant) and side.value in names) or (
+                            isinstance(side, ast.Name) and side.id in names):
+                        hits.append(f"{path}:{node.lineno} compares with a leg's name")
+            if isinstance(node, ast.Call) and getattr(node.func, "id", "") == "isinstance":
+                for arg in ast.walk(ast.Tuple(elts=node.args[1:], ctx=ast.Load())):
+                    if isinstance(arg, (ast.Name, ast.Attribute)) and (
+                            getattr(arg, "id", None) in classes
+                            or getattr(arg, "attr", None) in classes):
+                        hits.append(f"{path}:{node.lineno} isinstance on a leg's parameters")
+    assert not hits, "\n".join(hits)
+
+
+def test_the_check_above_sees_a_branch():
+    # the walker itself: a comparison with a leg's name and an isinstance on its class
+    tree = ast.parse("if model == 'muscle' or isinstance(p, SlipParams):\n    pass\n")
+    compares = [n for n in ast.walk(tree) if isinstance(n, ast.Compare)]
+    calls = [n for n in ast.walk(tree) if isinstance(n, ast.Call)]
+    assert compares[0].comparators[0].value in _leg_names()
+    assert calls[0].args[1].id in _param_classes()
+
+
+def test_no_function_is_longer_than_60_lines():
+    long = [f"{path}:{node.lineno} {node.name}: {node.end_lineno - node.lineno + 1} lines"
+            for path, tree in _sources() for node in ast.walk(tree)
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
+            and node.end_lineno - node.lineno + 1 > MAX_LINES]
+    assert not long, "\n".join(long)
+
+
+def _compiled(node: ast.FunctionDef) -> bool:
+    for d in node.decorator_list:
+        text = ast.unparse(d)
+        if "njit" in text or "cfunc" in text or text.startswith(("nb.jit", "numba.jit")):
+            return True
+    return False
+
+
+def test_no_compiled_helper_takes_more_than_8_positional_arguments():
+    wide = [f"{path}:{node.lineno} {node.name}: {len(node.args.posonlyargs + node.args.args)}"
+            for path, tree in _sources() for node in ast.walk(tree)
+            if isinstance(node, ast.FunctionDef) and _compiled(node)
+            and len(node.args.posonlyargs + node.args.args) > MAX_ARGS]
+    assert not wide, "\n".join(wide)
