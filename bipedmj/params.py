@@ -89,7 +89,7 @@ class ModelParams:
     model: ClassVar[str] = ""
 
     mass: float = parameter(80.0, "kg", "body mass, lumped in the centre of mass",
-                     "Seyfarth, Geyer & Herr 2003 (J Exp Biol 206:2547)")
+                            "Seyfarth, Geyer & Herr 2003 (J Exp Biol 206:2547)")
     gravity: float = parameter(9.81, "m/s^2", "gravitational acceleration", "standard")
 
     def __post_init__(self) -> None:

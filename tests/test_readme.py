@@ -37,12 +37,22 @@ def test_parameter_table_matches_the_dataclasses(model):
 def test_python_examples_run(tmp_path, monkeypatch):
     """Every ```python block of the README, in order, in one namespace (they build on each
     other), in an empty working directory; the blocks' own asserts check the physics."""
-    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+    text = README.read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
     assert len(blocks) >= 3
+    # a block shown as a file of the user's own (```python file=NAME) is written there, on
+    # the import path, as a user would
+    for name, body in re.findall(r"```python file=(\S+)\n(.*?)```", text, flags=re.S):
+        (tmp_path / name).write_text(body)
+    monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.chdir(tmp_path)
     namespace: dict = {}
-    for block in blocks:
-        exec(compile(block, str(README), "exec"), namespace)  # noqa: S102
+    try:
+        for block in blocks:
+            exec(compile(block, str(README), "exec"), namespace)  # noqa: S102
+    finally:
+        if "progressive" in legs.names():
+            legs.unregister_leg("progressive")
     assert (tmp_path / "slip.gif").stat().st_size > 1000
 
 

@@ -71,48 +71,48 @@ class MuscleParams(ModelParams):
 
     segment_length: float = parameter(0.5, "m", "length s of thigh and of shank", "Geyer et al. 2003")
     leg_length: float = parameter(0.99, "m", "leg length at touchdown r0 (knee angle from geometry)",
-                           "Geyer et al. 2003")
+                                  "Geyer et al. 2003")
     lever_arm: float = parameter(0.04, "m", "effective knee lever arm d of the MTC, eq. (7)",
-                          "Geyer et al. 2003")
+                                 "Geyer et al. 2003")
     mtc_ref_length: float = parameter(0.5, "m", "MTC length l_ref at the reference knee angle",
-                               "Geyer et al. 2003")
+                                      "Geyer et al. 2003")
     knee_ref_angle: float = parameter(math.nan, "rad",
-                               "reference knee angle psi_ref: l_mtc = l_ref - d (psi - psi_ref); "
-                               "nan (default): derived, the CE resting at ce_touchdown_length "
-                               "at touchdown",
-                               "derived (Geyer et al. 2003: 110 deg, preset geyer2003)",
-                               deg=True, derived=True)
+                                      "reference knee angle psi_ref: l_mtc = l_ref - d (psi - psi_ref); "
+                                      "nan (default): derived, the CE resting at ce_touchdown_length "
+                                      "at touchdown",
+                                      "derived (Geyer et al. 2003: 110 deg, preset geyer2003)",
+                                      deg=True, derived=True)
     ce_touchdown_length: float = parameter(0.9286, "l_opt",
-                                    "CE length at touchdown, at rest at stim0 (sets psi_ref "
-                                    "unless knee_ref_angle is given)",
-                                    _TUNED + "; paper Sect. 2.3: on the plateau of f_l")
+                                           "CE length at touchdown, at rest at stim0 (sets psi_ref "
+                                           "unless knee_ref_angle is given)",
+                                           _TUNED + "; paper Sect. 2.3: on the plateau of f_l")
     max_force: float = parameter(22000.0, "N", "maximum isometric force F_max", "Geyer et al. 2003")
     ce_opt_length: float = parameter(0.10, "m", "optimal CE length l_opt", "Geyer et al. 2003")
     se_slack_length: float = parameter(0.40, "m", "SE slack length l_slack", "Geyer et al. 2003")
     ce_max_velocity: float = parameter(1.2, "m/s", "maximum CE shortening velocity v_max (12 l_opt/s)",
-                                "Geyer et al. 2003")
+                                       "Geyer et al. 2003")
     fv_curvature: float = parameter(5.0, "1", "force-velocity curvature K", "Geyer et al. 2003")
     fv_eccentric: float = parameter(1.5, "1", "eccentric force-enhancement N", "Geyer et al. 2003")
     se_ref_strain: float = parameter(0.04, "1", "SE strain at F_max: f_ee = (eps/eps_ref)^2",
-                              "Geyer et al. 2003")
+                                     "Geyer et al. 2003")
     fl_width: float = parameter(0.4, "1", "width w of the force-length relation", "Geyer et al. 2003")
     fl_residual: float = parameter(0.05, "1", "f_l at l_ce = l_opt (1 +- w): c = ln(this)",
-                            "Geyer et al. 2003")
+                                   "Geyer et al. 2003")
     activation_time: float = parameter(0.01109, "s", "activation time constant T, eq. (10)",
-                                _TUNED + " (Geyer et al. 2003: 0.01)")
+                                       _TUNED + " (Geyer et al. 2003: 0.01)")
     stim0: float = parameter(0.2344, "1", "pre-stimulation STIM0, eq. (11)",
-                      _TUNED + " (Geyer et al. 2003: 0.01-0.145, presets)")
+                             _TUNED + " (Geyer et al. 2003: 0.01-0.145, presets)")
     feedback_gain: float = parameter(2.153, "1", "dimensionless reflex gain a = G F_max, eq. (11)",
-                              _TUNED + " (Geyer et al. 2003: 1.84-2.94)")
+                                     _TUNED + " (Geyer et al. 2003: 1.84-2.94)")
     delay: float = parameter(0.02923, "s", "reflex delay tau_delay, eq. (11)",
-                      _TUNED + " (Geyer et al. 2003: 0.015)")
+                             _TUNED + " (Geyer et al. 2003: 0.015)")
     fv_regularization: float = parameter(0.95, "1",
-                                  "fraction of the eccentric asymptote above which the inverse "
-                                  "force-velocity relation is continued linearly",
-                                  "this package (documented regularisation)")
+                                         "fraction of the eccentric asymptote above which the inverse "
+                                         "force-velocity relation is continued linearly",
+                                         "this package (documented regularisation)")
     activation_floor: float = parameter(1e-3, "1",
-                                 "lower bound of act*f_l in the CE velocity inversion",
-                                 "this package (documented regularisation)")
+                                        "lower bound of act*f_l in the CE velocity inversion",
+                                        "this package (documented regularisation)")
 
     def _validate(self) -> None:
         positive(self, "segment_length", "leg_length", "lever_arm", "mtc_ref_length",

@@ -30,12 +30,12 @@ class SegmentedParams(ModelParams):
     model: ClassVar[str] = "segmented"
 
     segment_length: float = parameter(0.5, "m", "length s of thigh and of shank",
-                               "Geyer et al. 2003; Rummel & Seyfarth 2008")
+                                      "Geyer et al. 2003; Rummel & Seyfarth 2008")
     knee_rest_angle: float = parameter(math.radians(170.0), "rad",
-                                "torque-free knee angle psi0, also the touchdown knee angle",
-                                "vibly/nslip re-implementation of Rummel & Seyfarth 2008", deg=True)
+                                       "torque-free knee angle psi0, also the touchdown knee angle",
+                                       "vibly/nslip re-implementation of Rummel & Seyfarth 2008", deg=True)
     knee_stiffness: float = parameter(705.0, "N m/rad", "knee torsion-spring stiffness c",
-                               "vibly/nslip re-implementation of Rummel & Seyfarth 2008")
+                                      "vibly/nslip re-implementation of Rummel & Seyfarth 2008")
 
     def _validate(self) -> None:
         positive(self, "segment_length", "knee_stiffness")

@@ -30,10 +30,10 @@ class SlipParams(ModelParams):
     model: ClassVar[str] = "slip"
 
     leg_length: float = parameter(1.0, "m", "rest (= touchdown) leg length r0",
-                           "Seyfarth, Geyer, Blickhan & Lipfert 2002 (J Biomech 35:649)")
+                                  "Seyfarth, Geyer, Blickhan & Lipfert 2002 (J Biomech 35:649)")
     stiffness: float = parameter(20000.0, "N/m", "leg stiffness k", "Seyfarth et al. 2002")
     exponent: float = parameter(1.0, "1", "exponent nu of f = (1 - rho)^nu, eq. (4); 1 is eq. (3)",
-                         "paper eq. (3); nu != 1 is the paper's uninvestigated extension")
+                                "paper eq. (3); nu != 1 is the paper's uninvestigated extension")
 
     def _validate(self) -> None:
         positive(self, "leg_length", "stiffness", "exponent")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import inspect
 import json
 import math
 from dataclasses import dataclass
@@ -66,8 +67,9 @@ def parse_range(text: str, name: str) -> np.ndarray:
 #: the files whose content determines a grid point's result (relative to the package): a
 #: change to any of them changes the sweep key, so a checkpoint (or a reused dataset) never
 #: mixes two versions of the physics. The MJCF decides MuJoCo results as much as the code.
-PHYSICS_SOURCES = ("params.py", "section.py", "convergence.py", "maps.py", "laws", "reference",
-                   "engine", "analysis", "models", "sweep/point.py")
+PHYSICS_SOURCES = ("params.py", "slots.py", "_static.py", "section.py", "convergence.py",
+                   "maps.py", "laws", "legs", "reference", "engine", "analysis", "models",
+                   "sweep/point.py")
 
 
 @functools.lru_cache(maxsize=1)  # the sources are fixed for the life of a process
@@ -83,6 +85,24 @@ def code_fingerprint() -> str:
     h = hashlib.sha256()
     for f in files:
         h.update(f.relative_to(here).as_posix().encode() + b"\0" + f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def leg_fingerprint(model: str) -> str | None:
+    """A digest of the sources of a leg defined outside this package (its parameter class and
+    compiled functions' files), so editing a user's leg changes the key too; None for the
+    package's own legs (code_fingerprint covers them)."""
+    leg = legs.get(model)
+    here = Path(__file__).resolve().parent.parent
+    functions = leg.reference.functions() + (leg.engine.functions() if leg.engine else [])
+    files = {Path(inspect.getfile(f.py_func)).resolve() for f in functions}
+    files.add(Path(inspect.getfile(leg.params)).resolve())
+    outside = sorted(f for f in files if here not in f.parents)
+    if not outside:
+        return None
+    h = hashlib.sha256()
+    for f in outside:
+        h.update(str(f).encode() + b"\0" + f.read_bytes())
     return h.hexdigest()[:16]
 
 
@@ -184,6 +204,7 @@ class SweepSpec:
             **({"fp_grid": list(self.fp_grid)} if self.fp_grid is not None else {}),
             **({"robustness": True} if self.robustness else {}),
             **({"basins": True} if self.basins else {}),
+            **({"leg": fp} if (fp := leg_fingerprint(self.model)) is not None else {}),
         }
 
     def key(self) -> str:
