@@ -129,6 +129,26 @@ def specialised_cfunc(py_func, qualname: str, key: str, sig, **options):
     return cf
 
 
+def cached(py_func, qualname: str, key: str) -> bool:
+    """Will :func:`specialised` (or :func:`specialised_cfunc`) of ``py_func`` as ``qualname``
+    under ``key`` load from disk instead of compiling?"""
+    py_func.__qualname__ = py_func.__name__ = qualname
+    try:
+        index = _SpecialisedCache(py_func, key)._cache_file._load_index()
+    except Exception:  # no cache location, an unreadable index: numba compiles
+        return False
+    return any(k[2][1] == key for k in index if len(k) == 3 and len(k[2]) == 2)
+
+
+def compile_notice(what: str, seconds: float) -> None:
+    """One line on stderr before a leg's kernels compile (once per install and leg): the
+    first run of a leg would otherwise sit silent for that long."""
+    import sys
+
+    sys.stderr.write(f"bipedmj: compiling the {what} kernels, once per install: ~{seconds:.0f} s\n")
+    sys.stderr.flush()
+
+
 def is_cached(dispatcher) -> bool:
     """Has ``dispatcher`` (from :func:`specialised`) an entry on disk for its key? Then its
     first call loads instead of compiling."""

@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 from numba import types
 
-from .._numba_cache import leg_stamp, specialised, specialised_cfunc
+from .._numba_cache import cached, compile_notice, leg_stamp, specialised, specialised_cfunc
 from .ffi import (
     D_ACT,
     D_ACT_DOT,
@@ -53,6 +53,11 @@ CONTROL_SIG = types.void(types.int64, types.int64)
 ACT_DYN_SIG = types.float64(types.int64, types.int64, types.int32)
 
 
+#: seconds to compile a leg's engine kernels (2 cores, measured on a fresh install): a leg
+#: without activation states, one with (the muscle's)
+COMPILE_SECONDS = {False: 15.0, True: 30.0}
+
+
 class Kernels(NamedTuple):
     #: stride((fn, m, d), ia, st, save, (vx0, vz0), out, traj) -> outcome code
     stride: object
@@ -72,10 +77,14 @@ def kernels(name: str, record) -> Kernels:
         return stride(leg, mj, ia, st, save, v0, out, traj)
 
     opts = dict(error_model="numpy")
+    control, act_dyn = _control(leg), _act_dyn(leg)
+    names = (f"engine_stride_{name}", f"engine_control_{name}", f"engine_act_dyn_{name}")
+    if not all(cached(f, q, key) for f, q in zip((stride_entry, control, act_dyn), names)):
+        compile_notice(f"{name} MuJoCo", COMPILE_SECONDS[record.n_act > 0])
     return Kernels(
-        specialised(stride_entry, f"engine_stride_{name}", key, nogil=True, **opts),
-        specialised_cfunc(_control(leg), f"engine_control_{name}", key, CONTROL_SIG, **opts),
-        specialised_cfunc(_act_dyn(leg), f"engine_act_dyn_{name}", key, ACT_DYN_SIG, **opts))
+        specialised(stride_entry, names[0], key, nogil=True, **opts),
+        specialised_cfunc(control, names[1], key, CONTROL_SIG, **opts),
+        specialised_cfunc(act_dyn, names[2], key, ACT_DYN_SIG, **opts))
 
 
 def _control(leg):

@@ -10,33 +10,62 @@ a run uses. The entries are cached on disk under a stamp of the leg's sources
 from __future__ import annotations
 
 import functools
-from typing import NamedTuple
+import threading
 
-from .._numba_cache import leg_stamp, specialised
+from .._numba_cache import cached, compile_notice, leg_stamp, specialised
 from .iterate import simulate
 from .stride import stride
 
+#: seconds to compile a leg's reference kernels (2 cores, measured on a fresh install): a
+#: memoryless leg's, one with a delay line and modes (the muscle's)
+COMPILE_SECONDS = {False: 8.0, True: 30.0}
 
-class Kernels(NamedTuple):
-    #: stride(p, vs, (vx, vy, phi0), (rtol, atol), out, traj, work) -> outcome code
-    stride: object
-    #: simulate(p, vs, (vx0, vy0, phi0), (t_max, max_strides, tol, max_period),
-    #: (rtol, atol), td) -> (outcome, reason, strides, period, t_fail, lifted)
-    simulate: object
+
+class Kernels:
+    """The entry points of one leg, each made (loaded from disk, or compiled with a notice on
+    stderr) when first used: a run of ``simulate`` never compiles the single stride.
+
+    * ``stride(p, vs, (vx, vy, phi0), (rtol, atol), out, traj, work)`` -> outcome code;
+    * ``simulate(p, vs, (vx0, vy0, phi0), (t_max, max_strides, tol, max_period),
+      (rtol, atol), td)`` -> (outcome, reason, strides, period, t_fail, lifted).
+    """
+
+    def __init__(self, name: str, functions) -> None:
+        leg = functions
+
+        def stride_entry(p, vs, gait, tol, out, traj, work):
+            return stride(leg, p, vs, gait, tol, out, traj, work)
+
+        def simulate_entry(p, vs, gait, stop, tol, td):
+            return simulate(leg, p, vs, gait, stop, tol, td)
+
+        self._name, self._functions = name, functions
+        self._key = leg_stamp(name, functions)
+        self._entries = {"stride": stride_entry, "simulate": simulate_entry}
+        self._made: dict = {}
+        self._lock = threading.Lock()
+
+    def _make(self, role: str):
+        with self._lock:
+            if role not in self._made:
+                f, q = self._entries[role], f"{role}_{self._name}"
+                if not cached(f, q, self._key):
+                    compile_notice(f"{self._name} reference",
+                                   COMPILE_SECONDS[self._functions.memory.dense])
+                self._made[role] = specialised(f, q, self._key)
+            return self._made[role]
+
+    @property
+    def stride(self):
+        return self._made.get("stride") or self._make("stride")
+
+    @property
+    def simulate(self):
+        return self._made.get("simulate") or self._make("simulate")
 
 
 @functools.cache
-def kernels(name: str, functions: tuple) -> Kernels:
+def kernels(name: str, functions) -> Kernels:
     """The entry points of the leg ``name`` whose compiled reference functions are
-    ``functions`` (its :class:`bipedmj.legs.base.ReferenceLeg`)."""
-    leg = functions
-    key = leg_stamp(name, functions)
-
-    def stride_entry(p, vs, gait, tol, out, traj, work):
-        return stride(leg, p, vs, gait, tol, out, traj, work)
-
-    def simulate_entry(p, vs, gait, stop, tol, td):
-        return simulate(leg, p, vs, gait, stop, tol, td)
-
-    return Kernels(specialised(stride_entry, f"stride_{name}", key),
-                   specialised(simulate_entry, f"simulate_{name}", key))
+    ``functions`` (its :func:`bipedmj.legs.base.reference_leg` record)."""
+    return Kernels(name, functions)

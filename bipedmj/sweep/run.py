@@ -23,7 +23,7 @@ import numpy as np
 from ..errors import InputError
 from .checkpoint import Checkpoint, other_partials, remove_partial
 from .dataset import assemble, write
-from .executors import check_scheduler, chunks_of, default_chunk_size, executor
+from .executors import check_scheduler, chunks_of, default_chunk_size, executor, warm_up
 from .lock import output_lock
 from .pool import deferred_stops
 from .spec import SweepSpec
@@ -140,6 +140,9 @@ def _run_locked(spec: SweepSpec, out: str, *, workers: int, scheduler: str | Non
     bar = None
     if progress:
         from tqdm import tqdm
+
+        if chunks:  # load (or compile, once per install) the kernels before the bar's clock
+            warm_up(spec)
 
         bar = tqdm(total=spec.size, initial=int(done.sum()), unit="pt", dynamic_ncols=True,
                    desc=label or f"{spec.model} sweep", smoothing=0.1, file=sys.stderr)
