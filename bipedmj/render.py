@@ -102,8 +102,14 @@ def _adopt_backend(backend: str) -> None:
 
 
 def scene_path(model: str) -> Path:
-    """The packaged visual scene of a model."""
-    ref = resources.files("bipedmj.models") / f"visual_{model}.xml"
+    """The packaged visual scene of a leg: its own (``Leg.visual``), else the telescopic
+    leg's for a leg whose length is a slider and the two-segment leg's for one with a knee."""
+    from . import legs
+
+    leg = legs.get(model)
+    name = leg.visual or ("visual_slip.xml" if leg.joints[1] == "leg_length"
+                          else "visual_segmented.xml")
+    ref = resources.files("bipedmj.models") / name
     with resources.as_file(ref) as p:
         return Path(p)
 

@@ -105,6 +105,10 @@ class Stride:
     min_leg_length: float    #: shortest leg in stance (m)
     apex_height: float       #: flight apex height of the mass above the ground (m)
     reason: Reason = Reason.NONE  #: why a failed stride failed
+    #: height (m) of the ground the stride's closing touchdown stands on, above the ground it
+    #: started from: the terrain as the engine met it (a step's top, a face's foot); nan if
+    #: it never touched down
+    ground: float = 0.0
 
 
 class ReturnMap(Protocol):

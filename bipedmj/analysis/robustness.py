@@ -86,19 +86,17 @@ def _engine_stride(params, phi0, v, delta, h):
     else:
         rmap = MujocoMap(params, phi0, v_scale=v, terrain=(Box(x0 - 1e3, x0, 0.0),), floor=h)
     s = rmap.step(v, delta)
-    if s.outcome is Outcome.OK and not on_top(rmap, params, phi0, h):
+    if s.outcome is Outcome.OK and not on_top(s, h):
         # the foot met the box's face, not its top: the leg could not be placed on the step
         return dataclasses.replace(s, outcome=Outcome.STUMBLED, reason=Reason.NO_APEX)
     return s
 
 
-def on_top(rmap, params: ModelParams, phi0: float, h: float) -> bool:
-    """Did the last stride touch down on the top of ground at height h? (The engine's
-    touchdown is exact to ~1e-12 m; a foot that met a face or an edge lies lower.)"""
-    from ..engine.layout import O_TD_Z
-
-    foot_z = rmap.out[O_TD_Z] - params.touchdown_length * math.cos(phi0)
-    return abs(foot_z - h) <= 1e-9
+def on_top(stride, h: float) -> bool:
+    """Did the stride touch down on the top of ground at height h? (Its ``ground``, the
+    terrain as the engine met it, is exact to ~1e-12 m in MuJoCo; a foot that met a face or
+    an edge stands lower.)"""
+    return abs(stride.ground - h) <= 1e-9
 
 
 def _perturbed_stride(params, phi0, v, delta, h, engine):

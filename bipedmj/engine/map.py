@@ -68,6 +68,7 @@ from .layout import (
     O_REASON,
     O_T_FLIGHT,
     O_T_STANCE,
+    O_TD_Z,
     O_VX,
     O_VZ,
     S_DT_FLIGHT,
@@ -256,7 +257,8 @@ class MujocoMap:
             touchdown_drho=(vx * math.sin(phi) + vz * math.cos(phi)) / vs,
             touchdown_dphi=(vx * math.cos(phi) - vz * math.sin(phi)) / vs,
             peak_force=o[O_F_PEAK], min_leg_length=o[O_R_MIN], apex_height=o[O_APEX],
-            reason=Reason(int(o[O_REASON])))
+            reason=Reason(int(o[O_REASON])),
+            ground=o[O_TD_Z] - r0 * math.cos(self.phi0) if ok else math.nan)
 
     # -- recorded strides (videos) ------------------------------------------------------
     def record(self, v: float, delta: float, *, strides: int = 1,

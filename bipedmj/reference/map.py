@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import threading
 
@@ -107,7 +108,8 @@ class ReferenceMap:
                 code = self._run(v, delta, self._traj)
             finally:
                 self.p[P_GROUND] = 0.0
-            return self._stride_from_out(code)
+            s = self._stride_from_out(code)
+            return dataclasses.replace(s, ground=float(ground) if code == OK else math.nan)
 
     def stance_trajectory(self, v: float, delta: float, n_max: int = 20000
                           ) -> tuple[Stride, np.ndarray]:
