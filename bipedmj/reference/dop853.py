@@ -41,14 +41,16 @@ def new_work():
 @nb.njit(error_model="numpy", fastmath={"reassoc", "contract"})
 def step(sy, fz, t, y, f0, h, w, tol):
     """One DOP853 step of the system ``sy`` frozen in ``fz`` (:mod:`.rhs`); fills ynew and
-    K[12] = f(t+h, ynew) of the work views ``w = (K, ynew, tmp)``; ``tol = (rtol, atol)``.
+    K[12] = f(t+h, ynew) of the work ``w = (K, ynew, tmp, n, ...)`` (n: the states, a value
+    the stage loops are compiled for, not the leg's constant: the sums, reassociated, then
+    vectorise as they did before the kernels were specialised per leg, bit for bit);
+    ``tol = (rtol, atol)``.
 
     Returns (error norm, leg force [N] at ynew) -- the force of the FSAL evaluation, so the
     accepted step's force is not computed again.
     """
-    K, ynew, tmp = w
+    K, ynew, tmp, n = w[0], w[1], w[2], w[3]
     rtol, atol = tol
-    n = sy[0].n_states
     for i in range(n):
         K[0, i] = f0[i]
     # (the same loop as in dense() over other stages; kept apart because constant bounds let
@@ -85,9 +87,8 @@ def step(sy, fz, t, y, f0, h, w, tol):
 @nb.njit(error_model="numpy", fastmath={"reassoc", "contract"})
 def dense(sy, fz, t, y, h, w, F7):
     """Dense-output coefficients F7 of the last step (scipy DOP853's interpolant, 7th
-    order), from its stages in the work views ``w = (K, ynew, tmp)``."""
-    K, ynew, tmp = w
-    n = sy[0].n_states
+    order), from its stages in the work ``w = (K, ynew, tmp, n, ...)``."""
+    K, ynew, tmp, n = w[0], w[1], w[2], w[3]
     for s in range(NS + 1, 16):
         for i in range(n):
             acc = 0.0

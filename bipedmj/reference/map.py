@@ -72,6 +72,8 @@ class ReferenceMap:
         self.rtol = float(rtol)
         self.atol = float(rtol if atol is None else atol)
         self._kernels = kernels(self.leg.name, self.leg.reference)
+        self._stride = None
+        self._tol = (self.rtol, self.atol)
         self._out = np.zeros(N_OUT)
         self._traj = np.zeros((0, 7))
         self._work = new_work()
@@ -86,8 +88,10 @@ class ReferenceMap:
 
     def _run(self, v: float, delta: float, traj: np.ndarray) -> int:
         ux, uy = touchdown_velocity(v / self.v_scale, delta)
-        return self._kernels.stride(self.p, self.v_scale, (ux, uy, self.phi0),
-                                    (self.rtol, self.atol), self._out, traj, self._work)
+        if self._stride is None:  # made on first use (loaded, or compiled once per install)
+            self._stride = self._kernels.stride
+        return self._stride(self.p, self.v_scale, (ux, uy, self.phi0), self._tol, self._out,
+                            traj, self._work)
 
     def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
         """Fast path: (outcome code, v', delta')."""

@@ -169,7 +169,7 @@ def _liftoff_fraction(sy, fz, t, y, h, w, F7, ev):
     step's dense output has been computed. ``ev``: the event function at the step's start
     and end, the watched rate there, and whether the dense output is there already."""
     leg, p, vs = sy
-    K, ynew, tmp = w
+    K, ynew, tmp = w[0], w[1], w[2]
     g, gnew, dfm0, dfm1, have_dense = ev
     dn = (y, F7, leg.n_states, tmp)
     xb, gb = 1.0, gnew
@@ -237,7 +237,7 @@ def _events(sy, fz, t, y, h, w, F7, prev):
     fraction (2: none), mode-switch fraction (> 1: none), the mode switched into).
     ``prev``: g and the watched rate at the step's start."""
     leg, p, vs = sy
-    K, ynew, tmp = w
+    K, ynew, tmp = w[0], w[1], w[2]
     gnew = leg.liftoff(p, ynew)
     dfm = leg.memory.rate(p, vs, ynew, K[NS])
     have_dense = leg.memory.dense  # the delay line stores every step's dense output
@@ -288,7 +288,7 @@ def _accept(sy, md, line, dn, brk, clk, w, ev):
     leg, p, vs = sy
     bp, nbp = brk
     t, h, land, tau, t_on = clk
-    y, f0 = dn[0], w[3]
+    y, f0 = dn[0], w[4]
     line, nbp = leg.memory.store(p, t, h, dn, brk, 1.0, tau, line)
     t = next_break(bp, nbp) if land else t + h
     _take(y, w[1], f0, w[0], dn[2])
@@ -314,7 +314,7 @@ def stance(leg, p, vs, y0, tol, out, traj, work):
     lift-off state in out[O_RHO_LO:...], a failure's reason in out[O_REASON]; ``tol = (rtol,
     atol)``; ``traj`` (k x 7) the accepted steps; ``work``: dop853.new_work()."""
     sy, n = (leg, p, vs), leg.n_states
-    w = (work[W_K:W_K + 16], work[W_YNEW], work[W_TMP], work[W_F0])
+    w = (work[W_K:W_K + 16], work[W_YNEW], work[W_TMP], n, work[W_F0])
     F7, y, f0 = work[W_F7:W_F7 + DENSE_ROWS], work[W_Y], work[W_F0]
     line, (bp, h_max, t_on, tau, nbp), md, (F, g, dfm_prev), itraj = _start(sy, y0, out, traj,
                                                                             work)
@@ -336,12 +336,12 @@ def stance(leg, p, vs, y0, tol, out, traj, work):
         if h < 1e-14 * max(1.0, t):
             return _finish(out, steps, NUMERICAL, R_STEP_UNDERFLOW), t
         fz = (md, window(line[0], line[1], line[2], t - t_on, t >= t_on))  # t_on: the delay
-        err, F_new = step(sy, fz, t, y, f0, h, w[:3], tol)
+        err, F_new = step(sy, fz, t, y, f0, h, w, tol)
         if not err <= 1.0:  # also catches NaN
             h *= 0.2 if not err == err else max(0.2, 0.9 * err ** (-1.0 / ORDER_EXP))
             rejected = True
             continue
-        gnew, dfm, x_lo, x_sw, md_new = _events(sy, fz, t, y, h, w[:3], F7, (g, dfm_prev))
+        gnew, dfm, x_lo, x_sw, md_new = _events(sy, fz, t, y, h, w, F7, (g, dfm_prev))
         dn = (y, F7, n, w[2])
         if x_sw <= x_lo and x_sw <= 1.0:
             md = md_new
