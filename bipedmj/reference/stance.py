@@ -169,7 +169,7 @@ def _liftoff_fraction(sy, fz, t, y, h, w, F7, ev):
     step's dense output has been computed. ``ev``: the event function at the step's start
     and end, the watched rate there, and whether the dense output is there already."""
     leg, p, vs = sy
-    K, ynew, tmp = w[0], w[1], w[2]
+    ynew, tmp = w[1], w[2]
     g, gnew, dfm0, dfm1, have_dense = ev
     dn = (y, F7, leg.n_states, tmp)
     xb, gb = 1.0, gnew
