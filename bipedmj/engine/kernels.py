@@ -53,9 +53,9 @@ CONTROL_SIG = types.void(types.int64, types.int64)
 ACT_DYN_SIG = types.float64(types.int64, types.int64, types.int32)
 
 
-#: seconds to compile a leg's engine kernels (2 cores, measured on a fresh install): a leg
-#: without activation states, one with (the muscle's)
-COMPILE_SECONDS = {False: 15.0, True: 30.0}
+#: seconds to compile a leg's engine kernels on 2 cores: a leg without activation states
+#: (the SLIP's stride and callbacks: 9 s), one with (the muscle's, estimated: 30 s)
+COMPILE_SECONDS = {False: 10.0, True: 30.0}
 
 
 class Kernels(NamedTuple):

@@ -16,9 +16,10 @@ from .._numba_cache import cached, compile_notice, leg_stamp, specialised
 from .iterate import simulate
 from .stride import stride
 
-#: seconds to compile a leg's reference kernels (2 cores, measured on a fresh install): a
-#: memoryless leg's, one with a delay line and modes (the muscle's)
-COMPILE_SECONDS = {False: 8.0, True: 30.0}
+#: seconds to compile a leg's reference kernels on 2 cores: a memoryless leg's (a fresh
+#: install's first `simulate slip`: 22 s, the shared force laws included), one with a delay
+#: line and modes (the muscle's simulate entry: 25 s)
+COMPILE_SECONDS = {False: 20.0, True: 30.0}
 
 
 class Kernels:
