@@ -120,7 +120,8 @@ class Leg:
     mjcf: str                               #: its MJCF file (in bipedmj.models, or a path)
     #: set the file's geometry from the parameters: setup(spec, params) on a mujoco.MjSpec
     setup_spec: Callable[[Any, ModelParams], None]
-    #: its engine settings (stance step, flight step, theta): an engine.map.Settings
+    #: its engine settings: a dict of engine.map.Settings' fields (stance_step, flight_step,
+    #: theta: s, s, dimensionless)
     engine_settings: Any = None
     conservative: bool = False              #: does its stance conserve energy?
     #: its elastic energy (J) at leg length r (m): energy(params, r); conservative legs only
