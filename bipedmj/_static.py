@@ -7,10 +7,15 @@ compiled and inlined, and ``rec.n`` a constant. So a kernel written once against
 record compiles, for each leg, into code that holds only that leg's functions, and, unlike
 a tuple of numba dispatchers (which lowers each as the address of a Python object), it can
 be cached on disk.
+
+A record made with ``inline=True`` (the reference's records of a leg) has its calls inlined
+by numba where they are made: a field name then has one arity in every such record. The
+engine's records keep plain calls (LLVM inlines what it chooses).
 """
 
 from __future__ import annotations
 
+import inspect
 import itertools
 import threading
 
@@ -34,9 +39,9 @@ _METHODS: set[str] = set()
 class Static:
     """A named, immutable record of compiled functions, constants and Statics."""
 
-    __slots__ = ("name", "fields", "uid")
+    __slots__ = ("name", "fields", "uid", "inline")
 
-    def __init__(self, name: str, **fields) -> None:
+    def __init__(self, name: str, *, inline: bool = False, **fields) -> None:
         for key, value in fields.items():
             if not (hasattr(value, "py_func") or isinstance(value, (Static, bool, int, float))):
                 raise TypeError(f"{name}.{key}: a Static holds compiled functions, numbers "
@@ -44,9 +49,13 @@ class Static:
         object.__setattr__(self, "name", name)
         object.__setattr__(self, "fields", dict(fields))
         object.__setattr__(self, "uid", next(_IDS))
+        object.__setattr__(self, "inline", bool(inline))
         for key, value in fields.items():
             if hasattr(value, "py_func"):
-                _method(key)
+                if inline:
+                    _inline_method(key, len(inspect.signature(value.py_func).parameters))
+                else:
+                    _method(key)
 
     def __getattr__(self, key: str):
         try:
@@ -61,7 +70,7 @@ class Static:
         return f"Static({self.name}: {', '.join(self.fields)})"
 
     def replace(self, **fields) -> Static:
-        return Static(self.name, **{**self.fields, **fields})
+        return Static(self.name, inline=self.inline, **{**self.fields, **fields})
 
     def functions(self) -> list:
         """Every compiled function in this record and the records inside it."""
@@ -84,22 +93,28 @@ class StaticType(types.Type):
         return (self.record.name, self.record.uid)
 
 
+class InlineStaticType(StaticType):
+    """The numba type of a Static whose calls numba inlines where they are made."""
+
+
 register_model(StaticType)(models.OpaqueModel)
+register_model(InlineStaticType)(models.OpaqueModel)
 
 
 @typeof_impl.register(Static)
 def _typeof(value, context):
-    return StaticType(value)
+    return InlineStaticType(value) if value.inline else StaticType(value)
 
 
 @lower_constant(StaticType)
+@lower_constant(InlineStaticType)
 def _constant(context, builder, ty, value):
     return context.get_dummy_value()
 
 
 def _constant_type(value):
     if isinstance(value, Static):
-        return StaticType(value)
+        return InlineStaticType(value) if value.inline else StaticType(value)
     if isinstance(value, bool):
         return types.boolean
     if isinstance(value, int):
@@ -117,7 +132,13 @@ class _Fields(AttributeTemplate):
         return _constant_type(ty.record.fields.get(attr))
 
 
+@infer_getattr
+class _InlineFields(_Fields):
+    key = InlineStaticType
+
+
 @lower_getattr_generic(StaticType)
+@lower_getattr_generic(InlineStaticType)
 def _field(context, builder, ty, value, attr):
     field = ty.record.fields[attr]
     if isinstance(field, Static):
@@ -142,3 +163,30 @@ def _method(name: str) -> None:
             return f(*args)
 
         return impl
+
+
+_INLINE: dict[str, int] = {}
+
+
+def _inline_method(name: str, arity: int) -> None:
+    """``rec.<name>(...)`` on an inline record: typing and implementation of the function's
+    fixed arity, inlined by numba where the call is made. One arity per name."""
+    with _LOCK:
+        if name in _INLINE:
+            if _INLINE[name] != arity:
+                raise TypeError(f"an inline Static field {name!r} takes {_INLINE[name]} "
+                                f"arguments in another record, not {arity}")
+            return
+        _INLINE[name] = arity
+    args = ", ".join(f"a{i}" for i in range(arity))
+    namespace = {"name": name}
+    exec(f"def _call(rec, {args}):\n"  # noqa: S102
+         f"    f = rec.record.fields.get(name)\n"
+         f"    if not hasattr(f, 'py_func'):\n"
+         f"        return None\n"
+         f"    return _forward(f)\n"
+         f"def _forward(f):\n"
+         f"    def impl(rec, {args}):\n"
+         f"        return f({args})\n"
+         f"    return impl\n", namespace)
+    overload_method(InlineStaticType, name, inline="always")(namespace["_call"])

@@ -58,10 +58,10 @@ def reference_leg(name: str, *, n_states: int, touchdown, rhs, liftoff, report,
         raise ValueError(f"leg {name}: n_states must lie in 4..6, got {n_states}")
     from .memoryless import no_tangential
 
-    return Static(f"{name}.reference", n_states=n_states, touchdown=touchdown, rhs=rhs,
+    return Static(f"{name}.reference", inline=True, n_states=n_states, touchdown=touchdown, rhs=rhs,
                   liftoff=liftoff, report=report, memory=memory,
                   tangential=tangential or no_tangential, torque=tangential is not None,
-                  lift=Static(f"{name}.liftoff", value=liftoff))
+                  lift=Static(f"{name}.liftoff", inline=True, value=liftoff))
 
 
 def engine_leg(name: str, *, force, place, liftoff, n_act: int = 0, n_userdata: int = 0,

@@ -34,7 +34,7 @@ def memory(name: str, *, line, clock, store, rate, dense: bool, mode, switch) ->
     * ``switch(p, md, dn, ynew) -> (fraction, new mode)``: the first mode switch inside an
       accepted step frozen in mode md, or (2, md).
     """
-    return Static(f"{name}.memory", line=line, clock=clock, store=store, rate=rate,
+    return Static(f"{name}.memory", inline=True, line=line, clock=clock, store=store, rate=rate,
                   dense=bool(dense), mode=mode, switch=switch)
 
 

@@ -482,7 +482,7 @@ def _switch_g(pk, y):
 
 
 #: the CE switching functions as the event dense_root locates: value((p, kind), y)
-_SWITCH = Static("muscle.switch", value=_switch_g)
+_SWITCH = Static("muscle.switch", inline=True, value=_switch_g)
 
 
 @nb.njit(error_model="numpy")
