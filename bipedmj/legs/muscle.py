@@ -587,20 +587,8 @@ SE_STEP = 2.5
 
 
 @nb.njit(cache=True, error_model="numpy")
-def leg_force(p, r, l_ce):
-    """Axial force (N) at leg length r and CE length l_ce (m): the SE force (eq. 8) through
-    the lever arm d at the knee (eq. 7), as an axial force by eq. (6)."""
-    s = p[P_S]
-    lever = knee_lever(r, s)
-    if lever <= 0.0:
-        return 0.0
-    l_mtc = mtc_length(knee_angle(r, s), p[P_LREF], p[P_D], p[P_PSIREF])
-    return p[P_D] * p[P_FMAX] * se_force(l_mtc - l_ce, p[P_LSLACK], p[P_EPSREF]) / lever
-
-
-@nb.njit(cache=True, error_model="numpy")
 def engine_force(p, r, rdot, s):
-    return leg_force(p, r, s[1] * p[P_LOPT])
+    return axial_force(p, r, s[1] * p[P_LOPT])
 
 
 @nb.njit(cache=True, error_model="numpy")
