@@ -149,17 +149,6 @@ def compile_notice(what: str, seconds: float) -> None:
     sys.stderr.flush()
 
 
-def is_cached(dispatcher) -> bool:
-    """Has ``dispatcher`` (from :func:`specialised`) an entry on disk for its key? Then its
-    first call loads instead of compiling."""
-    cache = dispatcher._cache
-    try:
-        index = cache._cache_file._load_index()
-    except Exception:  # an unreadable index: numba recompiles, as it would
-        return False
-    return any(k[2][1] == cache._key for k in index if len(k) == 3 and len(k[2]) == 2)
-
-
 def register() -> None:
     for cls in (UserWidePackageLocator, InTreePackageLocator):  # in-tree ends up first
         if cls not in CacheImpl._locator_classes:
