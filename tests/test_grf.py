@@ -16,11 +16,14 @@ from bipedmj import legs
 from bipedmj.analysis.grf import stance_grf
 from bipedmj.cli import main
 
-#: (leg, momentum tolerance relative to m v): the stance solution's steps are interpolated
-#: (cubic Hermite of the state at rtol 1e-13: measured 4.5e-7 SLIP, 1.9e-6 segmented at 401
-#: samples, 3.4e-7 damped; the muscle's force by a monotone interpolation at its steps:
-#: 5.3e-6); the bounds are 5-10x those
-MOMENTUM = [("slip", 5e-6), ("segmented", 1e-5), ("damped", 5e-6), ("muscle", 5e-5)]
+#: the momentum balance's tolerance, relative to m v, for every leg: the impulse is each
+#: step's 4-point Gauss-Legendre rule on the integrator's own dense output (exact to degree 7
+#: per step, the states good to the stance's rtol 1e-13 times its ~20-120 steps); measured
+#: <= 1.3e-15 (SLIP, muscle), 3.3e-14 (damped), 3.6e-13 (segmented: its knee's stiff end of
+#: stance); the issue's 1e-9 is the bound. A wrong sign or a missing cos/sin in the GRF's
+#: projection, or the hip torque's force across the leg left out, misses it by orders of magnitude.
+MOMENTUM_RTOL = 1e-9
+LEGS = ["slip", "segmented", "damped", "muscle"]
 
 
 def _grf(leg, n=401):
@@ -29,13 +32,14 @@ def _grf(leg, n=401):
     return P, stance_grf(P, v, math.radians(delta), math.radians(phi0), n=n)
 
 
-@pytest.mark.parametrize("leg,tol", MOMENTUM)
-def test_grf_impulse_is_the_momentum_change(leg, tol):
+@pytest.mark.parametrize("leg", LEGS)
+def test_grf_impulse_is_the_momentum_change(leg):
     """int GRF_x dt = m dv_x and int (GRF_z - m g) dt = m dv_z over the stance, the
     velocities at touchdown and lift-off taken from the stride's states (not from the
     force); the hip torque's force across the leg included for the damped leg."""
     P, g = _grf(leg)
     m, v = P.mass, legs.get(leg).gait[0]
+    tol = MOMENTUM_RTOL
     jx, jz = g.impulse()
     assert abs(jx - m * (g.v_lo[0] - g.v_td[0])) <= tol * m * v
     assert abs(jz - m * P.gravity * g.stance_time - m * (g.v_lo[1] - g.v_td[1])) <= tol * m * v
@@ -44,14 +48,15 @@ def test_grf_impulse_is_the_momentum_change(leg, tol):
 @pytest.mark.parametrize("leg", ["slip", "segmented"])
 def test_symmetric_orbit_has_a_symmetric_grf(leg):
     """The passive legs' stable orbits are symmetric about mid-stance (the lift-off state
-    mirrors the touchdown state): fz(t) = fz(T - t), fx(t) = -fx(T - t) to 1e-5 BW (the
-    interpolation's error, measured 1.9e-6 BW), the vertical peak at mid-stance, and the
-    horizontal impulse zero."""
+    mirrors the touchdown state): fz(t) = fz(T - t), fx(t) = -fx(T - t) to 5e-7 BW (the
+    samples' cubic Hermite interpolation between the steps and their Gauss nodes: measured
+    4.9e-8 BW), the vertical peak at mid-stance, and the horizontal impulse zero to 1e-11 of
+    m v (the node quadrature: measured 3.6e-13)."""
     P, g = _grf(leg)
-    assert np.max(np.abs(g.fz_bw - g.fz_bw[::-1])) <= 1e-5
-    assert np.max(np.abs(g.fx_bw + g.fx_bw[::-1])) <= 1e-5
+    assert np.max(np.abs(g.fz_bw - g.fz_bw[::-1])) <= 5e-7
+    assert np.max(np.abs(g.fx_bw + g.fx_bw[::-1])) <= 5e-7
     assert abs(g.t_peak - 0.5 * g.stance_time) <= g.stance_time / 400
-    assert abs(g.impulse()[0]) <= 1e-5 * P.mass * legs.get(leg).gait[0]
+    assert abs(g.impulse()[0]) <= 1e-11 * P.mass * legs.get(leg).gait[0]
     assert g.touchdown_bw == 0.0 and g.fz_bw[-1] == pytest.approx(0.0, abs=1e-9)
 
 
@@ -81,9 +86,45 @@ def test_simulate_grf_json(capsys):
     prof = doc["grf_profile"]
     assert rec["peak_bw"] == pytest.approx(max(prof["fz_bw"]), rel=1e-3)
     assert prof["fz_n"][50] == pytest.approx(prof["fz_bw"][50] * prof["weight_n"], rel=1e-12)
-    code = main(["simulate", "slip", "--v0", "5", "--phi0", "22", "--grf", "--engine",
-                 "mujoco"])
-    assert code == 2 and "--grf" in capsys.readouterr().err
+    # the MuJoCo engine's GRF, at its steps: the same stances; the peak to 1e-4 of itself
+    # (its 1 ms steps sample the peak: measured 1.7e-5 off the orbit)
+    code = main(["simulate", "slip", "--v0", "5", "--phi0", "22", "--strides", "3", "--grf",
+                 "--engine", "mujoco", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    eng = json.loads(out)["grf"][-1]
+    assert eng["peak_bw"] == pytest.approx(rec["peak_bw"], rel=1e-4)
+    assert eng["stance_time"] == pytest.approx(rec["stance_time"], rel=1e-6)
+
+
+#: (leg, the MuJoCo engine's momentum balance relative to m v): Simpson's rule on the
+#: engine's steps (1-2 ms, fixed-step RK4 with exact events) of the GRF from its states;
+#: measured 5.0e-10 (SLIP), 1.7e-8 (segmented), 2.3e-10 (damped), 2.1e-6 (muscle: the delayed
+#: feedback switching on inside a step, a kink Simpson's rule integrates to first order);
+#: the bounds are 10x those. The reference meets 1e-9 on all four (above).
+ENGINE_MOMENTUM = [("slip", 5e-9), ("segmented", 2e-7), ("damped", 5e-9), ("muscle", 2e-5)]
+
+
+@pytest.mark.parametrize("leg,tol", ENGINE_MOMENTUM)
+def test_engine_grf_impulse_is_the_engines_momentum_change(leg, tol):
+    """The MuJoCo engine's GRF integrates to the change of its body's momentum, and it
+    lands (touchdown jump) and peaks where the reference's does: the jump to 1e-9 BW (the
+    same force law at the same touchdown state), the peak to 2e-3 of itself (the engine
+    samples the stance at its steps: the muscle's 0.27 ms steps miss its sharp peak by
+    measured 1.0e-3 BW of 4.64; the passive legs' by <= 3e-7)."""
+    from bipedmj.analysis.grf import engine_stance_grf
+
+    P = legs.get(leg).params()
+    v, phi0, delta = legs.get(leg).gait
+    g = engine_stance_grf(P, v, math.radians(delta), math.radians(phi0))
+    m = P.mass
+    jx, jz = g.impulse()
+    assert abs(jx - m * (g.v_lo[0] - g.v_td[0])) <= tol * m * v
+    assert abs(jz - m * P.gravity * g.stance_time - m * (g.v_lo[1] - g.v_td[1])) <= tol * m * v
+    ref = stance_grf(P, v, math.radians(delta), math.radians(phi0))
+    assert g.touchdown_bw == pytest.approx(ref.touchdown_bw, abs=1e-9)
+    assert g.peak_bw == pytest.approx(ref.peak_bw, rel=2e-3)
+    assert g.stance_time == pytest.approx(ref.stance_time, rel=1e-6)
 
 
 def test_sweep_grf_records_each_stable_orbits_touchdown_and_peak_force(tmp_path, capsys):

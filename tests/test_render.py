@@ -120,9 +120,10 @@ def test_sampled_force_matches_the_stride_peak_and_the_stance_nodes():
     tr = sample_reference(p, 5.0, PHI0, delta0=delta, dt=1e-4, strides=1)
     # the stride's peak is the largest force at the integrator's accepted steps, a lower
     # bound of the true peak between them; the interpolant, sampled every 0.1 ms, finds a
-    # peak at least as high and within the ~0.5% a cubic misses over a 5 ms step
+    # peak at least as high and within the ~0.5% a cubic misses over a 5 ms step (the rows:
+    # touchdown, then four Gauss nodes and the end of each step; the steps' ends are rows[::5])
     nodes = np.array([segmented_force(r * p.touchdown_length, p.segment_length,
-                                      p.knee_stiffness, p.knee_rest_angle) for r in rows[:, 1]])
+                                      p.knee_stiffness, p.knee_rest_angle) for r in rows[::5, 1]])
     assert nodes.max() == pytest.approx(stride.peak_force, rel=1e-9)
     assert stride.peak_force * (1 - 1e-6) <= tr.leg_force.max() <= stride.peak_force * 1.01
     # stance duration: the last stance sample lies within one dt of the lift-off

@@ -19,8 +19,9 @@ def register(sub) -> None:
     g.add_argument("--time", type=float, default=None, help="time span (s), default 100")
     g.add_argument("--strides", type=int, default=None, help="number of strides")
     p.add_argument("--grf", action="store_true",
-                   help="the ground-reaction force of each stance (touchdown jump, peak, "
-                        "impulse; with --json also the last stance's profile)")
+                   help="the ground-reaction force of each stance, on the engine's solution "
+                        "(touchdown jump, peak, impulse; with --json also the last stance's "
+                        "profile)")
 
 
 def stride_events(res) -> list[dict]:
@@ -57,16 +58,21 @@ def document(args, params, res) -> dict:
 PROFILE_SAMPLES = 101
 
 
-def grf_records(params, res, phi0) -> tuple[list[dict], dict | None]:
+def grf_records(params, res, phi0, engine: str = "reference"
+                ) -> tuple[list[dict], dict | None]:
     """One GRF summary per stance that lifted off (N, BW, s from its touchdown), and the
-    last one's profile."""
-    from ..analysis.grf import stance_grf
+    last one's profile: on the reference's stance solution, or at the MuJoCo engine's
+    steps."""
+    from ..analysis.grf import engine_stance_grf, stance_grf
 
     rows, profile = [], None
     n_lifted = sum(1 for ev in res.events if math.isfinite(float(ev[1])))
     for k, (t, v, d) in enumerate(res.touchdowns[:n_lifted]):
         last = k == n_lifted - 1
-        g = stance_grf(params, float(v), float(d), phi0, n=PROFILE_SAMPLES if last else 201)
+        if engine == "reference":
+            g = stance_grf(params, float(v), float(d), phi0, n=PROFILE_SAMPLES if last else 201)
+        else:
+            g = engine_stance_grf(params, float(v), float(d), phi0)
         jx, jz = g.impulse()
         rows.append({"t_touchdown": float(t), "stance_time": g.stance_time,
                      "touchdown_bw": g.touchdown_bw, "peak_bw": g.peak_bw,
@@ -90,10 +96,7 @@ def run(args: argparse.Namespace) -> int:
     time = TIME_SPAN if args.time is None else args.time
     res = simulate(params, args.v0, phi0, delta0=delta0, time=time, strides=args.strides,
                    engine=args.engine)
-    if args.grf and args.engine != "reference":
-        raise UsageError("--grf is computed on the reference's stance solution: leave out "
-                         "--engine or use --engine reference")
-    grf = grf_records(params, res, phi0) if args.grf else None
+    grf = grf_records(params, res, phi0, args.engine) if args.grf else None
     if args.json:
         doc = document(args, params, res)
         if grf is not None:

@@ -117,8 +117,9 @@ class ReferenceMap:
 
     def stance_trajectory(self, v: float, delta: float, n_max: int = 20000
                           ) -> tuple[Stride, np.ndarray]:
-        """The stride and its accepted stance steps: rows (t [s], rho, phi, rho', phi', act,
-        l_ce/l_opt)."""
+        """The stride and its stance: rows (t [s], rho, phi, rho', phi', act, l_ce/l_opt) at
+        touchdown, then per accepted step four rows at its Gauss-Legendre nodes (the step's
+        dense output at ``stance.GAUSS_X``) and one at its end; the last is lift-off."""
         traj = np.zeros((n_max, 7))
         with self._lock:
             code = self._run(v, delta, traj)

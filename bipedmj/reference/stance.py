@@ -86,6 +86,35 @@ def _record(leg, p, traj, itraj, t, y):
     return itraj
 
 
+#: fractions of a step at which a recorded stance also samples the step's dense output: the
+#: 4-point Gauss-Legendre nodes on [0, 1] (weights GAUSS_W), so that a quantity of the state
+#: (the ground-reaction force) integrates over each step exactly to degree 7
+GAUSS_X = np.array([0.5 - 0.4305681557970263, 0.5 - 0.1699905217924281,
+                    0.5 + 0.1699905217924281, 0.5 + 0.4305681557970263])
+GAUSS_W = np.array([0.1739274225687269, 0.3260725774312731,
+                    0.3260725774312731, 0.1739274225687269])
+
+
+@nb.njit(error_model="numpy")
+def _record_inside(sy, fz, dn, w, clk, traj, itraj):
+    """Rows at the Gauss nodes of the accepted step's first fraction x_end (the part of the
+    step the stance keeps; ``clk = (t, h, x_end)``, ``dn = (y, F7, n, tmp)`` its start state
+    and dense output), before the step's end row; only when a trajectory is recorded. The
+    dense output is recomputed from the step's stages (the same values), so nothing the
+    stance computes next changes."""
+    if traj.shape[0] == 0:
+        return itraj
+    leg, p, vs = sy
+    y, F7, n, tmp = dn
+    t, h, x_end = clk
+    dense(sy, fz, t, y, h, w, F7)
+    for k in range(4):
+        x = GAUSS_X[k] * x_end
+        interp(y, F7, x, n, tmp)
+        itraj = _record(leg, p, traj, itraj, t + x * h, tmp)
+    return itraj
+
+
 @nb.njit(cache=True, error_model="numpy")
 def _turns(y, ynew, dfm0, dfm1):
     """Can the lift-off event function have a minimum inside the step? The leg's length
@@ -312,15 +341,14 @@ def _limit(out, steps, t, t_max):
 def stance(leg, p, vs, y0, tol, out, traj, work):
     """One stance from touchdown state y0 to lift-off or failure: (outcome, t_liftoff); the
     lift-off state in out[O_RHO_LO:...], a failure's reason in out[O_REASON]; ``tol = (rtol,
-    atol)``; ``traj`` (k x 7) the accepted steps; ``work``: dop853.new_work()."""
+    atol)``; ``traj`` (k x 7) the accepted steps and their Gauss nodes (empty: none)."""
     sy, n = (leg, p, vs), leg.n_states
     w = (work[W_K:W_K + 16], work[W_YNEW], work[W_TMP], n, work[W_F0])
     F7, y, f0 = work[W_F7:W_F7 + DENSE_ROWS], work[W_Y], work[W_F0]
     line, (bp, h_max, t_on, tau, nbp), md, (F, g, dfm_prev), itraj = _start(sy, y0, out, traj,
                                                                             work)
-    t = h_prev = err_prev = 0.0
+    t, h_prev, err_prev, steps, flips, rejected, free_prev = 0.0, 0.0, 0.0, 0, 0, False, False
     h = min(0.2 * tol[0] ** 0.125, h_max)  # ~0.011 at rtol 1e-10: a few % of a stance
-    steps, flips, rejected, free_prev = 0, 0, False, False
     while True:
         code = _limit(out, steps, t, MAX_STANCE_TIME / (p[P_R0] / vs))
         if code >= 0:
@@ -345,11 +373,12 @@ def stance(leg, p, vs, y0, tol, out, traj, work):
         dn = (y, F7, n, w[2])
         if x_sw <= x_lo and x_sw <= 1.0:
             md = md_new
-            if x_sw * h <= 1e-12 * max(1.0, t) and flips < 4:
-                # the step started on the boundary: retake it in the mode it moves into
-                flips += 1
+            if x_sw * h <= 1e-12 * max(1.0, t) and flips < 4:  # started on the boundary:
+                flips += 1  # retake the step in the mode it moves into
                 F, g, dfm_prev = _refresh(sy, md, line, t, y, f0, t_on)
                 continue
+        itraj = _record_inside(sy, fz, dn, w, (t, h, min(x_sw, x_lo, 1.0)), traj, itraj)
+        if x_sw <= x_lo and x_sw <= 1.0:
             line, nbp, t, (F, g, dfm_prev) = _cut(sy, md, line, dn, (bp, nbp),
                                                   (t, h, x_sw, tau, t_on), f0)
         elif x_lo <= 1.0:
