@@ -70,6 +70,7 @@ def test_phi0_branch_is_the_librarys_in_degrees(phi0_doc, library_branch):
                        "multipliers": [p.multiplier], "stable": p.stable}
     assert len(doc["bifurcations"]) == len(library_branch.bifurcations)
     for row, b in zip(doc["bifurcations"], library_branch.bifurcations):
+        row = {k: x for k, x in row.items() if k != "class"}  # a flip's class: below
         assert row == {"type": b.type, "param_value": b.param_deg, "v": b.v,
                        "delta_deg": math.degrees(b.delta), "multipliers": [b.multiplier],
                        "residual": b.residual}
@@ -82,6 +83,11 @@ def test_band_ends_are_a_flip_and_a_fold(phi0_doc):
     assert kinds["fold"]["param_value"] == pytest.approx(23.1865, abs=1e-4)
     assert kinds["flip"]["multipliers"][0] == pytest.approx(-1.0, abs=1e-6)
     assert kinds["fold"]["multipliers"][0] == pytest.approx(1.0, abs=1e-6)
+    # the flip's class (analysis.flips; tested there), checked just below it in degrees
+    c = kinds["flip"]["class"]
+    assert c["kind"] == "subcritical" and c["confirmed"] and c["normal_form_c"] < 0
+    assert 20.0 < c["checked_at"] < kinds["flip"]["param_value"]
+    assert "class" not in kinds["fold"]
     # the default range, in degrees
     assert all(7.0 <= row["phi0"] <= 37.0 for row in phi0_doc["branch"])
 
@@ -182,6 +188,8 @@ def test_continue_muscle_in_phi0_json(capsys):
     assert doc["param"] == "phi0" and doc["engine"] == "reference"
     kinds = {b["type"]: b["param_value"] for b in doc["bifurcations"]}
     assert kinds["flip"] < 7.5 < kinds["fold"]
+    flip = next(b for b in doc["bifurcations"] if b["type"] == "flip")
+    assert flip["class"]["kind"] == "subcritical" and flip["class"]["confirmed"]
     stable = [p["phi0"] for p in doc["branch"] if p["stable"]]
     assert kinds["flip"] <= min(stable) and max(stable) <= kinds["fold"]
     assert all(len(p["multipliers"]) == 2 for p in doc["branch"])

@@ -65,16 +65,18 @@ class ControlledMap:
     def _map(self, v: float, delta: float):
         u = self.controller.u(v, delta)
         p = self.params.with_values(**{self.controller.param: u})
-        return _fine(p, self.phi0, self.engine, self.v_scale)
+        return fine_map(p, self.phi0, self.engine, self.v_scale)
 
-    def step(self, v: float, delta: float) -> Stride:
-        return self._map(v, delta).step(v, delta)
+    def step(self, v: float, delta: float, **terrain) -> Stride:
+        """One controlled stride (``terrain``: the engine's step options, e.g. the
+        reference's ``ground`` height)."""
+        return self._map(v, delta).step(v, delta, **terrain)
 
     def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
         return self._map(v, delta)(v, delta)
 
 
-def _fine(params, phi0, engine, v):
+def fine_map(params, phi0, engine, v):
     """The map the linearisation differences: the reference at FD_RTOL (as the package's
     multipliers), the MuJoCo engine at its settings."""
     opts = {"rtol": FD_RTOL} if engine == "reference" else {}
@@ -86,12 +88,15 @@ def linearisation(params: ModelParams, phi0: float, v: float, delta: float, *,
                   ) -> tuple[np.ndarray, np.ndarray]:
     """(A, B) of the touchdown map about (v, delta) in x = (ln v, delta): A = dP/dx (step
     FD_STEP), B = dP/du for u the leg parameter ``param`` (step U_STEP relative)."""
+    if param not in type(params).__dataclass_fields__:
+        raise InputError(f"the controller sets {param!r}, not a parameter of the "
+                         f"{params.model} leg")
     u0 = float(getattr(params, param))
-    A = jacobian(_fine(params, phi0, engine, v), v, delta, FD_STEP)
+    A = jacobian(fine_map(params, phi0, engine, v), v, delta, FD_STEP)
     du = U_STEP * max(abs(u0), 1e-3)
     out = []
     for s in (+1, -1):
-        m = _fine(params.with_values(**{param: u0 + s * du}), phi0, engine, v)
+        m = fine_map(params.with_values(**{param: u0 + s * du}), phi0, engine, v)
         code, v1, d1 = m(v, delta)
         if code != OK:
             raise InputError(f"the map fails next to the orbit when {param} is moved by "

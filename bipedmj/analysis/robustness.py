@@ -13,6 +13,9 @@ survives if it keeps running (no STUMBLED, BACKDROPPED or NUMERICAL) for the tim
 
 The largest step survived is found the same way for both: 1 cm increments from 0 to the
 first failure, then bisection between the last success and the first failure to 1 mm.
+
+With a stride-to-stride ``controller`` (:class:`.control.StrideController`, the reference
+engine) every stride, the perturbed one included, runs under it.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from ..errors import InputError
 from ..params import TIME_SPAN, ModelParams, check_gait
 from ..section import Outcome, Reason
 from .fixed_points import FixedPoint, fixed_points
-from .iterate import simulate
+from .iterate import simulate, simulate_map
 
 KINDS = ("step", "obstacle")
 #: the scan's increment and the bisection's resolution (m)
@@ -108,17 +111,26 @@ def _perturbed_stride(params, phi0, v, delta, h, engine):
 
 
 def survives(params: ModelParams, phi0: float, orbit: FixedPoint, h: float, *,
-             kind: str = "step", engine: str = "reference", time: float = TIME_SPAN) -> str:
+             kind: str = "step", engine: str = "reference", time: float = TIME_SPAN,
+             controller=None) -> str:
     """The outcome name of the run that meets the perturbation h from the orbit:
     ``PERIODIC`` or ``RUNNING`` if it survives the time span."""
     v, delta, t = orbit.v, orbit.delta, 0.0
+    cmap = None
+    if controller is not None:
+        from .control import ControlledMap
+
+        cmap = ControlledMap(params, phi0, controller)
     for dh in ((h, -h) if kind == "obstacle" else (h,)):
-        s = _perturbed_stride(params, phi0, v, delta, dh, engine)
+        s = (_perturbed_stride(params, phi0, v, delta, dh, engine) if cmap is None
+             else cmap.step(v, delta, ground=dh))
         if s.outcome is not Outcome.OK:
             return s.outcome.name
         v, delta, t = s.v, s.delta, t + s.t_stance + s.t_flight
     if not 0.0 <= delta <= 0.5 * math.pi:
         return Outcome.BACKDROPPED.name
+    if cmap is not None:
+        return simulate_map(cmap, v, delta, time=max(time - t, 1e-9)).outcome.name
     res = simulate(params, v, phi0, delta0=delta, time=max(time - t, 1e-9), engine=engine)
     return res.outcome.name
 
@@ -128,10 +140,11 @@ def _ok(name: str) -> bool:
 
 
 def largest_step(params, phi0, orbit, sign: int, *, kind: str, engine: str, time: float,
-                 probes: list) -> float:
+                 probes: list, controller=None) -> float:
     """The largest |h| (m) survived in direction ``sign`` (+1 up, -1 down)."""
     def probe(a: float) -> bool:
-        name = survives(params, phi0, orbit, sign * a, kind=kind, engine=engine, time=time)
+        name = survives(params, phi0, orbit, sign * a, kind=kind, engine=engine, time=time,
+                        controller=controller)
         probes.append((sign * a, name))
         return _ok(name)
 
@@ -155,8 +168,12 @@ def largest_step(params, phi0, orbit, sign: int, *, kind: str, engine: str, time
 
 
 def robustness(params: ModelParams, v0: float, phi0: float, *, kind: str = "step",
-               engine: str = "reference", time: float = TIME_SPAN) -> Robustness:
-    """The largest step down and up survived from the stable orbit at (v0, phi0)."""
+               engine: str = "reference", time: float = TIME_SPAN, controller=None
+               ) -> Robustness:
+    """The largest step down and up survived from the stable orbit at (v0, phi0) (under a
+    stride-to-stride ``controller`` if given: the reference engine only)."""
+    if controller is not None and engine != "reference":
+        raise InputError("a controlled gait's robustness is measured on the reference engine")
     check_gait(v0, phi0)
     if kind not in KINDS:
         raise InputError(f"kind must be one of {', '.join(KINDS)}, got {kind!r}")
@@ -165,7 +182,7 @@ def robustness(params: ModelParams, v0: float, phi0: float, *, kind: str = "step
     orbit = stable_orbit(params, v0, phi0, engine)
     probes: list = []
     down = largest_step(params, phi0, orbit, -1, kind=kind, engine=engine, time=time,
-                        probes=probes)
+                        probes=probes, controller=controller)
     up = largest_step(params, phi0, orbit, +1, kind=kind, engine=engine, time=time,
-                      probes=probes)
+                      probes=probes, controller=controller)
     return Robustness(params.model, engine, kind, v0, phi0, orbit, down, up, tuple(probes))

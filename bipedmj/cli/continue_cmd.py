@@ -194,6 +194,9 @@ def run(args: argparse.Namespace) -> int:
         param=field, phi0=None if field == "phi0" else phi0, engine=args.engine)
 
     key = args.param
+    classes = _flip_classes(params, branch.bifurcations,
+                            ([p.param for p in branch.points], [p.stable for p in branch.points]),
+                            (field, None if field == "phi0" else phi0, to_cli), args.engine)
     doc = {
         "model": args.model, "engine": args.engine, "param": key,
         "params": params.cli_dict(),
@@ -201,7 +204,8 @@ def run(args: argparse.Namespace) -> int:
                     "multipliers": [p.multiplier], "stable": p.stable} for p in branch.points],
         "bifurcations": [{"type": b.type, "param_value": to_cli(b.param_value), "v": b.v,
                           "delta_deg": math.degrees(b.delta), "multipliers": [b.multiplier],
-                          "residual": b.residual} for b in branch.bifurcations],
+                          "residual": b.residual, **classes.get(i, {})}
+                         for i, b in enumerate(branch.bifurcations)],
     }
     text = dump_json(doc)
     if out is not None:
@@ -209,8 +213,33 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(text)
         return 0
-    _print_text(args, branch, v0, phi0_deg, fp, to_cli, field)
+    _print_text(args, branch, v0, phi0_deg, fp, to_cli, field, classes)
     return 0
+
+
+def _flip_classes(params, bifs, points, how, engine, two_d: bool = False) -> dict[int, dict]:
+    """{index: {"class": ...}} of the flips among ``bifs`` (analysis.flips; the reference
+    map): ``points`` = (parameter values, stable flags) of the branch, ``how`` = (the
+    parameter's field, the fixed phi0 or None, its conversion to the command line's unit)."""
+    from ..analysis.flips import classify_flip, flip_record, unstable_side
+    from ..errors import InputError
+
+    if engine != "reference":
+        return {}
+    field, phi0, to_cli = how
+    out = {}
+    for i, b in enumerate(bifs):
+        if b.type != "flip":
+            continue
+        at = b.phi0 if two_d else b.param_value
+        try:
+            fc = classify_flip(params, b.v, b.delta, at, param=field, phi0=phi0,
+                               unstable_side=unstable_side(*points, at), two_d=two_d)
+        except InputError as e:
+            out[i] = {"class": {"kind": "unclassified", "why": str(e)}}
+            continue
+        out[i] = {"class": {**flip_record(fc), "checked_at": to_cli(fc.param_past)}}
+    return out
 
 
 def _run_2d(args: argparse.Namespace) -> int:
@@ -231,14 +260,17 @@ def _run_2d(args: argparse.Namespace) -> int:
                          f"{phi0_deg:g} deg): nothing to continue")
     pts, bifs = continue_2d(params, math.radians(phi0_deg), fp.v, fp.delta,
                             lo=math.radians(lo), hi=math.radians(hi), engine=args.engine)
+    classes = _flip_classes(params, bifs, ([p.phi0 for p in pts], [p.stable for p in pts]),
+                            ("phi0", None, math.degrees), args.engine, two_d=True)
     doc = {"model": args.model, "engine": args.engine, "param": "phi0",
            "params": params.cli_dict(),
            "branch": [{"phi0": math.degrees(p.phi0), "v": p.v, "delta_deg": math.degrees(p.delta),
                        "multipliers": multiplier_list(p.multipliers), "stable": p.stable} for p in pts],
            "bifurcations": [{"type": b.type, "param_value": math.degrees(b.phi0), "v": b.v,
                              "delta_deg": math.degrees(b.delta),
-                             "multipliers": multiplier_list(b.multipliers), "residual": b.residual}
-                            for b in bifs]}
+                             "multipliers": multiplier_list(b.multipliers), "residual": b.residual,
+                             **classes.get(i, {})}
+                            for i, b in enumerate(bifs)]}
     text = dump_json(doc)
     if out is not None:
         _write(out, text + "\n")
@@ -247,10 +279,12 @@ def _run_2d(args: argparse.Namespace) -> int:
         return 0
     print(f"{args.model} ({args.engine}): branch in phi0 from the fixed point v = {fp.v:.6f} "
           f"m/s, delta = {fp.delta_deg:.6f} deg at {phi0_deg:g} deg")
-    for b in bifs:
+    for i, b in enumerate(bifs):
+        kind = classes.get(i, {}).get("class", {}).get("kind", "")
         print(f"{b.type:<15} phi0 {math.degrees(b.phi0):12.6f} deg  v {b.v:10.6f} m/s  delta "
               f"{math.degrees(b.delta):10.6f} deg  |lambda| "
-              f"{', '.join(f'{abs(z):.6f}' for z in b.multipliers)}  residual {b.residual:.2g}")
+              f"{', '.join(f'{abs(z):.6f}' for z in b.multipliers)}  residual {b.residual:.2g}"
+              f"  {kind}".rstrip())
     stable = [p for p in pts if p.stable]
     if stable:
         fast = max(stable, key=lambda p: p.v)
@@ -260,7 +294,7 @@ def _run_2d(args: argparse.Namespace) -> int:
     return 0
 
 
-def _print_text(args, branch, v0, phi0_deg, fp, to_cli, field) -> None:
+def _print_text(args, branch, v0, phi0_deg, fp, to_cli, field, classes) -> None:
     unit = "deg" if field == "phi0" or args.param.endswith("_deg") else ""
     u = f" {unit}" if unit else ""
     held = "" if field == "phi0" else f", phi0 = {phi0_deg:g} deg"
@@ -269,10 +303,12 @@ def _print_text(args, branch, v0, phi0_deg, fp, to_cli, field) -> None:
     bifs = branch.bifurcations
     if bifs:
         print(f"{'type':<12}  {args.param + u:>16}  {'delta (deg)':>12}  {'multiplier':>11}  "
-              f"residual")
-        for b in bifs:
+              f"residual  class")
+        for i, b in enumerate(bifs):
+            c = classes.get(i, {}).get("class", {})
+            kind = c.get("kind", "") + ("" if c.get("confirmed", True) else " (not confirmed)")
             print(f"{b.type:<12}  {to_cli(b.param_value):16.6f}  {math.degrees(b.delta):12.6f}  "
-                  f"{b.multiplier:11.6f}  {b.residual:.2g}")
+                  f"{b.multiplier:11.6f}  {b.residual:.2g}  {kind}")
     else:
         print("no fold, flip or branch point on the branch")
     if branch.unlocated:

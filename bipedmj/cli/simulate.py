@@ -18,6 +18,10 @@ def register(sub) -> None:
     g = p.add_mutually_exclusive_group()
     g.add_argument("--time", type=float, default=None, help="time span (s), default 100")
     g.add_argument("--strides", type=int, default=None, help="number of strides")
+    p.add_argument("--controller", choices=("lqr", "deadbeat"), default=None,
+                   help="run under a stride-to-stride controller of STIM0 (the muscle leg), "
+                        "designed by this method on the touchdown map's linearisation about "
+                        "the fixed point next to the start (bipedmj.analysis.control)")
     p.add_argument("--grf", action="store_true",
                    help="the ground-reaction force of each stance, on the engine's solution "
                         "(touchdown jump, peak, impulse; with --json also the last stance's "
@@ -84,6 +88,26 @@ def grf_records(params, res, phi0, engine: str = "reference"
     return rows, profile
 
 
+def _controlled(args, params, phi0, delta0, time):
+    """The run under the stride-to-stride controller about the fixed point next to the start,
+    and the controller's record."""
+    from ..analysis.control import ControlledMap, design
+    from ..analysis.fixed_points import nearest_fixed_point
+    from ..analysis.iterate import simulate_map
+
+    fp = nearest_fixed_point(params, phi0, args.v0, delta0, engine=args.engine)
+    if fp is None:
+        raise UsageError(f"--controller: no fixed point next to v0 = {args.v0:g} m/s, delta0 = "
+                         f"{math.degrees(delta0):g} deg at phi0 = {args.phi0:g} deg to control "
+                         "about")
+    c = design(params, phi0, fp.v, fp.delta, method=args.controller, engine=args.engine)
+    res = simulate_map(ControlledMap(params, phi0, c, engine=args.engine), args.v0, delta0,
+                       time=time, strides=args.strides or 1_000_000)
+    return res, {"method": args.controller, "param": c.param, "u0": c.u0,
+                 "orbit": {"v": fp.v, "delta_deg": fp.delta_deg}, "gain": list(c.gain),
+                 "bounds": list(c.bounds)}
+
+
 def run(args: argparse.Namespace) -> int:
     from ..analysis.iterate import simulate
     from ..params import check_gait
@@ -94,11 +118,16 @@ def run(args: argparse.Namespace) -> int:
     if args.time is not None and not args.time > 0:
         raise UsageError(f"--time must be > 0 s, got {args.time:g}")
     time = TIME_SPAN if args.time is None else args.time
-    res = simulate(params, args.v0, phi0, delta0=delta0, time=time, strides=args.strides,
-                   engine=args.engine)
+    if args.controller is not None:
+        res, ctl = _controlled(args, params, phi0, delta0, time)
+    else:
+        res, ctl = simulate(params, args.v0, phi0, delta0=delta0, time=time,
+                            strides=args.strides, engine=args.engine), None
     grf = grf_records(params, res, phi0, args.engine) if args.grf else None
     if args.json:
         doc = document(args, params, res)
+        if ctl is not None:
+            doc["controller"] = ctl
         if grf is not None:
             doc["grf"], doc["grf_profile"] = grf
         print(dump_json(doc))

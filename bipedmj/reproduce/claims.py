@@ -551,6 +551,113 @@ def judge_tuning(history) -> TuningClaim | None:
 
 
 @dataclass(frozen=True)
+class LimitedSearch:
+    """3d under the physiological limits (``tune --physiological``): the same search with
+    the leg force at touchdown and the GRF peak bounded (body weights)."""
+
+    evaluations: int
+    touchdown_bw: float           #: limit on the force at the instant of touchdown
+    peak_bw: float                #: limit on the vertical GRF peak of the orbits counted
+    n_with_stable: int            #: sets with a stable orbit within the limits
+    n_near: int                   #: sets with a survivor next to an orbit
+    n_running_sets: int           #: sets with runs that survived the span without settling
+    max_running: int              #: most such runs of one set (of the search grid's points)
+    fastest: float                #: fastest stable orbit within the limits (nan: none)
+    ok: bool
+    verdict: str
+
+
+def judge_limited_tuning(history, limits: tuple[float, float]) -> LimitedSearch | None:
+    """From the constrained search's history (None: not run); ``limits`` = (touchdown BW,
+    peak BW). The paper's claim holds if no set runs stably faster than the criterion (a
+    search that finds no stable orbit at all answers it so too)."""
+    if history is None:
+        return None
+    vmax = history["vmax"].values
+    fastest = float(vmax.max()) if (vmax > 0).any() else math.nan
+    ok = not fastest > LIT["paper_vmax_muscle"] + VMAX_SLACK
+    return LimitedSearch(int(history.sizes["evaluation"]), float(limits[0]), float(limits[1]),
+                         int((vmax > 0).sum()), int((history["vmax_near"] > 0).sum()),
+                         int((history["n_running"] > 0).sum()), int(history["n_running"].max()),
+                         fastest, ok, reading(ok))
+
+
+@dataclass(frozen=True)
+class ControlClaim:
+    """3e, "a feedback controller moves the limit": the default muscle with and without the
+    stride-to-stride controller of STIM0 (analysis.controlled), on its branch of orbits and
+    over the Fig. 5(e, f) grid."""
+
+    cells: int                    #: grid cells
+    columns: int                  #: leg angles with a controller-stabilised orbit
+    n_open: int                   #: cells that run open loop (stable or next to an orbit)
+    n_closed: int                 #: ... under the controller (its columns), else open loop
+    fastest_open: float           #: fastest stable orbit of the branch, open loop (m/s)
+    fastest_open_phi: float       #: its leg angle (deg)
+    fastest_closed: float         #: fastest orbit of the branch the controller makes stable
+    fastest_closed_phi: float
+    fastest_closed_radius: float  #: its closed-loop spectral radius
+    fastest_run: float            #: fastest target orbit a controlled run of the grid reaches
+    min_touchdown_bw: float       #: smallest touchdown force of the branch's orbits (BW)
+    min_peak_bw: float            #: smallest GRF peak of the branch's orbits (BW)
+    limits: tuple[float, float]   #: the physiological limits (touchdown, peak BW)
+    n_within_limits: int          #: branch orbits within both limits
+    gait: tuple[float, float]     #: (v m/s, phi0 deg) of the step study
+    steps_open: tuple[float, float]    #: largest step (down, up) survived, m, open loop
+    steps_closed: tuple[float, float]  #: ... under the controller
+    ok: bool
+    verdict: str
+
+
+def judge_control(ds, open_ds, limits: tuple[float, float] = (0.5, 4.0)
+                  ) -> ControlClaim | None:
+    """From the controlled study's dataset (analysis.controlled.controlled_region, with the
+    step study in its attributes) and the open-loop Fig. 5 muscle sweep on the same grid
+    (None: not run). The claim holds if the controller runs an orbit faster than the
+    open-loop branch's fastest stable one by more than the speed slack."""
+    if ds is None:
+        return None
+    from ..convergence import NEAR_ORBIT
+    from ..section import PERIODIC, RUNNING
+
+    open_runs = periodic(open_ds) | near_orbit(open_ds)
+    out, dist = ds["outcome"].values, ds["orbit_distance"].values
+    runs = (out == PERIODIC) | ((out == RUNNING) & (np.nan_to_num(dist, nan=np.inf) < NEAR_ORBIT))
+    closed = np.where(out >= 0, runs, open_runs)
+    ro, rc = ds["orbit_radius_open"].values, ds["orbit_radius_closed"].values
+    v, phi = ds["orbit_v"].values, ds["orbit_phi0_deg"].values
+    td, pk = ds["orbit_touchdown_bw"].values, ds["orbit_peak_bw"].values
+    so, sc = ro < 1.0, np.nan_to_num(rc, nan=np.inf) < float(ds.attrs["stable_radius"])
+    # the open loop's limit: the fastest stable branch point, or the located bifurcation
+    # that ends a stable part of the branch (a flip, a fold) if it is faster
+    if "edge_v" in ds and ds.sizes.get("edge", 0):
+        ev, eb = ds["edge_v"].values, ds["edge_bounds_stable"].values.astype(bool)
+        v = np.concatenate([v, ev[eb]])
+        phi = np.concatenate([phi, ds["edge_phi0_deg"].values[eb]])
+        so = np.concatenate([so, np.ones(int(eb.sum()), bool)])
+        sc = np.concatenate([sc, np.zeros(int(eb.sum()), bool)])
+        rc = np.concatenate([rc, np.full(int(eb.sum()), np.nan)])
+    io = int(np.argmax(np.where(so, v, -np.inf))) if so.any() else None
+    ic = int(np.argmax(np.where(sc, v, -np.inf))) if sc.any() else None
+    run_v = ds["target_v"].values[runs & (out >= 0)]
+    fastest_run = float(run_v.max()) if run_v.size else math.nan
+    f_open = float(v[io]) if io is not None else math.nan
+    ok = bool(fastest_run > f_open + VMAX_SLACK)
+    a = ds.attrs
+    return ControlClaim(
+        int(out.size), int((ds["n_targets"].values > 0).sum()), int(open_runs.sum()),
+        int(closed.sum()), f_open, float(phi[io]) if io is not None else math.nan,
+        float(v[ic]) if ic is not None else math.nan,
+        float(phi[ic]) if ic is not None else math.nan,
+        float(rc[ic]) if ic is not None else math.nan, fastest_run,
+        float(np.nanmin(td)), float(np.nanmin(pk)), tuple(limits),
+        int(((td <= limits[0]) & (pk <= limits[1])).sum()),
+        (float(a["gait_v"]), float(a["gait_phi0_deg"])),
+        (float(a["step_open_down"]), float(a["step_open_up"])),
+        (float(a["step_closed_down"]), float(a["step_closed_up"])), ok, reading(ok))
+
+
+@dataclass(frozen=True)
 class NuRow:
     """One exponent: stable area and 5 m/s band by the reference and by MuJoCo (nan: not run)."""
 

@@ -30,6 +30,8 @@ NU_MATCH_COMPRESSION = 0.1
 #: the gaits of the robustness and basin studies: (v0 m/s, phi0 deg) per passive leg; the
 #: muscle's is its most stable orbit on the band scan (3b)
 ROBUST_GAITS = {"slip": (5.0, 22.0), "segmented": (5.0, 22.0)}
+#: claim 3e: the default muscle's branch of orbits is continued in phi0 over 0 to this (deg)
+CONTROL_PHI_MAX = 16.0
 #: fixed-point search grid of the orbit scans: (speeds, directions)
 ORBIT_FP_GRID = (24, 61)
 #: speed of the default muscle's orbit scans (m/s): the search covers 0.3-2.5 times this
@@ -69,6 +71,12 @@ class Plan:
     act_phi: tuple[float, float, int] = (0.0, 20.0, 41)
     #: evaluations of the search for the fastest stable orbit (0: not run)
     tune_budget: int = 400
+    #: the same search under physiological limits (touchdown force, GRF peak; body weights:
+    #: ``tune --physiological``) and its evaluations (0: not run)
+    tune_limits: tuple[float, float] = (0.5, 4.0)
+    tune_limited_budget: int = 200
+    #: claim 3e: the stride-to-stride controller over the Fig. 5 muscle grid (analysis.controlled)
+    control: bool = True
     #: the nu study in the MuJoCo engine too (beside the reference)
     nu_engine: bool = True
     #: engines of the robustness study (steps and obstacles at ROBUST_GAITS)
@@ -93,6 +101,7 @@ def _plan(quick: bool) -> Plan:
         return Plan(quick=True, n_main=23, time=TIME_SPAN, time_muscle=TIME_SPAN, n_fp=12,
                     n_fp_muscle=0, n_coarse=14, n_band=451, orbit_phi=(5.0, 15.0, 21),
                     orbit_phi_fp=None, act_factors=(), n_engine=8, tune_budget=0,
+                    tune_limited_budget=0, control=False,
                     nu_engine=False, robust_engines=("reference",), muscle_basin=None)
     return Plan(quick=False, n_main=61, time=TIME_SPAN, time_muscle=TIME_SPAN, n_fp=41, n_fp_muscle=5,
                 n_coarse=31, n_band=901, rest_angles=(160.0, 170.0, 175.0),

@@ -27,10 +27,12 @@ from .claims import (
     ActivationClaim,
     AreaClaim,
     BandClaim,
+    ControlClaim,
     EnergyClaim,
     EngineComparison,
     Fig5Summary,
     Gait,
+    LimitedSearch,
     MassClaim,
     MultiplierSummary,
     MuscleClaim,
@@ -82,6 +84,8 @@ class Findings:
     band: BandClaim
     activation: ActivationClaim | None  #: None: not run (quick)
     tuning: TuningClaim | None          #: None: not run (quick)
+    limited_tuning: LimitedSearch | None  #: 3d under physiological limits; None: not run
+    control: ControlClaim | None        #: 3e; None: not run (quick)
     mass: MassClaim
     symmetry: SymmetryClaim
     nu: NuStudy
@@ -134,6 +138,23 @@ def summary_rows(f: Findings) -> list[SummaryRow]:
                            "not run (quick)" if t is None else
                            f"fastest stable orbit {fmt(t.fastest)} m/s over {t.evaluations} sets",
                            tuned(verdict_of(t))))
+    lt = f.limited_tuning
+    rows.append(SummaryRow("3d. the same under physiological limits (leg force at touchdown, "
+                           "GRF peak)",
+                           "not run (quick)" if lt is None else
+                           f"<= {lt.touchdown_bw:g} BW at touchdown, <= {lt.peak_bw:g} BW peak: "
+                           + (f"fastest stable orbit {fmt(lt.fastest)} m/s" if lt.n_with_stable
+                              else "no stable orbit") + f" over {lt.evaluations} sets",
+                           verdict_of(lt)))
+    c = f.control
+    rows.append(SummaryRow("3e. a feedback controller (the paper's last sentence) moves the "
+                           "limit",
+                           "not run (quick)" if c is None else
+                           f"fastest stable orbit {fmt(c.fastest_open)} m/s open loop, "
+                           f"{fmt(c.fastest_run)} m/s under the controller; cells that run "
+                           f"{c.n_open} -> {c.n_closed} of {c.cells}; within the physiological "
+                           f"limits: {c.n_within_limits} orbits",
+                           tuned(verdict_of(c))))
     ranges = ", ".join(f"{r.model} {r.relative_range * 100:.0f} %" for r in ms.rows
                        if math.isfinite(r.relative_range))
     rows.append(SummaryRow("4. body mass has no particular impact",
@@ -186,6 +207,8 @@ def write(f: Findings, figs: dict, log: list, wall: float, *, workers, scheduler
         w(f"**{verdict_of(f.activation)}** in a quick run: the fixed-point scans over "
           "activation sets run in the full reproduction only.\n")
     _tuning(w, f.tuning, f.plan, figs)
+    _limited_tuning(w, f.limited_tuning)
+    _control(w, f.control)
     _mass(w, f.mass, figs)
     _symmetry(w, f.symmetry)
     _nu(w, f.nu, figs)
@@ -484,6 +507,70 @@ def _tuning(w, t, plan, figs) -> None:
       + " (paper: \"this limit could not be moved to higher velocities by changing the "
       "parameters of the activation model\"). A search covers what it sampled, not every set "
       "within the bounds.\n")
+
+
+def _limited_tuning(w, t) -> None:
+    w("### 3d under physiological limits\n")
+    if t is None:
+        w(f"**{verdict_of(t)}** in a quick run: the constrained search runs in the full "
+          "reproduction only.\n")
+        return
+    w(f"The same search (`bipedmj tune muscle --objective vmax --physiological`) with the leg "
+      f"force at the instant of touchdown at most {t.touchdown_bw:g} BW (a runner's vertical "
+      "GRF rises from about zero; the default muscle lands with 3.6 BW) and the vertical GRF "
+      f"peak of every orbit counted at most {t.peak_bw:g} BW (a third above human running's "
+      "~3 BW at 4.5 m/s, Cavanagh & Lafortune 1980). The touchdown limit bounds STIM0 (the "
+      f"force is linear in it). {t.evaluations} sets evaluated: {t.n_with_stable} with a "
+      f"stable orbit within the limits, {t.n_near} with a survivor next to an orbit, "
+      f"{t.n_running_sets} with runs that survived the 100 s without settling (at most "
+      f"{t.max_running} of the grid's points).\n")
+    w(f"**{t.verdict}**: " + (
+        f"no stable orbit at all within the limits, so none faster than "
+        f"{LIT['paper_vmax_muscle'] + VMAX_SLACK:g} m/s; the unconstrained answer above rests "
+        "on a leg that lands with several body weights" if not t.n_with_stable else
+        f"the fastest stable orbit within the limits runs at {fmt(t.fastest)} m/s") + ".\n")
+
+
+def _control(w, c) -> None:
+    w("### 3e. Does a feedback controller move the limit?\n")
+    if c is None:
+        w(f"**{verdict_of(c)}** in a quick run: the controller's study runs in the full "
+          "reproduction only.\n")
+        return
+    w("The paper closes suggesting the activation be \"adapted during action by a feedback "
+      "controller\". Here STIM0 is set at each touchdown by u = u* + K (ln v - ln v*, delta - "
+      "delta*), K the discrete LQR gain (Q = I, R = 1) on the touchdown map's linearisation "
+      "about an orbit (v*, delta*) of the default set (`bipedmj.analysis.controlled`). Along "
+      "the default's branch of orbits, continued in phi0 from its gait, each orbit's "
+      "closed-loop multipliers are central differences on the controlled map itself; an "
+      "orbit counts as controller-stable below a spectral radius of 0.999. Over the Fig. 5 "
+      "muscle grid each start runs under the controller about the controller-stable orbit "
+      "at its leg angle nearest its speed (columns without one run open loop), and runs if "
+      "it converges or ends next to that orbit.\n")
+    w("| | open loop | with the controller |")
+    w("|---|---|---|")
+    w(f"| fastest stable orbit of the branch (m/s, at phi0 deg) | {fmt(c.fastest_open, '.4g')} "
+      f"({fmt(c.fastest_open_phi, '.4g')}) | {fmt(c.fastest_closed, '.4g')} "
+      f"({fmt(c.fastest_closed_phi, '.4g')}; spectral radius "
+      f"{fmt(c.fastest_closed_radius, '.4f')}) |")
+    w(f"| cells of the {c.cells}-cell grid that run | {c.n_open} | {c.n_closed} "
+      f"({c.columns} leg angles controlled) |")
+    w(f"| fastest orbit a grid run reaches (m/s) | - | {fmt(c.fastest_run, '.4g')} |")
+    w(f"| largest step down / up survived at the gait ({fmt(c.gait[0], '.4g')} m/s, "
+      f"{c.gait[1]:g} deg; mm) | {1e3 * c.steps_open[0]:.1f} / {1e3 * c.steps_open[1]:.1f} | "
+      f"{1e3 * c.steps_closed[0]:.1f} / {1e3 * c.steps_closed[1]:.1f} |")
+    w("")
+    w(f"Within the physiological limits (<= {c.limits[0]:g} BW at touchdown, <= "
+      f"{c.limits[1]:g} BW peak): {c.n_within_limits} of the branch's orbits; every orbit "
+      f"lands with at least {c.min_touchdown_bw:.2f} BW and peaks at at least "
+      f"{c.min_peak_bw:.2f} BW, so under the limits the controller has no orbit to hold.\n")
+    w(f"**{tuned(c.verdict)}** (criterion: a controlled run reaches an orbit more than "
+      f"{VMAX_SLACK:g} m/s faster than the fastest open-loop stable one): " + (
+        f"the controller holds orbits up to {fmt(c.fastest_run, '.4g')} m/s, against "
+        f"{fmt(c.fastest_open, '.4g')} m/s without it" if c.ok else
+        f"the fastest controlled orbit reached, {fmt(c.fastest_run, '.4g')} m/s, is not "
+        f"faster than the open loop's {fmt(c.fastest_open, '.4g')} m/s by that")
+      + "; unconstrained, with the default's landing force.\n")
 
 
 def _robustness(w, r, figs, plan) -> None:

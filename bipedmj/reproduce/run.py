@@ -23,6 +23,7 @@ from ..sweep.lock import output_lock
 from ..sweep.run import run_and_assemble
 from . import claims as C
 from .plan import (
+    CONTROL_PHI_MAX,
     GEYER_PRESETS,
     MODELS_3,
     NU_VALUES,
@@ -122,32 +123,76 @@ def _reproduce(out, report, plan, workers, scheduler, label, progress) -> Reprod
     run = _Runner(out, workers=workers, scheduler=scheduler, progress=progress)
     data = {name: run(name, spec) for name, spec in studies(plan).items()}
     history = _tuning(out, plan, run, workers, scheduler, progress)
+    limited = _tuning(out, plan, run, workers, scheduler, progress, limited=True)
     perturb = _perturbations(out, plan, data, run)
+    control = _control(out, plan, data, run, workers, progress)
     figs = _figures(out, plan, run.paths, workers)
     if history is not None:
         figs["tuning"] = os.path.relpath(os.path.join(out, "tune-vmax", "convergence.png"), out)
-    findings = judge(plan, data, history, perturb)
+    findings = judge(plan, data, history, perturb, limited, control)
     wall = _time.perf_counter() - t_start
     atomic_write_text(report, write(findings, figs, run.log, wall, workers=workers,
                                     scheduler=label))
     return Reproduction(report, summary_rows(findings), wall)
 
 
-def _tuning(out: str, plan, run: _Runner, workers, scheduler, progress):
+def _tuning(out: str, plan, run: _Runner, workers, scheduler, progress, limited: bool = False):
     """The search for the fastest stable orbit (bipedmj tune muscle --objective vmax) in
-    ``out/tune-vmax``, resumed from its log; its history, or None in a plan without it."""
-    if not plan.tune_budget:
+    ``out/tune-vmax``, or ``limited`` under the plan's physiological limits in
+    ``out/tune-vmax-physiological``, resumed from its log; its history, or None in a plan
+    without it."""
+    budget = plan.tune_limited_budget if limited else plan.tune_budget
+    if not budget:
         return None
+    from ..tune.objective import Limits
     from ..tune.search import tune
 
+    name = "tune-vmax-physiological" if limited else "tune-vmax"
     t0 = _time.perf_counter()
-    res = tune("vmax", budget=plan.tune_budget, out=os.path.join(out, "tune-vmax"),
+    res = tune("vmax", budget=budget, out=os.path.join(out, name),
                workers=workers or os.cpu_count() or 1, scheduler=scheduler, progress=progress,
-               force=True)
-    run.log.append(StudyRun("tune-vmax", res.evaluations, _time.perf_counter() - t0, False))
+               force=True, limits=Limits(*plan.tune_limits) if limited else None)
+    run.log.append(StudyRun(name, res.evaluations, _time.perf_counter() - t0, False))
     import xarray as xr
 
     return xr.load_dataset(res.files["history.nc"])
+
+
+def _control(out: str, plan, data: dict, run: _Runner, workers, progress):
+    """Claim 3e: the default muscle's branch of orbits (continued in phi0 from its gait) open
+    and closed loop, the Fig. 5 muscle grid under the controller, and the largest steps
+    survived at its gait with and without it; saved as ``out/data/control-muscle.nc``. None
+    in a plan without it, or without a muscle gait."""
+    if not plan.control:
+        return None
+    from ..analysis.control import design
+    from ..analysis.controlled import controlled_branch, controlled_region
+    from ..analysis.robustness import robustness, stable_orbit
+
+    mg = muscle_gait(data)
+    if mg is None:
+        return None
+    t0 = _time.perf_counter()
+    params, (v0, phi) = legs.get("muscle").params(), mg
+    orbit = stable_orbit(params, v0, math.radians(phi))
+    branch, edges = controlled_branch(params, math.radians(phi), orbit.v, orbit.delta,
+                                      lo=0.0, hi=math.radians(CONTROL_PHI_MAX),
+                                      v_max=plan.v_range[1])
+    grid = data["fig5-muscle"]
+    ds = controlled_region(params, branch, grid.v0.values, grid.phi0_deg.values,
+                           time=plan.time_muscle, workers=workers or os.cpu_count() or 1,
+                           progress=progress, edges=edges)
+    c = design(params, math.radians(phi), orbit.v, orbit.delta, method="lqr")
+    steps = {}
+    for label, ctl in (("open", None), ("closed", c)):
+        r = robustness(params, v0, math.radians(phi), kind="step", time=plan.time_muscle,
+                       controller=ctl)
+        steps[f"step_{label}_down"], steps[f"step_{label}_up"] = r.max_step_down, r.max_step_up
+    ds.attrs.update(gait_v=orbit.v, gait_phi0_deg=phi, **steps)
+    write_dataset(ds, os.path.join(out, "data", "control-muscle.nc"))
+    run.log.append(StudyRun("control-muscle", int(ds["outcome"].size),
+                            _time.perf_counter() - t0, False))
+    return ds
 
 
 def muscle_gait(data: dict) -> tuple[float, float] | None:
@@ -258,10 +303,12 @@ def _draw(jobs, dpi, workers: int) -> None:
             raise
 
 
-def judge(plan, data: dict, history=None, perturb=None) -> Findings:
+def judge(plan, data: dict, history=None, perturb=None, limited=None, control=None
+          ) -> Findings:
     """Every claim's record from the datasets of the plan's studies (by name), the history
-    of the search for the fastest stable orbit (None: not run) and the perturbation studies
-    (:func:`_perturbations`)."""
+    of the search for the fastest stable orbit (None: not run), the perturbation studies
+    (:func:`_perturbations`), the constrained search's history and the controller's study
+    (:func:`_control`; None: not run)."""
     main = {m: data[f"fig5-{m}"] for m in MODELS_3}
     fp = {m: data[f"fp-{m}"] for m in MODELS_3 if f"fp-{m}" in data}
     sens = [(float(ds.attrs["param_knee_stiffness"]), float(ds.attrs["param_knee_rest_angle_deg"]),
@@ -281,6 +328,8 @@ def judge(plan, data: dict, history=None, perturb=None) -> Findings:
                           (0.3 * ORBIT_V0, 2.5 * ORBIT_V0)),
         activation=C.judge_activation(runs, (0.3 * ORBIT_V0, 2.5 * ORBIT_V0)),
         tuning=C.judge_tuning(history),
+        limited_tuning=C.judge_limited_tuning(limited, plan.tune_limits),
+        control=C.judge_control(control, main["muscle"], plan.tune_limits),
         mass=C.judge_mass({m: data[f"mass-{m}"] for m in MODELS_3}),
         symmetry=C.judge_symmetry({m: (legs.get(m).params(), ds) for m, ds in fp.items()}),
         nu=C.judge_nu({nu: (data[f"nu-slip-{nu:g}"], data.get(f"nu-slip-{nu:g}-mujoco"))
