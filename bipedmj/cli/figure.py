@@ -6,7 +6,7 @@ import argparse
 
 #: every figure of bipedmj.figures.FIGURES (named here so that --help imports no plotting)
 NAMES = ("fig3", "fig4", "fig5", "multipliers", "sensitivity", "mass", "engines", "nu",
-         "robustness", "basins", "grf")
+         "robustness", "basins", "grf", "bifurcation")
 HELP = "render a figure from saved sweep data"
 
 
@@ -18,8 +18,9 @@ def register(sub) -> None:
                         "(slip/segmented/muscle) and refuses two of one model; basins takes "
                         "the basin files of reproduce (DIR/data/basin-MODEL.nc)")
     p.add_argument("--boundaries", action="store_true",
-                   help="fig5: mark the passive legs' stability edges at each speed row, "
-                        "located by continuation in phi0 (folds, flips)")
+                   help="fig5: draw the stability boundaries by continuation: the passive "
+                        "legs' flip and fold curves in (v0, phi0), the muscle's branch of "
+                        "orbits with its bifurcations")
     p.add_argument("--out", required=True,
                    help="image file (.png, .pdf, .svg, ...; no extension: .png is added)")
 

@@ -15,13 +15,15 @@ import os
 from collections.abc import Sequence
 
 from ..errors import InputError
+from .bifurcation import bifurcation
 from .laws import fig3, fig4, grf
 from .maps import engines, fig5, multipliers
 from .studies import basins, mass, nu, robustness, sensitivity
 
 FIGURES = {"fig3": fig3, "fig4": fig4, "fig5": fig5, "multipliers": multipliers,
            "sensitivity": sensitivity, "mass": mass, "engines": engines, "nu": nu,
-           "robustness": robustness, "basins": basins, "grf": grf}
+           "robustness": robustness, "basins": basins, "grf": grf,
+           "bifurcation": bifurcation}
 
 
 #: image formats a figure is written in, by file extension: matplotlib's Agg canvas formats

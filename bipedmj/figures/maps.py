@@ -57,30 +57,65 @@ def _counts(ds) -> str:
     return text
 
 
-#: markers of the located stability edges drawn with ``fig5 --boundaries``, by type
-EDGE_STYLE = {"fold": ("o", "fold (λ = +1)"), "flip": ("^", "flip (λ = −1)"),
-              "branch-point": ("s", "branch point (λ = +1)"),
-              "unlocated": ("x", "stability change, not located")}
+#: the boundary curves drawn with ``fig5 --boundaries``, by type: (line style, label)
+CURVE_STYLE = {"flip": ("-", "flip curve (λ = −1)"), "fold": ("--", "fold curve (λ = +1)")}
+#: markers of the muscle branch's located bifurcations
+EDGE_MARKERS = {"fold": "o", "flip": "^", "neimark_sacker": "s"}
 
 
-def _boundaries(ax, bands, handles) -> None:
-    """The edges of a conservative leg's stable bands (bipedmj.analysis.boundaries:
-    located by continuation from each speed row's stable cells), as markers by type."""
-    edges: dict[str, list[tuple[float, float]]] = {}
-    for band in bands:
-        for e in (band.lower, band.upper):
-            if e.type in EDGE_STYLE:
-                edges.setdefault(e.type, []).append((band.v, e.phi0_deg))
-    for kind, pts in edges.items():
-        marker, label = EDGE_STYLE[kind]
-        v, phi = np.array(pts).T
-        handles[label] = ax.plot(v, phi, marker, ls="none", ms=3.2, mfc="white", mec="k",
-                                 mew=0.7, label=label, zorder=5)[0]
+def _curves(ax, curves, handles) -> None:
+    """A conservative leg's flip and fold curves (bipedmj.analysis.curves: two-parameter
+    continuation over the panel's window)."""
+    for kind, c in curves.items():
+        ls, label = CURVE_STYLE[kind]
+        handles[label] = ax.plot(c.v(), c.phi0_deg(), ls, color="k", lw=1.0, label=label,
+                                 zorder=5)[0]
+
+
+def _branch(ax, branch, handles) -> None:
+    """A 2-D map's branch of orbits in (v, phi0) (continuation2d): stable part solid, the
+    rest dotted, its bifurcations marked by type."""
+    pts, bifs = branch
+    v = np.array([p.v for p in pts])
+    phi = np.degrees([p.phi0 for p in pts])
+    st = np.array([p.stable for p in pts])
+    label = "stable orbits of the branch (continued)"
+    handles[label] = ax.plot(np.where(st, v, np.nan), np.where(st, phi, np.nan), "-", color="k",
+                             lw=1.6, label=label, zorder=5)[0]
+    ax.plot(np.where(~st, v, np.nan), np.where(~st, phi, np.nan), ":", color="k", lw=0.8,
+            zorder=5)
+    for b in bifs:
+        lab = f"{b.type.replace('_', '-')} of the branch"
+        handles[lab] = ax.plot(b.v, np.degrees(b.phi0), EDGE_MARKERS[b.type], ms=4, mfc="white",
+                               mec="k", mew=0.8, ls="none", label=lab, zorder=6)[0]
+
+
+def _muscle_branch(ds):
+    """The branch through the stable orbit a survivor of the sweep ends next to (nearest
+    the grid's middle), continued in phi0 over the window's leg angles; None if none."""
+    import json
+
+    from .. import legs
+    from ..analysis.continuation2d import continue_2d
+    from ..analysis.metrics import near_orbit
+
+    near = near_orbit(ds) & (ds["orbit_stable"].values == 1) if "orbit_stable" in ds else None
+    if near is None or not near.any():
+        return None
+    idx = np.argwhere(near)
+    i, j = idx[len(idx) // 2]
+    params = legs.get(str(ds.attrs["model"])).params.from_cli(
+        {k: str(x) for k, x in json.loads(ds.attrs["params_json"]).items()})
+    phis = ds["phi0_deg"].values
+    return continue_2d(params, np.radians(float(phis[j])), float(ds["orbit_v"].values[i, j]),
+                       np.radians(float(ds["orbit_delta_deg"].values[i, j])),
+                       lo=np.radians(float(phis.min())), hi=np.radians(float(phis.max())))
 
 
 def fig5(out: str, data: Sequence[str], boundaries: bool = False) -> Figure:
     """The paper's six panels: steady touchdown direction (left) and speed (right); with
-    ``boundaries``, the conservative legs' stability edges located by continuation."""
+    ``boundaries``, the stability boundaries by continuation: a conservative leg's flip and
+    fold curves in (v0, phi0), a 2-D map's branch of orbits with its bifurcations."""
     from matplotlib.patches import Patch
 
     from .. import legs
@@ -108,11 +143,13 @@ def fig5(out: str, data: Sequence[str], boundaries: bool = False) -> Figure:
               ("v_td", "plasma", vlim, r"$\bar v_{TD}$", "steady touchdown speed (m/s)"))
     for i, m in enumerate(models):
         ds = sets[m]
-        bands = None
+        curves = branch = None
         if boundaries and legs.get(m).conservative:
-            from ..analysis.boundaries import bands_from_sweep
+            from ..analysis.curves import curves_from_sweep
 
-            bands = bands_from_sweep(ds)
+            curves = curves_from_sweep(ds)
+        elif boundaries:
+            branch = _muscle_branch(ds)
         for j, (var, cmap, lim, lab, cbar) in enumerate(panels):
             ax = axes[i, j]
             for h in outcome_layer(ax, ds):
@@ -120,8 +157,11 @@ def fig5(out: str, data: Sequence[str], boundaries: bool = False) -> Figure:
             mesh = value_layer(ax, ds, var, cmap, *lim)
             for h in near_orbit_layer(ax, ds, var, cmap, *lim):
                 handles[h.get_label()] = h
-            if bands is not None:
-                _boundaries(ax, bands, handles)
+            if curves is not None:
+                _curves(ax, curves, handles)
+            if branch is not None:
+                _branch(ax, branch, handles)
+                ax.set_xlim(float(ds["v0"].min()), float(ds["v0"].max()))  # the branch runs on
             ax.set_title(f"({'abcdef'[2 * i + j]}) {model_title(m)}: {lab}\n"
                          f"{_counts(ds)}", fontsize=8)
             if j == 0:
