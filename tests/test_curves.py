@@ -113,3 +113,14 @@ def test_bifurcation_figure_marks_the_located_points(tmp_path):
     assert marks[-1] == pytest.approx(20.9231, abs=1e-4)
     assert marks[1] == pytest.approx(23.1865, abs=1e-4)
     assert (tmp_path / "b.png").stat().st_size > 10000
+
+
+def test_the_mujoco_engines_edges_lie_on_the_reference_curves(curves):
+    """At 6 m/s the MuJoCo engine's flip and fold (Newton on its own map from the
+    reference's) lie within 1e-6 deg of the reference curves (measured <= 8.8e-8 deg: the
+    engine's map agrees with the reference to ~1e-9)."""
+    P, cs = curves
+    for kind, c in cs.items():
+        ref = curve_at_speed(P, kind, 6.0, min(c.points, key=lambda q: abs(q.v - 6.0)))
+        eng = curve_at_speed(P, kind, 6.0, ref, engine="mujoco")
+        assert math.degrees(abs(eng.phi0 - ref.phi0)) <= 1e-6

@@ -270,7 +270,7 @@ def polygon_area(poly: np.ndarray) -> float:
 
 def band_curves(params: ModelParams, v: float, phi0: float, delta: float, *,
                 v_range: tuple[float, float], phi_range: tuple[float, float],
-                engine: str = "reference") -> dict[str, BoundaryCurve]:
+                engine: str = "reference", max_step: float = 5e-3) -> dict[str, BoundaryCurve]:
     """The flip and fold curves of the stable band at speed v through the stable fixed point
     next to (phi0, delta) (rad): the band's edges located by continuation in phi0 at v, then
     each continued in (v, phi0) over the window (m/s, rad)."""
@@ -289,11 +289,13 @@ def band_curves(params: ModelParams, v: float, phi0: float, delta: float, *,
         if edges:
             b = min(edges, key=lambda b: abs(b.param_value - mid.param))
             out[kind] = continue_curve(params, kind, v, b.param_value, b.delta,
-                                       v_range=v_range, phi_range=phi_range, engine=engine)
+                                       v_range=v_range, phi_range=phi_range, engine=engine,
+                                       max_step=max_step)
     return out
 
 
-def curves_from_sweep(ds, params: ModelParams | None = None) -> dict[str, BoundaryCurve]:
+def curves_from_sweep(ds, params: ModelParams | None = None, max_step: float = 5e-3
+                      ) -> dict[str, BoundaryCurve]:
     """The flip and fold curves of a conservative leg's Fig. 5 sweep: seeded at the middle
     stable cell of the speed row with the most stable cells, over the sweep's window."""
     from .. import legs
@@ -313,7 +315,8 @@ def curves_from_sweep(ds, params: ModelParams | None = None) -> dict[str, Bounda
     return band_curves(params, float(v0[i]), math.radians(float(phis[j])),
                        math.radians(float(ds["delta_td_deg"].values[i, j])),
                        v_range=(float(v0.min()), float(v0.max())),
-                       phi_range=(math.radians(float(phis.min())), math.radians(float(phis.max()))))
+                       phi_range=(math.radians(float(phis.min())), math.radians(float(phis.max()))),
+                       max_step=max_step)
 
 
 def stable_area(curves: dict[str, BoundaryCurve], v_range, phi_range_deg) -> float:

@@ -90,6 +90,17 @@ def _branch(ax, branch, handles) -> None:
                                mec="k", mew=0.8, ls="none", label=lab, zorder=6)[0]
 
 
+def _boundary_layers(ds, model: str):
+    """(curves, branch) of fig5 --boundaries: a conservative leg's flip and fold curves, or a
+    2-D map's branch (None for the other)."""
+    from .. import legs
+    from ..analysis.curves import curves_from_sweep
+
+    if legs.get(model).conservative:
+        return curves_from_sweep(ds), None
+    return None, _muscle_branch(ds)
+
+
 def _muscle_branch(ds):
     """The branch through the stable orbit a survivor of the sweep ends next to (nearest
     the grid's middle), continued in phi0 over the window's leg angles; None if none."""
@@ -118,7 +129,6 @@ def fig5(out: str, data: Sequence[str], boundaries: bool = False) -> Figure:
     fold curves in (v0, phi0), a 2-D map's branch of orbits with its bifurcations."""
     from matplotlib.patches import Patch
 
-    from .. import legs
 
     sets = one_per_model(data)
     models = model_order(sets)
@@ -143,13 +153,7 @@ def fig5(out: str, data: Sequence[str], boundaries: bool = False) -> Figure:
               ("v_td", "plasma", vlim, r"$\bar v_{TD}$", "steady touchdown speed (m/s)"))
     for i, m in enumerate(models):
         ds = sets[m]
-        curves = branch = None
-        if boundaries and legs.get(m).conservative:
-            from ..analysis.curves import curves_from_sweep
-
-            curves = curves_from_sweep(ds)
-        elif boundaries:
-            branch = _muscle_branch(ds)
+        curves, branch = _boundary_layers(ds, m) if boundaries else (None, None)
         for j, (var, cmap, lim, lab, cbar) in enumerate(panels):
             ax = axes[i, j]
             for h in outcome_layer(ax, ds):

@@ -295,6 +295,9 @@ class MuscleClaim:
     decided: bool                #: phi_spacing <= MUSCLE_BAND_DEG
     reading: str                 #: reading(ok), decided or not
     verdict: str
+    #: the fastest stable orbit of the default's branch (m/s) when continuation decided a
+    #: grid too coarse for the band (nan otherwise)
+    limit: float = math.nan
 
 
 def _on_or_near(ds) -> tuple[np.ndarray, np.ndarray]:
@@ -330,7 +333,12 @@ def _fastest(values) -> float:
     return max(values) if values else math.nan
 
 
-def judge_muscle(ds, slip, presets: list, fpm=None) -> MuscleClaim:
+def judge_muscle(ds, slip, presets: list, fpm=None, band=None, limit: float | None = None
+                 ) -> MuscleClaim:
+    """Claim 3 on the Fig. 5 grid ``ds``. A grid too coarse for the muscle's band is
+    decided instead by continuation when ``limit`` (the fastest stable orbit of the
+    default's branch, m/s, at the bifurcation that ends it) and a ``band`` sweep that
+    resolves the band (for the slow starts) are given."""
     st, near = periodic(ds), near_orbit(ds)
     _, speed = _on_or_near(ds)
     vmax = float(ds.v_td.values[st].max()) if st.any() else math.nan
@@ -356,14 +364,20 @@ def judge_muscle(ds, slip, presets: list, fpm=None) -> MuscleClaim:
     fastest = _fastest([vmax, vmax_near])
     ok = bool((st | near).any() and fastest <= LIT["paper_vmax_muscle"] + VMAX_SLACK
               and acc.any())
-    decided = resolves_band(ds)
+    decided, by_branch = resolves_band(ds), math.nan
+    if not decided and limit is not None and band is not None and resolves_band(band):
+        by_branch = float(limit)
+        # by continuation: the branch's located end, and the band sweep's slow starts
+        ok = bool(math.isfinite(limit) and limit <= LIT["paper_vmax_muscle"] + VMAX_SLACK
+                  and _slow_accelerated(band).any())
+        decided = True
     return MuscleClaim(outcome_counts(ds), int(st.sum()), int(near.sum()), vmax, vmax_near,
                        int(slow.sum() * ds.sizes["phi0_deg"]), int(surviving(ds)[slow].sum()),
                        int(acc.sum()),
                        int(surviving(slip)[slip.v0.values < SLOW_SPEED].sum()),
                        float(ds.sim_time.max()), int(ds.strides.max()), fps, tuple(sets), ok,
                        phi_spacing(ds), decided, reading(ok),
-                       reading(ok) if decided else NOT_DECIDED)
+                       reading(ok) if decided else NOT_DECIDED, by_branch)
 
 
 @dataclass(frozen=True)
@@ -529,12 +543,22 @@ class TuningClaim:
     coverage: tuple[Coverage, ...]
     ok: bool
     verdict: str
+    #: "search" (the history of the global search), or "continuation" (no search run: the
+    #: fastest set found by one (preset vmax), its branch continued to its end)
+    source: str = "search"
 
 
-def judge_tuning(history) -> TuningClaim | None:
-    """From a search's history dataset (tune.search.history_dataset), objective vmax."""
+def judge_tuning(history, branch_end=None) -> TuningClaim | None:
+    """From a search's history dataset (tune.search.history_dataset), objective vmax; with
+    no search run, from the continued branch of the fastest set found by one (a BranchEnd;
+    None: not decided)."""
     if history is None:
-        return None
+        if branch_end is None:
+            return None
+        ok = bool(branch_end.fastest <= LIT["paper_vmax_muscle"] + VMAX_SLACK)
+        return TuningClaim(0, 1, branch_end.fastest, max(branch_end.multipliers),
+                           dict(branch_end.values), math.nan, math.nan, (), ok, reading(ok),
+                           "continuation")
     from ..tune.space import SPACE
 
     vmax = history["vmax"].values
@@ -655,6 +679,59 @@ def judge_control(ds, open_ds, limits: tuple[float, float] = (0.5, 4.0)
         (float(a["gait_v"]), float(a["gait_phi0_deg"])),
         (float(a["step_open_down"]), float(a["step_open_up"])),
         (float(a["step_closed_down"]), float(a["step_closed_up"])), ok, reading(ok))
+
+
+@dataclass(frozen=True)
+class CurveRow:
+    """One passive leg's stable region from its continued boundary curves (analysis.curves)."""
+
+    model: str
+    area: float                  #: m/s x deg over the Fig. 5 window, from the curves
+    grid_area: float             #: the grid's stable cells x cell area
+    points: tuple[int, int]      #: points of the (flip, fold) curves
+    stable_inside: int           #: PERIODIC cells inside the region
+    n_stable: int                #: PERIODIC cells
+    misplaced: int               #: cells inside whose start did not converge (or stable outside)
+    beyond_one_step: int         #: ... of them more than one grid step from a curve
+    flip: tuple[float, str, float] | None  #: at 5 m/s: (phi0 deg, class, normal-form c)
+    fold: float                  #: at 5 m/s: phi0 deg
+    mujoco: tuple[tuple[float, float, float], ...]  #: (v, |d phi0| flip, fold; deg) vs MuJoCo
+    seconds: float               #: the curves' computing time
+
+
+@dataclass(frozen=True)
+class BranchEnd:
+    """Where a muscle set's branch of stable orbits ends (continuation2d in phi0)."""
+
+    label: str                   #: the parameter set
+    fastest: float               #: fastest stable orbit of the branch (m/s): at an end
+    type: str                    #: the bifurcation there (flip, fold, neimark_sacker)
+    phi0: float                  #: deg
+    multipliers: tuple[float, float]  #: |lambda| there
+    flip_class: str              #: the class of the flip ending it ("" if not a flip)
+    band: tuple[float, float]    #: the stable band's leg angles (deg)
+    values: tuple[tuple[str, float], ...] = ()  #: the set's activation parameters
+
+
+@dataclass(frozen=True)
+class BoundaryStudy:
+    """Stability boundaries by continuation: the passive legs' curves and the muscle's
+    branch ends; claim 2's ratio from the curves."""
+
+    rows: tuple[CurveRow, ...]
+    ratio: float                 #: segmented / SLIP area from the curves
+    branches: tuple[BranchEnd, ...]
+    seconds: float
+
+
+def judge_boundaries(record: dict | None) -> BoundaryStudy | None:
+    """The study's record from :func:`bipedmj.reproduce.run._boundaries`'s results."""
+    if record is None:
+        return None
+    rows = tuple(record["rows"])
+    # claim 2's pair, in the plan's order: the segmented leg's area over the SLIP's
+    ratio = rows[1].area / rows[0].area if len(rows) >= 2 and rows[0].area > 0 else math.nan
+    return BoundaryStudy(rows, ratio, tuple(record["branches"]), float(record["seconds"]))
 
 
 @dataclass(frozen=True)

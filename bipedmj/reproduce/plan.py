@@ -77,6 +77,12 @@ class Plan:
     tune_limited_budget: int = 200
     #: claim 3e: the stride-to-stride controller over the Fig. 5 muscle grid (analysis.controlled)
     control: bool = True
+    #: speeds (m/s) at which the MuJoCo engine's band edges are compared with the reference's
+    #: boundary curves
+    boundary_engine_speeds: tuple[float, ...] = (4.0, 5.0, 6.0, 8.0, 10.0)
+    #: the boundary curves' largest arclength step (analysis.curves; the area's chords are
+    #: good to ~1e-4 of it at 5e-3, ~1e-3 at 2e-2)
+    curve_step: float = 5e-3
     #: the nu study in the MuJoCo engine too (beside the reference)
     nu_engine: bool = True
     #: engines of the robustness study (steps and obstacles at ROBUST_GAITS)
@@ -101,7 +107,8 @@ def _plan(quick: bool) -> Plan:
         return Plan(quick=True, n_main=23, time=TIME_SPAN, time_muscle=TIME_SPAN, n_fp=12,
                     n_fp_muscle=0, n_coarse=14, n_band=451, orbit_phi=(5.0, 15.0, 21),
                     orbit_phi_fp=None, act_factors=(), n_engine=8, tune_budget=0,
-                    tune_limited_budget=0, control=False,
+                    tune_limited_budget=0, control=False, boundary_engine_speeds=(),
+                    curve_step=2e-2,
                     nu_engine=False, robust_engines=("reference",), muscle_basin=None)
     return Plan(quick=False, n_main=61, time=TIME_SPAN, time_muscle=TIME_SPAN, n_fp=41, n_fp_muscle=5,
                 n_coarse=31, n_band=901, rest_angles=(160.0, 170.0, 175.0),

@@ -19,6 +19,7 @@ from .claims import (
     ENGINE_AGREEMENT,
     LIT,
     MASS_IMPACT_TOL,
+    MEASURED,
     MUSCLE_BAND_DEG,
     NOT_DECIDED,
     SLOW_SPEED,
@@ -27,6 +28,7 @@ from .claims import (
     ActivationClaim,
     AreaClaim,
     BandClaim,
+    BoundaryStudy,
     ControlClaim,
     EnergyClaim,
     EngineComparison,
@@ -86,6 +88,7 @@ class Findings:
     tuning: TuningClaim | None          #: None: not run (quick)
     limited_tuning: LimitedSearch | None  #: 3d under physiological limits; None: not run
     control: ControlClaim | None        #: 3e; None: not run (quick)
+    boundaries: BoundaryStudy | None    #: stability boundaries by continuation
     mass: MassClaim
     symmetry: SymmetryClaim
     nu: NuStudy
@@ -132,12 +135,59 @@ def summary_rows(f: Findings) -> list[SummaryRow]:
                    f"fastest stable orbit over {len(act.sets)} sets {fmt(act.vmax)} m/s",
                    tuned(verdict_of(act))),
     ]
+    rows.extend(_rows_3de(f))
+    ranges = ", ".join(f"{r.model} {r.relative_range * 100:.0f} %" for r in ms.rows
+                       if math.isfinite(r.relative_range))
+    rows.append(SummaryRow("4. body mass has no particular impact",
+                           f"stable area varies over {ms.masses[0]:g}-{ms.masses[-1]:g} kg by "
+                           f"{ranges or 'n/a'}", ms.verdict))
+    sy = f.symmetry
+    rows.append(SummaryRow("5. symmetry between touchdown and lift-off is the sufficient "
+                           "condition for stable period-1 orbits",
+                           ("unstable of the symmetric fixed points: " + ", ".join(
+                               f"{r.model} {r.unstable_symmetric.n}/"
+                               f"{r.stable_symmetric.n + r.unstable_symmetric.n}"
+                               for r in sy.rows) + "; asymmetric of the stable: " + ", ".join(
+                               f"{r.model} {r.stable_asymmetric.n}/"
+                               f"{r.stable_symmetric.n + r.stable_asymmetric.n}"
+                               for r in sy.rows)) if sy.rows else "no fixed-point scans",
+                           sy.verdict))
+    return rows + _rows_beyond(f)
+
+
+def _rows_beyond(f: Findings) -> list[SummaryRow]:
+    """The summary rows of the studies beyond the paper."""
+    rows: list[SummaryRow] = []
+    bd = f.boundaries
+    if bd is not None:
+        rows.append(SummaryRow(
+            "Beyond the paper: stability boundaries by continuation",
+            "stable areas from the fold and flip curves " + ", ".join(
+                f"{r.model} {r.area:.4g}" for r in bd.rows) + f" m/s x deg (ratio "
+            f"{fmt(bd.ratio, '.4g')}); " + "; ".join(
+                f"muscle {e.label}: stable to {e.fastest:.4f} m/s, ended by a "
+                f"{(e.flip_class + ' ') if e.flip_class else ''}{e.type} at {e.phi0:.4f} deg"
+                for e in bd.branches), MEASURED))
+    n = f.nu
+    rows.append(SummaryRow("Beyond the paper: the spring exponent nu of eq. (4)",
+                           f"largest stable area at nu = {n.best_area:g}, widest 5 m/s band at "
+                           f"nu = {n.best_band:g} (same force at 10 % compression)", n.verdict))
+    en = f.engines
+    rows.append(SummaryRow("Beyond the paper: Fig. 5 in MuJoCo equals the reference's",
+                           f"{100 * en.share:.2f} % of {en.points} points with the same "
+                           f"outcome; max |d delta| {fmt(max(r.max_ddelta for r in en.rows), '.1e')}"
+                           " deg at the points both call stable", en.verdict))
+    return rows
+
+
+def _rows_3de(f: Findings) -> list[SummaryRow]:
+    """The summary rows of 3d (unconstrained and under the physiological limits) and 3e."""
     t = f.tuning
-    rows.append(SummaryRow("3d. no activation within physiological bounds runs stably above "
-                           "~7.5 m/s (global search)",
-                           "not run (quick)" if t is None else
-                           f"fastest stable orbit {fmt(t.fastest)} m/s over {t.evaluations} sets",
-                           tuned(verdict_of(t))))
+    rows = [SummaryRow("3d. no activation within physiological bounds runs stably above "
+                       "~7.5 m/s (global search)",
+                       "not run (quick)" if t is None else
+                       f"fastest stable orbit {fmt(t.fastest)} m/s over {t.evaluations} sets",
+                       tuned(verdict_of(t)))]
     lt = f.limited_tuning
     rows.append(SummaryRow("3d. the same under physiological limits (leg force at touchdown, "
                            "GRF peak)",
@@ -155,31 +205,6 @@ def summary_rows(f: Findings) -> list[SummaryRow]:
                            f"{c.n_open} -> {c.n_closed} of {c.cells}; within the physiological "
                            f"limits: {c.n_within_limits} orbits",
                            tuned(verdict_of(c))))
-    ranges = ", ".join(f"{r.model} {r.relative_range * 100:.0f} %" for r in ms.rows
-                       if math.isfinite(r.relative_range))
-    rows.append(SummaryRow("4. body mass has no particular impact",
-                           f"stable area varies over {ms.masses[0]:g}-{ms.masses[-1]:g} kg by "
-                           f"{ranges or 'n/a'}", ms.verdict))
-    sy = f.symmetry
-    rows.append(SummaryRow("5. symmetry between touchdown and lift-off is the sufficient "
-                           "condition for stable period-1 orbits",
-                           ("unstable of the symmetric fixed points: " + ", ".join(
-                               f"{r.model} {r.unstable_symmetric.n}/"
-                               f"{r.stable_symmetric.n + r.unstable_symmetric.n}"
-                               for r in sy.rows) + "; asymmetric of the stable: " + ", ".join(
-                               f"{r.model} {r.stable_asymmetric.n}/"
-                               f"{r.stable_symmetric.n + r.stable_asymmetric.n}"
-                               for r in sy.rows)) if sy.rows else "no fixed-point scans",
-                           sy.verdict))
-    n = f.nu
-    rows.append(SummaryRow("Beyond the paper: the spring exponent nu of eq. (4)",
-                           f"largest stable area at nu = {n.best_area:g}, widest 5 m/s band at "
-                           f"nu = {n.best_band:g} (same force at 10 % compression)", n.verdict))
-    en = f.engines
-    rows.append(SummaryRow("Beyond the paper: Fig. 5 in MuJoCo equals the reference's",
-                           f"{100 * en.share:.2f} % of {en.points} points with the same "
-                           f"outcome; max |d delta| {fmt(max(r.max_ddelta for r in en.rows), '.1e')}"
-                           " deg at the points both call stable", en.verdict))
     return rows
 
 
@@ -213,6 +238,7 @@ def write(f: Findings, figs: dict, log: list, wall: float, *, workers, scheduler
     _symmetry(w, f.symmetry)
     _nu(w, f.nu, figs)
     _robustness(w, f.robustness, figs, f.plan)
+    _boundaries(w, f.boundaries, figs)
     _engines(w, f, figs)
     _closing(w, figs, log)
     return "\n".join(L)
@@ -373,9 +399,17 @@ def _muscle(w, f: Findings) -> None:
         w(f"| `{r.name}` | {r.n_stable} | {fmt(r.vmax)} | {r.n_survive} | {r.n_near} | "
           f"{r.counts} |")
     w("")
-    head = (f"**{m.verdict}** on the Fig. 5 grid" if m.decided else
-            f"**{m.verdict}** on this grid, whose leg angles lie farther apart than the band of "
-            f"slow starts is wide (it would read {m.reading})")
+    if math.isfinite(m.limit):
+        head = (f"**{m.verdict}** by continuation: this grid's leg angles lie farther apart "
+                "than the band of slow starts is wide, so the speed limit is the default's "
+                f"branch of orbits continued to the bifurcation that ends it ({m.limit:.4f} "
+                "m/s; Stability boundaries below) and the slow starts are the band sweep's "
+                "(3b)")
+    elif m.decided:
+        head = f"**{m.verdict}** on the Fig. 5 grid"
+    else:
+        head = (f"**{m.verdict}** on this grid, whose leg angles lie farther apart than the "
+                f"band of slow starts is wide (it would read {m.reading})")
     w(f"{head}. Criterion: runs end on or next to a periodic "
       f"orbit, none faster than {LIT['paper_vmax_muscle'] + VMAX_SLACK:g} m/s (\"ca. 7.5 m/s\" "
       f"read as +-{VMAX_SLACK:g} m/s), and some slow start is accelerated onto or next to one. "
@@ -472,6 +506,15 @@ def _activation(w, a) -> None:
 
 def _tuning(w, t, plan, figs) -> None:
     w("### 3d. Can any activation move the limit? A global search\n")
+    if t is not None and t.source == "continuation":
+        w(f"**{tuned(t.verdict)}** by continuation (the search runs in the full reproduction "
+          "only): the fastest set a search found, the preset `vmax` ("
+          + ", ".join(f"{k} = {v:.4g}" for k, v in t.fastest_params.items())
+          + "), has stable orbits up to **" + fmt(t.fastest, ".4f") + " m/s**, where its "
+          f"branch ends (max abs(lambda) there {fmt(t.fastest_lambda, '.4f')}; Stability "
+          "boundaries below); criterion: none faster than "
+          f"{LIT['paper_vmax_muscle'] + VMAX_SLACK:g} m/s.\n")
+        return
     if t is None:
         w(f"**{verdict_of(t)}** in a quick run: the search for the fastest stable orbit (`bipedmj "
           "tune muscle --objective vmax`, differential evolution) runs in the full "
@@ -571,6 +614,62 @@ def _control(w, c) -> None:
         f"the fastest controlled orbit reached, {fmt(c.fastest_run, '.4g')} m/s, is not "
         f"faster than the open loop's {fmt(c.fastest_open, '.4g')} m/s by that")
       + "; unconstrained, with the default's landing force.\n")
+
+
+def _boundaries(w, bd, figs) -> None:
+    if bd is None:
+        return
+    w("## Stability boundaries by continuation (beyond the paper)\n")
+    w("The grid's edges are a grid step wide; here they are followed exactly "
+      "(`bipedmj.analysis.curves`, `continuation`, `continuation2d`, `flips`). For a passive "
+      "leg the fold (lambda = +1) and flip (lambda = -1) curves of its stable band are "
+      "continued in (v0, phi0) by pseudo-arclength continuation of G = (P(delta) - delta, "
+      "lambda - target) = 0 (lambda: the Richardson-extrapolated central difference of the "
+      "map; points on the curve to |G| <= 1e-10), each from the band's edge at its widest "
+      "grid row to the window's edge and to where the orbit's touchdown turns horizontal "
+      "(delta -> 0); the stable area is the polygon between them (shoelace), beside the "
+      "grid's count. Each flip is classified by its normal form (c = a^2 + b of x -> -x + a "
+      "x^2 + b x^3; c < 0 subcritical) and checked by the period-2 cycle's amplitude and a "
+      f"forward run past it. All of it took {bd.seconds:.0f} s.\n")
+    w("| leg | stable area, curves (m/s x deg) | grid's stable cells (m/s x deg) | PERIODIC "
+      "cells inside the region | cells inside whose start did not converge (> 1 grid step "
+      "from a curve) | flip at 5 m/s (deg, class, c) | fold at 5 m/s (deg) | curve points "
+      "| s |")
+    w("|---|---|---|---|---|---|---|---|---|")
+    for r in bd.rows:
+        fl = "n/a" if r.flip is None else f"{r.flip[0]:.6f}, {r.flip[1]}, {r.flip[2]:.2f}"
+        w(f"| {r.model} | {r.area:.4f} | {r.grid_area:.4g} | {r.stable_inside} of "
+          f"{r.n_stable} | {r.misplaced} ({r.beyond_one_step}) | {fl} | {fmt(r.fold, '.6f')} | "
+          f"{r.points[0]} + {r.points[1]} | {r.seconds:.1f} |")
+    w("")
+    w(f"Claim 2's ratio from the curves: **{fmt(bd.ratio, '.4g')}** (the grid's: above). The "
+      "cells inside a region whose horizontal-touchdown start fell are starts outside the "
+      "stable orbit's basin, not errors of the curves: a stable orbit exists there.\n")
+    eng = [(r.model, x) for r in bd.rows for x in r.mujoco]
+    if eng:
+        w("The MuJoCo engine's band edges (continuation in phi0 on its own map) against the "
+          "reference's curves:\n")
+        w("| leg | v0 (m/s) | abs(d phi0) flip (deg) | abs(d phi0) fold (deg) |")
+        w("|---|---|---|---|")
+        for m, (v, dflip, dfold) in eng:
+            w(f"| {m} | {v:g} | {fmt(dflip, '.1e')} | {fmt(dfold, '.1e')} |")
+        w("")
+    if bd.branches:
+        w("The muscle's stable orbits lie on a branch (its map is 2-D: no region in (v0, phi0), "
+          "a curve); continued in phi0, each set's stable part ends at a located "
+          "bifurcation, the fastest of which sets its speed limit:\n")
+        w("| set | stable band of phi0 (deg) | fastest stable orbit (m/s) | ended by | at phi0 "
+          "(deg) | abs(lambda) there |")
+        w("|---|---|---|---|---|---|")
+        for e in bd.branches:
+            w(f"| {e.label} | {e.band[0]:.4f}-{e.band[1]:.4f} | {e.fastest:.6f} | "
+              f"{(e.flip_class + ' ') if e.flip_class else ''}{e.type} | {e.phi0:.6f} | "
+              + ", ".join(f"{x:.6f}" for x in e.multipliers) + " |")
+        w("")
+    for key, title in (("fig5-boundaries", "Fig. 5 with the boundaries by continuation"),
+                       ("bifurcation", "the bifurcation diagram")):
+        if key in figs:
+            w(f"![{title}]({figs[key]})\n")
 
 
 def _robustness(w, r, figs, plan) -> None:

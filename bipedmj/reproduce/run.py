@@ -126,10 +126,11 @@ def _reproduce(out, report, plan, workers, scheduler, label, progress) -> Reprod
     limited = _tuning(out, plan, run, workers, scheduler, progress, limited=True)
     perturb = _perturbations(out, plan, data, run)
     control = _control(out, plan, data, run, workers, progress)
+    boundaries = _boundaries(plan, data, run)
     figs = _figures(out, plan, run.paths, workers)
     if history is not None:
         figs["tuning"] = os.path.relpath(os.path.join(out, "tune-vmax", "convergence.png"), out)
-    findings = judge(plan, data, history, perturb, limited, control)
+    findings = judge(plan, data, history, perturb, limited, control, boundaries)
     wall = _time.perf_counter() - t_start
     atomic_write_text(report, write(findings, figs, run.log, wall, workers=workers,
                                     scheduler=label))
@@ -193,6 +194,111 @@ def _control(out: str, plan, data: dict, run: _Runner, workers, progress):
     run.log.append(StudyRun("control-muscle", int(ds["outcome"].size),
                             _time.perf_counter() - t0, False))
     return ds
+
+
+#: the passive legs' band edges at this speed get their flip classified (m/s), and the
+#: seed of the branch there (phi0, delta; deg)
+BOUNDARY_SPEED, BOUNDARY_SEED = 5.0, (22.0, 10.0)
+#: the fastest stable muscle set (preset) and its orbit's (v m/s, phi0 deg): its branch's end
+VMAX_PRESET, VMAX_ORBIT = "vmax", (11.5, 9.25)
+
+
+def _curve_row(m: str, ds, plan):
+    """One passive leg's boundary curves over its Fig. 5 grid, the grid's check, the band at
+    BOUNDARY_SPEED with its flip's class, and the MuJoCo engine's edges at the plan's speeds."""
+    from ..analysis.continuation import continue_fixed_points
+    from ..analysis.curves import check_grid, curve_at_speed, curves_from_sweep, polygon_area, stable_polygon
+    from ..analysis.flips import classify_flip, unstable_side
+    from ..analysis.metrics import periodic, stable_area
+
+    t0 = _time.perf_counter()
+    params = legs.get(m).params()
+    cs = curves_from_sweep(ds, params, max_step=plan.curve_step)
+    window = ((float(ds.v0.min()), float(ds.v0.max())),
+              (float(ds.phi0_deg.min()), float(ds.phi0_deg.max())))
+    poly = stable_polygon(cs["flip"], cs["fold"], *window)
+    g = check_grid(ds, poly)
+    br = continue_fixed_points(params, BOUNDARY_SPEED,
+                               start=tuple(math.radians(x) for x in BOUNDARY_SEED),
+                               lo=math.radians(1.0), hi=math.radians(44.0))
+    stable = [p for p in br.points if p.stable]
+    flips = [b for b in br.of_type("flip") if stable and b.param_value <= stable[0].param + 1e-9]
+    folds = [b for b in br.of_type("fold") if stable and b.param_value >= stable[-1].param - 1e-9]
+    flip = None
+    if flips:
+        b = max(flips, key=lambda b: b.param_value)
+        fc = classify_flip(params, b.v, b.delta, b.param_value, unstable_side=unstable_side(
+            [p.param for p in br.points], [p.stable for p in br.points], b.param_value))
+        flip = (b.param_deg, fc.kind + ("" if fc.confirmed else " (not confirmed)"),
+                fc.coefficient)
+    mujoco = []
+    for v in plan.boundary_engine_speeds:
+        if not all(c.v().min() <= v <= c.v().max() for c in cs.values()):
+            continue  # a curve leaves the window below this speed
+        ref = {k: curve_at_speed(params, k, v, min(c.points, key=lambda q: abs(q.v - v)))
+               for k, c in cs.items()}
+        # the same edge on the MuJoCo engine's map, by Newton from the reference's
+        diffs = [abs(curve_at_speed(params, k, v, ref[k], engine="mujoco").phi0 - ref[k].phi0)
+                 for k in ("flip", "fold")]
+        mujoco.append((v, math.degrees(diffs[0]), math.degrees(diffs[1])))
+    return C.CurveRow(m, polygon_area(poly), stable_area(ds),
+                      (len(cs["flip"].points), len(cs["fold"].points)), g.stable_inside,
+                      int(periodic(ds).sum()), len(g.misplaced), len(g.beyond()), flip,
+                      max(b.param_deg for b in folds) if folds else math.nan, tuple(mujoco),
+                      _time.perf_counter() - t0)
+
+
+def _branch_end(label: str, params, v: float, phi0_deg: float) -> C.BranchEnd | None:
+    """Where the muscle set's branch through the stable orbit next to (v, phi0) ends: the
+    fastest of the bifurcations that bound its stable part."""
+    from ..analysis.continuation2d import continue_2d
+    from ..analysis.fixed_points import nearest_fixed_point
+    from ..analysis.flips import classify_flip
+
+    phi = math.radians(phi0_deg)
+    fp = nearest_fixed_point(params, phi, v, math.radians(4.0))
+    if fp is None:
+        return None
+    pts, bifs = continue_2d(params, phi, fp.v, fp.delta, lo=max(0.0, phi - math.radians(8.0)),
+                            hi=phi + math.radians(8.0))
+    stable = [p for p in pts if p.stable]
+    ends = []
+    for b in bifs:
+        near = sorted(pts, key=lambda p: math.hypot(p.phi0 - b.phi0, math.log(p.v / b.v)))[:2]
+        if any(p.stable for p in near):
+            ends.append(b)
+    if not ends or not stable:
+        return None
+    b = max(ends, key=lambda b: b.v)
+    cls = ""
+    if b.type == "flip":
+        side = -1 if b.phi0 < min(p.phi0 for p in stable) + 1e-12 else 1
+        cls = classify_flip(params, b.v, b.delta, b.phi0, unstable_side=side, two_d=True).kind
+    # the band: between the bifurcations that bound it (its sampled points lie inside)
+    lo = min([e.phi0 for e in ends] + [p.phi0 for p in stable])
+    hi = max([e.phi0 for e in ends] + [p.phi0 for p in stable])
+    from ..tune.space import SPACE
+
+    return C.BranchEnd(label, b.v, b.type, math.degrees(b.phi0),
+                       tuple(float(abs(z)) for z in b.multipliers), cls,
+                       (math.degrees(lo), math.degrees(hi)),
+                       tuple((x.name, float(getattr(params, x.name))) for x in SPACE))
+
+
+def _boundaries(plan, data: dict, run: _Runner) -> dict:
+    """Stability boundaries by continuation (issue: exact edges): the passive legs' flip and
+    fold curves over their Fig. 5 grids, the default muscle's branch from its gait and the
+    fastest set's (preset vmax), each to the bifurcation that ends it."""
+    t0 = _time.perf_counter()
+    rows = [_curve_row(m, data[f"fig5-{m}"], plan) for m in MODELS_3 if legs.get(m).conservative]
+    branches = []
+    mg = muscle_gait(data) or legs.get("muscle").gait[:2]  # else the leg's own stable gait
+    branches.append(_branch_end("default", legs.get("muscle").params(), *mg))
+    branches.append(_branch_end(f"preset {VMAX_PRESET}",
+                                legs.params_for("muscle", VMAX_PRESET), *VMAX_ORBIT))
+    wall = _time.perf_counter() - t0
+    run.log.append(StudyRun("boundaries", len(rows) + len(branches), wall, False))
+    return {"rows": rows, "branches": [b for b in branches if b is not None], "seconds": wall}
 
 
 def muscle_gait(data: dict) -> tuple[float, float] | None:
@@ -268,10 +374,14 @@ def _figures(out: str, plan, paths: dict[str, str], workers: int | None = None
                         for p in glob.glob(os.path.join(out, "data", f"basin-{m}.nc"))]
     groups["nu"] = ([p for n, p in paths.items() if n.startswith("nu-")]
                     + [paths["sens-segmented-c705-psi170"], paths["band-segmented"]])
-    jobs = [("fig5" if name == "muscle-band" else name, files, os.path.join(out, f"{name}.png"))
-            for name, files in groups.items()]
+    jobs = [("fig5" if name == "muscle-band" else name, files, os.path.join(out, f"{name}.png"),
+             {}) for name, files in groups.items()]
+    if not plan.quick:  # the boundaries by continuation (~40 s of continuation)
+        jobs += [("fig5", groups["fig5"], os.path.join(out, "fig5-boundaries.png"),
+                  {"boundaries": True}),
+                 ("bifurcation", [], os.path.join(out, "bifurcation.png"), {})]
     _draw(jobs, QUICK_DPI if plan.quick else None, min(len(jobs), workers or os.cpu_count() or 1))
-    return {name: f"{name}.png" for name in groups}
+    return {os.path.splitext(os.path.basename(j[2]))[0]: os.path.basename(j[2]) for j in jobs}
 
 
 def _draw(jobs, dpi, workers: int) -> None:
@@ -280,8 +390,8 @@ def _draw(jobs, dpi, workers: int) -> None:
     from ..figures import make_figure
 
     if workers <= 1:
-        for name, files, path in jobs:
-            make_figure(name, files, path, dpi=dpi)
+        for name, files, path, options in jobs:
+            make_figure(name, files, path, dpi=dpi, options=options or None)
         return
     import multiprocessing as mp
     import sys
@@ -292,8 +402,9 @@ def _draw(jobs, dpi, workers: int) -> None:
     ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
     with ProcessPoolExecutor(workers, mp_context=ctx, initializer=die_with_parent,
                              initargs=(os.getpid(),)) as pool:
-        futures = [pool.submit(make_figure, name, files, path, dpi=dpi)
-                   for name, files, path in jobs]
+        futures = [pool.submit(make_figure, name, files, path, dpi=dpi,
+                               options=options or None)
+                   for name, files, path, options in jobs]
         try:
             for f in futures:
                 f.result()  # a figure's error is raised here, naming its file
@@ -303,8 +414,8 @@ def _draw(jobs, dpi, workers: int) -> None:
             raise
 
 
-def judge(plan, data: dict, history=None, perturb=None, limited=None, control=None
-          ) -> Findings:
+def judge(plan, data: dict, history=None, perturb=None, limited=None, control=None,
+          boundaries=None) -> Findings:
     """Every claim's record from the datasets of the plan's studies (by name), the history
     of the search for the fastest stable orbit (None: not run), the perturbation studies
     (:func:`_perturbations`), the constrained search's history and the controller's study
@@ -317,19 +428,24 @@ def judge(plan, data: dict, history=None, perturb=None, limited=None, control=No
     runs = [(act_values(f, g)["stim0"], act_values(f, g)["feedback_gain"],
              data[f"fp-muscle-act{f:g}x{g:g}"]) for f, g in plan.act_factors]
     seg, muscle = legs.get("segmented").params(), legs.get("muscle").params()
+    bd = C.judge_boundaries(boundaries)
+    ends = {e.label: e for e in bd.branches} if bd is not None else {}
     return Findings(
         plan=plan, fig5=C.summarize_fig5(main), energy=C.judge_energy(main),
         area=C.judge_area(main, data["sens-slip"], sens,
                           {m: data[f"band-{m}"] for m in ("slip", "segmented")}),
         multipliers=C.summarize_multipliers(fp),
-        muscle=C.judge_muscle(main["muscle"], main["slip"], presets, fp.get("muscle")),
+        muscle=C.judge_muscle(main["muscle"], main["slip"], presets, fp.get("muscle"),
+                              band=data["muscle-band"],
+                              limit=ends["default"].fastest if "default" in ends else None),
         band=C.judge_band(data["muscle-band"], data.get("muscle-band-exact-fv"),
                           data.get("fp-muscle-band"), C.default_ce_state(muscle),
                           (0.3 * ORBIT_V0, 2.5 * ORBIT_V0)),
         activation=C.judge_activation(runs, (0.3 * ORBIT_V0, 2.5 * ORBIT_V0)),
-        tuning=C.judge_tuning(history),
+        tuning=C.judge_tuning(history, ends.get(f"preset {VMAX_PRESET}")),
         limited_tuning=C.judge_limited_tuning(limited, plan.tune_limits),
         control=C.judge_control(control, main["muscle"], plan.tune_limits),
+        boundaries=bd,
         mass=C.judge_mass({m: data[f"mass-{m}"] for m in MODELS_3}),
         symmetry=C.judge_symmetry({m: (legs.get(m).params(), ds) for m, ds in fp.items()}),
         nu=C.judge_nu({nu: (data[f"nu-slip-{nu:g}"], data.get(f"nu-slip-{nu:g}-mujoco"))
