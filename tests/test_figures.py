@@ -298,7 +298,7 @@ def cli_data(data, tmp_path_factory):
     p, phi = params_for("slip"), m.radians(22.0)
     basin_dataset(p, 5.0, phi, stable_orbit(p, 5.0, phi), time=5.0,
                   n_delta=7).to_netcdf(d / "basin.nc")
-    return {"fig3": [], "fig4": [], "grf": [],
+    return {"fig3": [], "fig4": [], "grf": [], "bifurcation": [],
             "fig5": [data["slip"], data["segmented"], data["muscle"]],
             "multipliers": [data["fp"]],
             "sensitivity": [data["slip"], data["segmented"], data["seg-stiff"]],

@@ -180,3 +180,4 @@ def flip_record(fc: FlipClass) -> dict:
             "eps": fc.eps, "outcome": fc.outcome, "period": fc.period,
             "cycle_half_amplitude_rad": fc.amplitude, "predicted_rad": fc.predicted,
             "confirmed": fc.confirmed}
+
