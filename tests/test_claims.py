@@ -66,6 +66,20 @@ def test_claim_3_is_not_decided_on_a_grid_coarser_than_the_band(fast):
     assert coarse.verdict == C.NOT_DECIDED
 
 
+@pytest.mark.parametrize("limit,reads", [(6.28, C.REPRODUCED), (9.0, C.DIFFERS)])
+def test_claim_3_on_a_coarse_grid_is_decided_by_the_continued_branch(limit, reads):
+    """The coarse grid alone cannot decide; the default's branch end (the fastest stable
+    orbit, located by continuation) and a band sweep that resolves the band (for the slow
+    starts) do; the speed limit is the branch's, not the grid's."""
+    band = muscle_sweep((6.0, 7.0, 8.0))
+    rec = C.judge_muscle(muscle_sweep((6.0, 8.0, 10.0)), SLIP, [], band=band, limit=limit)
+    assert rec.decided and rec.limit == limit and rec.verdict == reads
+    # no band sweep that resolves the band: still not decided
+    rec = C.judge_muscle(muscle_sweep((6.0, 8.0, 10.0)), SLIP, [],
+                         band=muscle_sweep((6.0, 8.0, 10.0)), limit=limit)
+    assert rec.verdict == C.NOT_DECIDED and math.isnan(rec.limit)
+
+
 def test_the_writer_takes_claim_3s_verdict_from_the_record_not_the_plan():
     """The full plan's grid resolves the band; the record's grid does not: the record wins."""
     rec = C.judge_muscle(muscle_sweep((6.0, 8.0, 10.0)), SLIP,

@@ -155,19 +155,21 @@ def summary_rows(f: Findings) -> list[SummaryRow]:
     return rows + _rows_beyond(f)
 
 
+def boundary_row(bd: BoundaryStudy) -> SummaryRow:
+    """The summary row of the stability boundaries by continuation."""
+    return SummaryRow(
+        "Beyond the paper: stability boundaries by continuation",
+        "stable areas from the fold and flip curves " + ", ".join(
+            f"{r.model} {r.area:.4g}" for r in bd.rows) + f" m/s x deg (ratio "
+        f"{fmt(bd.ratio, '.4g')}); " + "; ".join(
+            f"muscle {e.label}: stable to {e.fastest:.4f} m/s, ended by a "
+            f"{(e.flip_class + ' ') if e.flip_class else ''}{e.type} at {e.phi0:.4f} deg"
+            for e in bd.branches), MEASURED)
+
+
 def _rows_beyond(f: Findings) -> list[SummaryRow]:
     """The summary rows of the studies beyond the paper."""
-    rows: list[SummaryRow] = []
-    bd = f.boundaries
-    if bd is not None:
-        rows.append(SummaryRow(
-            "Beyond the paper: stability boundaries by continuation",
-            "stable areas from the fold and flip curves " + ", ".join(
-                f"{r.model} {r.area:.4g}" for r in bd.rows) + f" m/s x deg (ratio "
-            f"{fmt(bd.ratio, '.4g')}); " + "; ".join(
-                f"muscle {e.label}: stable to {e.fastest:.4f} m/s, ended by a "
-                f"{(e.flip_class + ' ') if e.flip_class else ''}{e.type} at {e.phi0:.4f} deg"
-                for e in bd.branches), MEASURED))
+    rows = [] if f.boundaries is None else [boundary_row(f.boundaries)]
     n = f.nu
     rows.append(SummaryRow("Beyond the paper: the spring exponent nu of eq. (4)",
                            f"largest stable area at nu = {n.best_area:g}, widest 5 m/s band at "
