@@ -735,6 +735,32 @@ def judge_boundaries(record: dict | None) -> BoundaryStudy | None:
 
 
 @dataclass(frozen=True)
+class GrfRow:
+    """One leg's ground-reaction force over a stance of its stable gait (analysis.grf)."""
+
+    model: str
+    v: float                     #: m/s, its gait's touchdown speed
+    phi0: float                  #: deg
+    touchdown_bw: float          #: the vertical GRF's jump at touchdown (body weights)
+    peak_bw: float               #: its peak
+    t_peak: float                #: when (s from touchdown)
+    stance_time: float           #: s
+    momentum_error: float        #: |impulse - momentum change| / (m v), the vector's norm
+
+
+@dataclass(frozen=True)
+class GrfStudy:
+    rows: tuple[GrfRow, ...]
+    human_peak_bw: float         #: the human running reference peak (body weights)
+    human_speed: float           #: at this speed (m/s)
+
+
+def judge_grf(rows: list | None, human: tuple[float, float]) -> GrfStudy | None:
+    """The GRF rows (run._grf_study), beside the human running peak (BW, m/s)."""
+    return None if rows is None else GrfStudy(tuple(rows), *human)
+
+
+@dataclass(frozen=True)
 class NuRow:
     """One exponent: stable area and 5 m/s band by the reference and by MuJoCo (nan: not run)."""
 

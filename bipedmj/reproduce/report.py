@@ -34,6 +34,7 @@ from .claims import (
     EngineComparison,
     Fig5Summary,
     Gait,
+    GrfStudy,
     LimitedSearch,
     MassClaim,
     MultiplierSummary,
@@ -89,6 +90,7 @@ class Findings:
     limited_tuning: LimitedSearch | None  #: 3d under physiological limits; None: not run
     control: ControlClaim | None        #: 3e; None: not run (quick)
     boundaries: BoundaryStudy | None    #: stability boundaries by continuation
+    grf: GrfStudy | None                #: ground-reaction forces at the legs' gaits
     mass: MassClaim
     symmetry: SymmetryClaim
     nu: NuStudy
@@ -234,6 +236,7 @@ def write(f: Findings, figs: dict, log: list, wall: float, *, workers, scheduler
         w(f"**{verdict_of(f.activation)}** in a quick run: the fixed-point scans over "
           "activation sets run in the full reproduction only.\n")
     _tuning(w, f.tuning, f.plan, figs)
+    _grf(w, f.grf, figs)
     _limited_tuning(w, f.limited_tuning)
     _control(w, f.control)
     _mass(w, f.mass, figs)
@@ -552,6 +555,27 @@ def _tuning(w, t, plan, figs) -> None:
       + " (paper: \"this limit could not be moved to higher velocities by changing the "
       "parameters of the activation model\"). A search covers what it sampled, not every set "
       "within the bounds.\n")
+
+
+def _grf(w, g, figs) -> None:
+    if g is None:
+        return
+    w("### Ground-reaction forces: what a runner's leg must bear\n")
+    w("The ground's force on the massless leg over one stance of each leg's stable gait "
+      "(`bipedmj.analysis.grf`, the reference's stance: its steps' Gauss-Legendre nodes), "
+      "beside human running: a vertical peak of about "
+      f"{g.human_peak_bw:g} BW at {g.human_speed:g} m/s, rising from zero (Cavanagh & "
+      "Lafortune 1980). The impulse balances the momentum change, as a vector, to the "
+      "last column:\n")
+    w("| leg | gait (m/s, phi0 deg) | at touchdown (BW) | peak (BW) | at (ms of) | "
+      "abs(impulse - m dv) / (m v) |")
+    w("|---|---|---|---|---|---|")
+    for r in g.rows:
+        w(f"| {r.model} | {r.v:.4g}, {r.phi0:g} | {r.touchdown_bw:.3f} | {r.peak_bw:.3f} | "
+          f"{1e3 * r.t_peak:.1f} ({1e3 * r.stance_time:.1f}) | {r.momentum_error:.1e} |")
+    w("")
+    if "grf" in figs:
+        w(f"![ground-reaction forces]({figs['grf']})\n")
 
 
 def _limited_tuning(w, t) -> None:
@@ -873,7 +897,10 @@ def _closing(w, figs, log) -> None:
       f"[Fig. 5 in both engines]({figs['engines']})")
     extra = {"muscle-band": "the muscle's band of leg angles", "nu": "the spring exponent",
              "robustness": "steps over the grid", "basins": "basins of attraction",
-             "tuning": "the search for the fastest stable orbit"}
+             "tuning": "the search for the fastest stable orbit",
+             "grf": "ground-reaction forces",
+             "fig5-boundaries": "Fig. 5 with the boundaries by continuation",
+             "bifurcation": "the bifurcation diagram"}
     w("- " + ", ".join(f"[{label}]({figs[k]})" for k, label in extra.items() if k in figs)
       + "\n")
     w("## Runs\n")

@@ -127,10 +127,11 @@ def _reproduce(out, report, plan, workers, scheduler, label, progress) -> Reprod
     perturb = _perturbations(out, plan, data, run)
     control = _control(out, plan, data, run, workers, progress)
     boundaries = _boundaries(plan, data, run)
+    grf = _grf_study()
     figs = _figures(out, plan, run.paths, workers)
     if history is not None:
         figs["tuning"] = os.path.relpath(os.path.join(out, "tune-vmax", "convergence.png"), out)
-    findings = judge(plan, data, history, perturb, limited, control, boundaries)
+    findings = judge(plan, data, history, perturb, limited, control, boundaries, grf)
     wall = _time.perf_counter() - t_start
     atomic_write_text(report, write(findings, figs, run.log, wall, workers=workers,
                                     scheduler=label))
@@ -301,6 +302,27 @@ def _boundaries(plan, data: dict, run: _Runner) -> dict:
     return {"rows": rows, "branches": [b for b in branches if b is not None], "seconds": wall}
 
 
+def _grf_study() -> list:
+    """Each paper leg's GRF over one stance of its stable gait (Leg.gait), with the
+    impulse's balance against the momentum change."""
+    import numpy as np
+
+    from ..analysis.grf import stance_grf
+
+    rows = []
+    for m in MODELS_3:
+        leg = legs.get(m)
+        v, phi0, delta = leg.gait
+        p = leg.params()
+        g = stance_grf(p, v, math.radians(delta), math.radians(phi0))
+        jx, jz = g.impulse()
+        err = np.hypot(jx - p.mass * (g.v_lo[0] - g.v_td[0]),
+                       jz - g.weight * g.stance_time - p.mass * (g.v_lo[1] - g.v_td[1]))
+        rows.append(C.GrfRow(m, v, phi0, g.touchdown_bw, g.peak_bw, g.t_peak, g.stance_time,
+                             float(err / (p.mass * v))))
+    return rows
+
+
 def muscle_gait(data: dict) -> tuple[float, float] | None:
     """(v m/s, phi0 deg) of the default muscle's most stable orbit: from the band's
     fixed-point scan, else from a stable point of its forward runs; None if it has none."""
@@ -369,6 +391,7 @@ def _figures(out: str, plan, paths: dict[str, str], workers: int | None = None
               "sensitivity": [p for n, p in paths.items() if n.startswith("sens-")],
               "mass": [paths[f"mass-{m}"] for m in MODELS_3]}
     groups["muscle-band"] = [paths["muscle-band"]]  # Fig. 5 of the muscle's band, finely
+    groups["grf"] = []  # the legs' ground-reaction forces, from their gaits
     groups["robustness"] = [paths["robust-slip"], paths["robust-segmented"]]
     groups["basins"] = [p for m in MODELS_3
                         for p in glob.glob(os.path.join(out, "data", f"basin-{m}.nc"))]
@@ -415,7 +438,7 @@ def _draw(jobs, dpi, workers: int) -> None:
 
 
 def judge(plan, data: dict, history=None, perturb=None, limited=None, control=None,
-          boundaries=None) -> Findings:
+          boundaries=None, grf=None) -> Findings:
     """Every claim's record from the datasets of the plan's studies (by name), the history
     of the search for the fastest stable orbit (None: not run), the perturbation studies
     (:func:`_perturbations`), the constrained search's history and the controller's study
@@ -427,6 +450,8 @@ def judge(plan, data: dict, history=None, perturb=None, limited=None, control=No
     presets = [(name, data[f"muscle-{name}"]) for name in GEYER_PRESETS]
     runs = [(act_values(f, g)["stim0"], act_values(f, g)["feedback_gain"],
              data[f"fp-muscle-act{f:g}x{g:g}"]) for f, g in plan.act_factors]
+    from ..figures.laws import HUMAN_PEAK_BW, HUMAN_SPEED
+
     seg, muscle = legs.get("segmented").params(), legs.get("muscle").params()
     bd = C.judge_boundaries(boundaries)
     ends = {e.label: e for e in bd.branches} if bd is not None else {}
@@ -446,6 +471,7 @@ def judge(plan, data: dict, history=None, perturb=None, limited=None, control=No
         limited_tuning=C.judge_limited_tuning(limited, plan.tune_limits),
         control=C.judge_control(control, main["muscle"], plan.tune_limits),
         boundaries=bd,
+        grf=C.judge_grf(grf, (HUMAN_PEAK_BW, HUMAN_SPEED)),
         mass=C.judge_mass({m: data[f"mass-{m}"] for m in MODELS_3}),
         symmetry=C.judge_symmetry({m: (legs.get(m).params(), ds) for m, ds in fp.items()}),
         nu=C.judge_nu({nu: (data[f"nu-slip-{nu:g}"], data.get(f"nu-slip-{nu:g}-mujoco"))
