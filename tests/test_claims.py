@@ -268,3 +268,32 @@ def test_symmetry_sample_is_cut_to_one_speed_and_thinned(monkeypatch):
     assert [(c.v0, c.phi0, c.stable) for c in sample] == [(4.5, 10.0, True), (4.5, 14.0, True),
                                                           (4.5, 18.0, True)]
     assert C.symmetry_sample(scan) == (sample, n_scan, speed)
+
+
+def test_the_new_sections_are_written_from_their_records():
+    """3d under the limits, 3e, the boundaries: the writer prints the records' numbers, and
+    a study not run (quick) is NOT DECIDED or absent."""
+    lim = C.LimitedSearch(196, 0.5, 4.0, 0, 0, 14, 60, math.nan, True, C.REPRODUCED)
+    ctl = C.ControlClaim(3721, 17, 118, 555, 6.2845, 6.4139, 11.92, 6.136, 0.9977, 10.0,
+                         3.57, 4.60, (0.5, 4.0), 0, (5.74, 11.0), (0.0331, 0.0294),
+                         (0.0819, 0.030), True, C.REPRODUCED)
+    row = C.CurveRow("slip", 55.791, 51.97, (201, 247), 378, 378, 38, 7,
+                     (20.9231, "subcritical", -44.05), 23.1865, ((5.0, 6.8e-9, 8.3e-9),), 9.7)
+    end = C.BranchEnd("default", 6.2845, "flip", 6.4139, (0.9906, 1.0), "subcritical",
+                      (6.4139, 13.0268))
+    bd = C.judge_boundaries({"rows": [row, row], "branches": [end], "seconds": 35.0})
+    lines = []
+    R._limited_tuning(lines.append, lim)
+    R._control(lines.append, ctl)
+    R._boundaries(lines.append, bd, {})
+    text = "\n".join(lines)
+    assert "196 sets evaluated: 0 with a stable orbit" in text and "no stable orbit at all" in text
+    assert "| 6.285 (6.414) | 11.92 (6.136; spectral radius 0.9977) |" in text
+    assert "118 | 555 (17 leg angles controlled)" in text and "33.1 / 29.4 | 81.9 / 30.0" in text
+    assert "| slip | 55.7910 | 51.97 | 378 of 378 | 38 (7) | 20.923100, subcritical, -44.05 |" in text
+    assert "| default | 6.4139-13.0268 | 6.284500 | subcritical flip | 6.413900 |" in text
+    assert bd.ratio == 1.0 and "**1**" in text
+    lines = []
+    R._limited_tuning(lines.append, None)
+    R._control(lines.append, None)
+    assert text.count("NOT DECIDED") == 0 and "\n".join(lines).count("NOT DECIDED") == 2
