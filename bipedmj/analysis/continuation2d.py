@@ -163,7 +163,11 @@ def continue_2d(params: ModelParams, phi0: float, v: float, delta: float, *, lo:
                          f"{math.degrees(delta):g} deg at phi0 = {math.degrees(phi0):g} deg")
     curve = _Curve(params, engine)
     z0 = np.array([phi0, math.log(fp.v), fp.delta])
-    DF0, J0 = curve.derivative(z0)
+    try:
+        DF0, J0 = curve.derivative(z0)
+    except _Failed as e:
+        raise InputError(f"the map fails next to the fixed point at phi0 = "
+                         f"{math.degrees(phi0):g} deg ({e}): no branch") from None
     runs = []
     for sign in (-1.0, 1.0):
         pts, bifs = [(z0, _tangent(DF0, None, sign), J0)], []
