@@ -298,7 +298,8 @@ def _boundaries(plan, data: dict, run: _Runner) -> dict:
     branches.append(_branch_end(f"preset {VMAX_PRESET}",
                                 legs.params_for("muscle", VMAX_PRESET), *VMAX_ORBIT))
     wall = _time.perf_counter() - t0
-    run.log.append(StudyRun("boundaries", len(rows) + len(branches), wall, False))
+    run.log.append(StudyRun("stability boundaries (continuation)", len(rows) + len(branches),
+                            wall, False))
     return {"rows": rows, "branches": [b for b in branches if b is not None], "seconds": wall}
 
 
