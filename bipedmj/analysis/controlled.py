@@ -179,8 +179,8 @@ def controlled_run(params: ModelParams, phi0: float, v0: float, targets: list[Co
 
 
 def _run_cell(job):
-    params, phi0, v0, targets, time = job
-    return controlled_run(params, phi0, v0, targets, time=time)
+    i, j, params, phi0, v0, targets, time = job
+    return i, j, controlled_run(params, phi0, v0, targets, time=time)
 
 
 def controlled_region(params: ModelParams, branch: list[ControlledOrbit], v0s, phis_deg, *,
@@ -192,11 +192,12 @@ def controlled_region(params: ModelParams, branch: list[ControlledOrbit], v0s, p
     (dimension ``orbit``) open and closed loop, and its bifurcations (``edge``)."""
     import contextlib
     import json
-    import multiprocessing
     import sys
 
     import xarray as xr
     from tqdm import tqdm
+
+    from ..sweep.pool import imap_unordered
 
     v0s, phis = np.asarray(v0s, float), np.asarray(phis_deg, float)
     targets = {j: column_orbits(params, branch, math.radians(p)) for j, p in enumerate(phis)}
@@ -204,12 +205,16 @@ def controlled_region(params: ModelParams, branch: list[ControlledOrbit], v0s, p
     shape = (len(v0s), len(phis))
     outcome, strides = np.full(shape, -1, np.int8), np.zeros(shape, np.int32)
     target_v, dist = np.full(shape, math.nan), np.full(shape, math.nan)
-    args = [(params, math.radians(phis[j]), float(v0s[i]), targets[j], time) for i, j in jobs]
-    ctx = multiprocessing.get_context("fork")
+    args = [(i, j, params, math.radians(phis[j]), float(v0s[i]), targets[j], time)
+            for i, j in jobs]
     bar = tqdm(total=len(jobs), unit="run", desc="controlled runs", file=sys.stderr,
                disable=not progress, dynamic_ncols=True)
-    with ctx.Pool(max(1, workers)) as pool, contextlib.closing(bar):
-        for (i, j), r in zip(jobs, pool.imap(_run_cell, args, chunksize=4)):
+    # the sweeps' pool: a dead worker is seen at once and its run retried, never waited for
+    results = imap_unordered(_run_cell, args, workers=max(1, workers),
+                             describe=lambda a: f"v0 = {a[4]:g} m/s, phi0 = "
+                                                f"{math.degrees(a[3]):g} deg")
+    with contextlib.closing(bar):
+        for i, j, r in results:
             outcome[i, j], strides[i, j] = r.outcome, r.strides
             target_v[i, j], dist[i, j] = r.target_v, r.distance
             bar.update(1)
