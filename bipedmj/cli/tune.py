@@ -36,7 +36,7 @@ def register(sub) -> None:
     p.add_argument("--objective", choices=list(OBJECTIVES), default="area",
                    help="; ".join(f"{k}: {v}" for k, v in OBJECTIVES.items()))
     p.add_argument("--budget", type=int, default=200,
-                   help="evaluations (coarse Fig. 5 grids of 120 runs each), default 200")
+                   help="evaluations (coarse Fig. 5 grids of 808 runs each), default 200")
     p.add_argument("--seed", type=int, default=0, help="seed of the search (default 0)")
     p.add_argument("--out", default="tune-muscle", help="output directory (default tune-muscle)")
     p.add_argument("--force", action="store_true",

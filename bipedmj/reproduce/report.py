@@ -673,7 +673,7 @@ def _boundaries(w, bd, figs) -> None:
       "stable orbit's basin, not errors of the curves: a stable orbit exists there.\n")
     eng = [(r.model, x) for r in bd.rows for x in r.mujoco]
     if eng:
-        w("The MuJoCo engine's band edges (continuation in phi0 on its own map) against the "
+        w("The MuJoCo engine's band edges (by Newton on its own map from the reference's) against the "
           "reference's curves:\n")
         w("| leg | v0 (m/s) | abs(d phi0) flip (deg) | abs(d phi0) fold (deg) |")
         w("|---|---|---|---|")
