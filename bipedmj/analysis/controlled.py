@@ -183,21 +183,26 @@ def _run_cell(job):
     return i, j, controlled_run(params, phi0, v0, targets, time=time)
 
 
+def describe_cell(job) -> str:
+    """A controlled run's grid point, for a pool's error message."""
+    return f"v0 = {job[4]:g} m/s, phi0 = {math.degrees(job[3]):g} deg"
+
+
 def controlled_region(params: ModelParams, branch: list[ControlledOrbit], v0s, phis_deg, *,
-                      time: float = TIME_SPAN, workers: int = 1, progress: bool = False,
+                      time: float = TIME_SPAN, imap=None, progress: bool = False,
                       edges: list[Edge] = ()):
     """The Fig. 5 grid (speeds v0s m/s x leg angles phis_deg) run under the controller: an
     xarray Dataset of each cell's outcome (-1: no controller-stabilised orbit in its column,
     the open-loop run stands), target orbit and distance from it, the branch's orbits
-    (dimension ``orbit``) open and closed loop, and its bifurcations (``edge``)."""
+    (dimension ``orbit``) open and closed loop, and its bifurcations (``edge``). ``imap(fn,
+    jobs)`` runs the cells (any order; default: one after another here), e.g. the sweeps'
+    pool (bipedmj.sweep.pool.imap_unordered, with describe_cell)."""
     import contextlib
     import json
     import sys
 
     import xarray as xr
     from tqdm import tqdm
-
-    from ..sweep.pool import imap_unordered
 
     v0s, phis = np.asarray(v0s, float), np.asarray(phis_deg, float)
     targets = {j: column_orbits(params, branch, math.radians(p)) for j, p in enumerate(phis)}
@@ -209,10 +214,7 @@ def controlled_region(params: ModelParams, branch: list[ControlledOrbit], v0s, p
             for i, j in jobs]
     bar = tqdm(total=len(jobs), unit="run", desc="controlled runs", file=sys.stderr,
                disable=not progress, dynamic_ncols=True)
-    # the sweeps' pool: a dead worker is seen at once and its run retried, never waited for
-    results = imap_unordered(_run_cell, args, workers=max(1, workers),
-                             describe=lambda a: f"v0 = {a[4]:g} m/s, phi0 = "
-                                                f"{math.degrees(a[3]):g} deg")
+    results = (map if imap is None else imap)(_run_cell, args)
     with contextlib.closing(bar):
         for i, j, r in results:
             outcome[i, j], strides[i, j] = r.outcome, r.strides

@@ -7,6 +7,7 @@ same physics, parameters and grid) is reused; an existing report is only replace
 
 from __future__ import annotations
 
+import functools
 import glob
 import logging
 import math
@@ -168,8 +169,9 @@ def _control(out: str, plan, data: dict, run: _Runner, workers, progress):
     if not plan.control:
         return None
     from ..analysis.control import design
-    from ..analysis.controlled import controlled_branch, controlled_region
+    from ..analysis.controlled import controlled_branch, controlled_region, describe_cell
     from ..analysis.robustness import robustness, stable_orbit
+    from ..sweep.pool import imap_unordered
 
     mg = muscle_gait(data)
     if mg is None:
@@ -181,9 +183,11 @@ def _control(out: str, plan, data: dict, run: _Runner, workers, progress):
                                       lo=0.0, hi=math.radians(CONTROL_PHI_MAX),
                                       v_max=plan.v_range[1])
     grid = data["fig5-muscle"]
+    # the sweeps' pool: a dead worker is seen at once and its run retried, never waited for
+    pool = functools.partial(imap_unordered, workers=workers or os.cpu_count() or 1,
+                             describe=describe_cell)
     ds = controlled_region(params, branch, grid.v0.values, grid.phi0_deg.values,
-                           time=plan.time_muscle, workers=workers or os.cpu_count() or 1,
-                           progress=progress, edges=edges)
+                           time=plan.time_muscle, imap=pool, progress=progress, edges=edges)
     c = design(params, math.radians(phi), orbit.v, orbit.delta, method="lqr")
     steps = {}
     for label, ctl in (("open", None), ("closed", c)):
