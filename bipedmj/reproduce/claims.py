@@ -697,6 +697,9 @@ class CurveRow:
     fold: float                  #: at 5 m/s: phi0 deg
     mujoco: tuple[tuple[float, float, float], ...]  #: (v, |d phi0| flip, fold; deg) vs MuJoCo
     seconds: float               #: the curves' computing time
+    #: the misplaced cells more than one grid step from a curve: (v0, phi0 deg, outcome,
+    #: distance in grid steps)
+    far: tuple[tuple[float, float, str, float], ...] = ()
 
 
 @dataclass(frozen=True)

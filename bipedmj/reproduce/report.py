@@ -670,7 +670,12 @@ def _boundaries(w, bd, figs) -> None:
     w("")
     w(f"Claim 2's ratio from the curves: **{fmt(bd.ratio, '.4g')}** (the grid's: above). The "
       "cells inside a region whose horizontal-touchdown start fell are starts outside the "
-      "stable orbit's basin, not errors of the curves: a stable orbit exists there.\n")
+      "stable orbit's basin, not errors of the curves: a stable orbit exists there. Those "
+      "more than one grid step from a curve (v0 m/s, phi0 deg: outcome):\n")
+    for r in bd.rows:
+        cells = "; ".join(f"{v:.4g}, {p:.4g}: {o}" for v, p, o, _ in r.far)
+        w(f"- {r.model} ({len(r.far)}): {cells or 'none'}")
+    w("")
     eng = [(r.model, x) for r in bd.rows for x in r.mujoco]
     if eng:
         w("The MuJoCo engine's band edges (by Newton on its own map from the reference's) against the "

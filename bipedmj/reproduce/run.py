@@ -250,7 +250,7 @@ def _curve_row(m: str, ds, plan):
                       (len(cs["flip"].points), len(cs["fold"].points)), g.stable_inside,
                       int(periodic(ds).sum()), len(g.misplaced), len(g.beyond()), flip,
                       max(b.param_deg for b in folds) if folds else math.nan, tuple(mujoco),
-                      _time.perf_counter() - t0)
+                      _time.perf_counter() - t0, tuple(g.beyond()))
 
 
 def _branch_end(label: str, params, v: float, phi0_deg: float) -> C.BranchEnd | None:
