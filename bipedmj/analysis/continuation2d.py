@@ -150,6 +150,13 @@ def _locate(curve, kind, za, zb) -> Bifurcation2D | None:
     return Bifurcation2D(kind, p.phi0, p.v, p.delta, p.multipliers, abs(_tests(J)[kind]))
 
 
+def bounds_stable(points: list[Point2D], b: Bifurcation2D) -> bool:
+    """Does the bifurcation b end a stable part of the branch? One of the two branch points
+    next to it (in phi0 and ln v) is stable."""
+    near = sorted(points, key=lambda p: math.hypot(p.phi0 - b.phi0, math.log(p.v / b.v)))
+    return any(p.stable for p in near[:2])
+
+
 def continue_2d(params: ModelParams, phi0: float, v: float, delta: float, *, lo: float,
                 hi: float, step: float = 5e-3, max_step: float = 2e-2, max_points: int = 400,
                 engine: str = "reference") -> tuple[list[Point2D], list[Bifurcation2D]]:

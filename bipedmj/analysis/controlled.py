@@ -32,6 +32,7 @@ from ..params import TIME_SPAN, ModelParams
 from ..section import Outcome
 from .control import ControlledMap, StrideController, design, fine_map
 from .fixed_points import FD_STEP, jacobian, nearest_fixed_point
+from .metrics import is_near_orbit
 
 #: a closed loop counts as stable when its spectral radius is below this: 1 - 1e-3 keeps
 #: out orbits whose perturbations decay by less than e in 1000 strides (the branch's
@@ -109,13 +110,10 @@ def controlled_branch(params: ModelParams, phi0: float, v: float, delta: float, 
     """The branch through the orbit next to (v, delta) at phi0, continued in phi0 within
     [lo, hi] (rad): its orbits up to v_max m/s, open and closed loop, and its located
     bifurcations."""
-    from .continuation2d import continue_2d
+    from .continuation2d import bounds_stable, continue_2d
 
     points, bifs = continue_2d(params, phi0, v, delta, lo=lo, hi=hi, engine=engine)
-    edges = []
-    for b in bifs:  # its neighbours: the two branch points nearest it in (phi0, ln v)
-        near = sorted(points, key=lambda p: math.hypot(p.phi0 - b.phi0, math.log(p.v / b.v)))
-        edges.append(Edge(b.type, b.phi0, b.v, any(p.stable for p in near[:2])))
+    edges = [Edge(b.type, b.phi0, b.v, bounds_stable(points, b)) for b in bifs]
     return [controlled_orbit(params, p.phi0, p.v, p.delta, p.multipliers, engine=engine)
             for p in points if p.v <= v_max], edges
 
@@ -160,8 +158,8 @@ class ControlledRun:
     @property
     def runs(self) -> bool:
         """Converged, or survived next to its orbit (Fig. 5(e, f)'s count)."""
-        return self.outcome == Outcome.PERIODIC or (
-            self.outcome == Outcome.RUNNING and self.distance < NEAR_ORBIT)
+        return self.outcome == Outcome.PERIODIC or bool(
+            is_near_orbit(np.array(self.outcome == Outcome.RUNNING), np.array(self.distance)))
 
 
 def controlled_run(params: ModelParams, phi0: float, v0: float, targets: list[ControlledOrbit],

@@ -641,12 +641,12 @@ def judge_control(ds, open_ds, limits: tuple[float, float] = (0.5, 4.0)
     open-loop branch's fastest stable one by more than the speed slack."""
     if ds is None:
         return None
-    from ..convergence import NEAR_ORBIT
+    from ..analysis.metrics import is_near_orbit
     from ..section import PERIODIC, RUNNING
 
     open_runs = periodic(open_ds) | near_orbit(open_ds)
     out, dist = ds["outcome"].values, ds["orbit_distance"].values
-    runs = (out == PERIODIC) | ((out == RUNNING) & (np.nan_to_num(dist, nan=np.inf) < NEAR_ORBIT))
+    runs = (out == PERIODIC) | is_near_orbit(out == RUNNING, dist)
     closed = np.where(out >= 0, runs, open_runs)
     ro, rc = ds["orbit_radius_open"].values, ds["orbit_radius_closed"].values
     v, phi = ds["orbit_v"].values, ds["orbit_phi0_deg"].values

@@ -256,9 +256,9 @@ def _curve_row(m: str, ds, plan):
 def _branch_end(label: str, params, v: float, phi0_deg: float) -> C.BranchEnd | None:
     """Where the muscle set's branch through the stable orbit next to (v, phi0) ends: the
     fastest of the bifurcations that bound its stable part."""
-    from ..analysis.continuation2d import continue_2d
+    from ..analysis.continuation2d import bounds_stable, continue_2d
     from ..analysis.fixed_points import nearest_fixed_point
-    from ..analysis.flips import classify_flip
+    from ..analysis.flips import classify_flip, unstable_side
 
     phi = math.radians(phi0_deg)
     fp = nearest_fixed_point(params, phi, v, math.radians(4.0))
@@ -267,17 +267,13 @@ def _branch_end(label: str, params, v: float, phi0_deg: float) -> C.BranchEnd | 
     pts, bifs = continue_2d(params, phi, fp.v, fp.delta, lo=max(0.0, phi - math.radians(8.0)),
                             hi=phi + math.radians(8.0))
     stable = [p for p in pts if p.stable]
-    ends = []
-    for b in bifs:
-        near = sorted(pts, key=lambda p: math.hypot(p.phi0 - b.phi0, math.log(p.v / b.v)))[:2]
-        if any(p.stable for p in near):
-            ends.append(b)
+    ends = [b for b in bifs if bounds_stable(pts, b)]
     if not ends or not stable:
         return None
     b = max(ends, key=lambda b: b.v)
     cls = ""
     if b.type == "flip":
-        side = -1 if b.phi0 < min(p.phi0 for p in stable) + 1e-12 else 1
+        side = unstable_side([p.phi0 for p in pts], [p.stable for p in pts], b.phi0)
         cls = classify_flip(params, b.v, b.delta, b.phi0, unstable_side=side, two_d=True).kind
     # the band: between the bifurcations that bound it (its sampled points lie inside)
     lo = min([e.phi0 for e in ends] + [p.phi0 for p in stable])
