@@ -17,7 +17,8 @@ from ..reference.layout import W_Y0
 from ..slots import P_R0
 
 
-def memory(name: str, *, line, clock, store, rate, dense: bool, mode, switch) -> Static:
+def memory(name: str, *, line, clock, store, rate, dense: bool, mode, switch,
+           allocates: bool = True) -> Static:
     """A leg's memory and modes in the reference stance, as a record of compiled functions:
 
     * ``line(work) -> (times, rows, count)``: an empty delay line for a new stance;
@@ -32,10 +33,13 @@ def memory(name: str, *, line, clock, store, rate, dense: bool, mode, switch) ->
     * ``dense``: does every accepted step need its dense output (the line stores it)?
     * ``mode(p, y)``: the mode the leg is in at state y (0: a leg without modes);
     * ``switch(p, md, dn, ynew) -> (fraction, new mode)``: the first mode switch inside an
-      accepted step frozen in mode md, or (2, md).
+      accepted step frozen in mode md, or (2, md);
+    * ``allocates``: do these hooks allocate arrays (the muscle's growing delay line)? A leg
+      whose hooks do not has its stance compiled without numba's reference counting
+      (:mod:`bipedmj.reference.kernels`).
     """
     return Static(f"{name}.memory", inline=True, line=line, clock=clock, store=store, rate=rate,
-                  dense=bool(dense), mode=mode, switch=switch)
+                  dense=bool(dense), mode=mode, switch=switch, allocates=bool(allocates))
 
 
 @nb.njit(cache=True)
@@ -69,7 +73,7 @@ def _switch(p, md, dn, ynew):
 
 
 MEMORYLESS = memory("memoryless", line=_line, clock=_clock, store=_store, rate=_rate,
-                    dense=False, mode=_mode, switch=_switch)
+                    dense=False, mode=_mode, switch=_switch, allocates=False)
 
 
 @nb.njit(cache=True)

@@ -37,8 +37,19 @@ def new_work():
     return np.zeros((W_ROWS, 6))
 
 
+@nb.njit(error_model="numpy", fastmath={"reassoc", "contract"}, _nrt=False, inline="always")
+def _combine(coef, m, K, n, out):
+    """out[:n] = sum_j<m coef[j] K[j, :n]."""
+    for i in range(n):
+        out[i] = coef[0] * K[0, i]
+    for j in range(1, m):
+        c = coef[j]
+        for i in range(n):
+            out[i] += c * K[j, i]
+
+
 # no nnan among the fastmath flags: a NaN error norm must stay detectable
-@nb.njit(error_model="numpy", fastmath={"reassoc", "contract"})
+@nb.njit(error_model="numpy", fastmath={"reassoc", "contract"}, _nrt=False)
 def step(sy, fz, t, y, f0, h, w, tol):
     """One DOP853 step of the system ``sy`` frozen in ``fz`` (:mod:`.rhs`); fills ynew and
     K[12] = f(t+h, ynew) of the work ``w = (K, ynew, tmp, n, ...)`` (n: the states, a value
@@ -49,52 +60,46 @@ def step(sy, fz, t, y, f0, h, w, tol):
     Returns (error norm, leg force [N] at ynew) -- the force of the FSAL evaluation, so the
     accepted step's force is not computed again.
     """
-    K, ynew, tmp, n = w[0], w[1], w[2], w[3]
+    K, ynew, tmp = w[0], w[1], w[2]
+    n = sy[0].n_states
     rtol, atol = tol
     for i in range(n):
         K[0, i] = f0[i]
-    # (the same loop as in dense() over other stages; kept apart because constant bounds let
-    # numba unroll it: a shared helper measured 6 % slower per stride)
+    # the sums over stages run with the states innermost: the states' sums are independent,
+    # so they interleave (a sum per state, stage by stage, is one chain of dependent
+    # multiply-adds: the step's cost before)
     for s in range(1, NS):
+        _combine(_A[s], s, K, n, tmp)
         for i in range(n):
-            acc = 0.0
-            for j in range(s):
-                acc += _A[s, j] * K[j, i]
-            tmp[i] = y[i] + h * acc
+            tmp[i] = y[i] + h * tmp[i]
         rhs(sy, fz, t + _C[s] * h, tmp, K[s])
+    _combine(_B, NS, K, n, ynew)
     for i in range(n):
-        acc = 0.0
-        for j in range(NS):
-            acc += _B[j] * K[j, i]
-        ynew[i] = y[i] + h * acc
+        ynew[i] = y[i] + h * ynew[i]
     F_end = rhs(sy, fz, t + h, ynew, K[NS])
+    _combine(_E5, NS + 1, K, n, tmp)
     e5 = 0.0
+    for i in range(n):
+        e5 += (tmp[i] / (atol + rtol * max(abs(y[i]), abs(ynew[i])))) ** 2
+    _combine(_E3, NS + 1, K, n, tmp)
     e3 = 0.0
     for i in range(n):
-        sc = atol + rtol * max(abs(y[i]), abs(ynew[i]))
-        a5 = 0.0
-        a3 = 0.0
-        for j in range(NS + 1):
-            a5 += _E5[j] * K[j, i]
-            a3 += _E3[j] * K[j, i]
-        e5 += (a5 / sc) ** 2
-        e3 += (a3 / sc) ** 2
+        e3 += (tmp[i] / (atol + rtol * max(abs(y[i]), abs(ynew[i])))) ** 2
     if e5 == 0.0 and e3 == 0.0:
         return 0.0, F_end
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * n), F_end
 
 
-@nb.njit(error_model="numpy", fastmath={"reassoc", "contract"})
+@nb.njit(error_model="numpy", fastmath={"reassoc", "contract"}, _nrt=False)
 def dense(sy, fz, t, y, h, w, F7):
     """Dense-output coefficients F7 of the last step (scipy DOP853's interpolant, 7th
     order), from its stages in the work ``w = (K, ynew, tmp, n, ...)``."""
-    K, ynew, tmp, n = w[0], w[1], w[2], w[3]
+    K, ynew, tmp = w[0], w[1], w[2]
+    n = sy[0].n_states
     for s in range(NS + 1, 16):
+        _combine(_AX[s], s, K, n, tmp)
         for i in range(n):
-            acc = 0.0
-            for j in range(s):
-                acc += _AX[s, j] * K[j, i]
-            tmp[i] = y[i] + h * acc
+            tmp[i] = y[i] + h * tmp[i]
         rhs(sy, fz, t + _CX[s] * h, tmp, K[s])
     for i in range(n):
         dy = ynew[i] - y[i]
@@ -108,7 +113,7 @@ def dense(sy, fz, t, y, h, w, F7):
             F7[3 + r, i] = h * acc
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", _nrt=False)
 def interp(y, F7, x, n, out):
     """State at the fraction x of the last step from its dense output."""
     m = F7.shape[0]

@@ -25,7 +25,10 @@ N_BREAKS = 32
 NO_BREAK = 1e300
 
 
-@nb.njit(cache=True)
+# inlined into its caller (numba's IR), so it is compiled with the caller's flags: the
+# views it returns are reference-counted in a leg's kernel that counts them and not in one
+# compiled without (:mod:`.kernels`); a shared compiled copy would serve one of them wrongly
+@nb.njit(inline="always")
 def window(ht, hc, nh, t_from, on):
     """The rows of the delay line a step starting at t can read (its delayed arguments lie
     at or after t_from = t - delay), as views, so each read searches a few rows, not all;
@@ -64,7 +67,7 @@ def next_break(bp, nbp):
     return bp[0] if nbp > 0 else NO_BREAK
 
 
-@nb.njit(error_model="numpy")
+@nb.njit(error_model="numpy", _nrt=False)
 def dense_root(ev, gp, dn, xa, ga, xb, gb):
     """Fraction in (xa, xb] of the step where the event ``ev.value(gp, y)`` (``ev`` a record
     of :mod:`bipedmj._static`) changes sign on the step's

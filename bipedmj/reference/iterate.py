@@ -7,7 +7,6 @@ for the legs used, is made by :mod:`.kernels`.
 from __future__ import annotations
 
 import numba as nb
-import numpy as np
 
 from ..convergence import CONVERGED, CYCLE, is_zero_stride, speed_direction, verdict
 from ..section import (
@@ -21,13 +20,12 @@ from ..section import (
     RUNNING,
     STUMBLED,
 )
-from .dop853 import new_work
-from .layout import N_OUT, O_LIFTED, O_REASON, O_T_FLIGHT, O_T_STANCE, O_VX, O_VY
+from .layout import O_LIFTED, O_REASON, O_T_FLIGHT, O_T_STANCE, O_VX, O_VY
 from .stride import stride
 
 
 @nb.njit
-def simulate(leg, p, vs, gait, stop, tol, td):
+def simulate(leg, p, vs, gait, stop, tol, td, scratch):
     """Iterate the return map of the leg ``leg`` from ``gait = (vx0, vy0, phi0)`` (units of
     v_s, time unit r0/v_s); ``stop = (t_max, max_strides, tol, max_period)``; ``tol =
     (rtol, atol)`` of the integrator.
@@ -37,13 +35,13 @@ def simulate(leg, p, vs, gait, stop, tol, td):
     reached (RUNNING, period 0). ``td`` (max_strides+1 x 5) receives (t, v, delta) of every
     touchdown (v in units of v_s) and the stance and flight times of the stride that ended
     there. Returns (outcome, reason, strides, period, the failing stride's stance time,
-    whether it lifted off).
+    whether it lifted off). ``scratch = (out, traj, work)``: the stride's result, an empty
+    trajectory and its work arrays, from the caller (the loop allocates nothing, so it
+    compiles without numba's reference counting).
     """
     vx0, vy0, phi0 = gait
     t_max, max_strides, conv_tol, max_period = stop
-    out = np.zeros(N_OUT)
-    traj = np.zeros((0, 7))
-    work = new_work()
+    out, traj, work = scratch
     td[0, 0] = 0.0
     td[0, 1], td[0, 2] = speed_direction(vx0, vy0)
     t = 0.0

@@ -14,7 +14,7 @@ import threading
 
 from .._numba_cache import cached, compile_notice, leg_stamp, specialised
 from .iterate import simulate
-from .stride import stride
+from .stride import return_map, stride
 
 #: seconds to compile a leg's reference kernels on 2 cores: a memoryless leg's (a fresh
 #: install's first `simulate slip`: 22 s, the shared force laws included), one with a delay
@@ -28,7 +28,10 @@ class Kernels:
 
     * ``stride(p, vs, (vx, vy, phi0), (rtol, atol), out, traj, work)`` -> outcome code;
     * ``simulate(p, vs, (vx0, vy0, phi0), (t_max, max_strides, tol, max_period),
-      (rtol, atol), td)`` -> (outcome, reason, strides, period, t_fail, lifted).
+      (rtol, atol), td, (out, traj, work))`` -> (outcome, reason, strides, period, t_fail,
+      lifted);
+    * ``map(p, vs, (v, delta, phi0), (rtol, atol), out, traj, work)`` -> (outcome code,
+      v', delta'), the return map in one call (:func:`~.stride.return_map`).
     """
 
     def __init__(self, name: str, functions) -> None:
@@ -37,12 +40,16 @@ class Kernels:
         def stride_entry(p, vs, gait, tol, out, traj, work):
             return stride(leg, p, vs, gait, tol, out, traj, work)
 
-        def simulate_entry(p, vs, gait, stop, tol, td):
-            return simulate(leg, p, vs, gait, stop, tol, td)
+        def map_entry(p, vs, state, tol, out, traj, work):
+            return return_map(leg, p, vs, state, tol, out, traj, work)
+
+        def simulate_entry(p, vs, gait, stop, tol, td, scratch):
+            return simulate(leg, p, vs, gait, stop, tol, td, scratch)
 
         self._name, self._functions = name, functions
         self._key = leg_stamp(name, functions)
-        self._entries = {"stride": stride_entry, "simulate": simulate_entry}
+        self._entries = {"stride": stride_entry, "map": map_entry,
+                         "simulate": simulate_entry}
         self._made: dict = {}
         self._lock = threading.Lock()
 
@@ -53,12 +60,20 @@ class Kernels:
                 if not cached(f, q, self._key):
                     compile_notice(f"{self._name} reference",
                                    COMPILE_SECONDS[self._functions.memory.dense])
-                self._made[role] = specialised(f, q, self._key)
+                # without reference counting where the leg's hooks allocate nothing (the
+                # callers pass the work arrays): counting the array views a stance makes
+                # at every step was a third of a SLIP stride's time
+                nrt = self._functions.memory.allocates
+                self._made[role] = specialised(f, q, self._key, _nrt=nrt)
             return self._made[role]
 
     @property
     def stride(self):
         return self._made.get("stride") or self._make("stride")
+
+    @property
+    def map(self):
+        return self._made.get("map") or self._make("map")
 
     @property
     def simulate(self):

@@ -73,6 +73,7 @@ class ReferenceMap:
         self.atol = float(rtol if atol is None else atol)
         self._kernels = kernels(self.leg.name, self.leg.reference)
         self._stride = None
+        self._map = None
         self._tol = (self.rtol, self.atol)
         self._out = np.zeros(N_OUT)
         self._traj = np.zeros((0, 7))
@@ -94,14 +95,12 @@ class ReferenceMap:
                             traj, self._work)
 
     def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
-        """Fast path: (outcome code, v', delta')."""
+        """Fast path: (outcome code, v', delta'), in one compiled call."""
+        if self._map is None:
+            self._map = self._kernels.map
         with self._lock:
-            code = self._run(v, delta, self._traj)
-            o = self._out
-            if code != OK:
-                return code, math.nan, math.nan
-            return (code, math.hypot(o[O_VX], o[O_VY]) * self.v_scale,
-                    math.atan2(-o[O_VY], o[O_VX]))
+            return self._map(self.p, self.v_scale, (float(v), float(delta), self.phi0),
+                             self._tol, self._out, self._traj, self._work)
 
     def step(self, v: float, delta: float, ground: float = 0.0) -> Stride:
         """One stride; ``ground``: height (m) of the ground at its closing touchdown above
@@ -167,7 +166,8 @@ class ReferenceMap:
         with self._lock:  # the loop reads self.p, which step() changes while it runs
             code, reason, k, period, t_fail, lifted = self._kernels.simulate(
                 self.p, v0, (*touchdown_velocity(1.0, delta0), self.phi0),
-                (t_max, cap, tol, max_period), (self.rtol, self.atol), td)
+                (t_max, cap, tol, max_period), (self.rtol, self.atol), td,
+                (self._out, self._traj, self._work))
         td = td[:k + 1]
         tu = self.time_unit
         rows = np.column_stack([td[:, 0] * tu, td[:, 1] * v0, td[:, 2]])

@@ -284,7 +284,8 @@ def _start(sy, y0, out, traj, work):
     right-hand side: (line, clock, md, (F, g, rate), itraj)."""
     leg, p, vs = sy
     y, f0 = work[W_Y], work[W_F0]
-    y[:leg.n_states] = y0[:leg.n_states]
+    for i in range(leg.n_states):
+        y[i] = y0[i]
     line = leg.memory.line(work)
     clock = leg.memory.clock(p, p[P_R0] / vs, work)  # (bp, h_max, t_on, tau, nbp)
     md = leg.memory.mode(p, y)

@@ -137,3 +137,18 @@ def stride(leg, p, vs, gait, tol, out, traj, work):
                            and math.isfinite(out[O_T_FLIGHT]) and math.isfinite(t_st)):
         return _fail(out, NUMERICAL, R_NONFINITE)
     return code
+
+
+@nb.njit(error_model="numpy")
+def return_map(leg, p, vs, state, tol, out, traj, work):
+    """The return map of the leg ``leg`` at ``state = (v, delta, phi0)`` (m/s, rad below
+    the horizontal, leg angle): (outcome code, v', delta'), NaN for a failed stride (its
+    reason in out[O_REASON]); the stride's results in ``out`` as :func:`stride` leaves them.
+    One compiled call, so a root search or a sweep pays the Python boundary once a stride."""
+    v, delta, phi0 = state
+    u = v / vs
+    code = stride(leg, p, vs, (u * math.cos(delta), -u * math.sin(delta), phi0), tol, out,
+                  traj, work)
+    if code != OK:
+        return code, math.nan, math.nan
+    return code, math.hypot(out[O_VX], out[O_VY]) * vs, math.atan2(-out[O_VY], out[O_VX])
