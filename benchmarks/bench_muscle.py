@@ -111,11 +111,11 @@ def main() -> None:
             **{k: getattr(params, k) for k in OLD_FIELDS}))
         fine = p.copy()
         fine[P.P_MAXSTEP] = p[P.P_DELAY] / 16
-        ref = _stride(new_k, new_work(), fine, v, d, phi0, 1e-13)
+        ref = _stride(new_k, new_work(P.LEG.reference.memory.work_rows), fine, v, d, phi0, 1e-13)
         vx, vy = math.cos(d), -math.sin(d)
         rows = [("previous, 1e-10", old_k, old_work(), po, 1e-10),
-                (f"current, {rt:g}", new_k, new_work(), p, rt),
-                ("current, 1e-10", new_k, new_work(), p, 1e-10)]
+                (f"current, {rt:g}", new_k, new_work(P.LEG.reference.memory.work_rows), p, rt),
+                ("current, 1e-10", new_k, new_work(P.LEG.reference.memory.work_rows), p, 1e-10)]
         times = {}
         for label, k, w, pp, rtol in rows:
             times[label] = _median(lambda n: _loop(k, w, pp, v, vx, vy, phi0, rtol, n), 20,

@@ -29,10 +29,10 @@ from bipedmj.reference.map import ReferenceMap
 
 
 @nb.njit
-def _loop(kernel, p, vs, vx, vy, phi0, rtol, n):
+def _loop(kernel, p, vs, vx, vy, phi0, rtol, n, memory_rows):
     out = np.zeros(L.N_OUT)
     traj = np.zeros((0, 7))
-    work = new_work()
+    work = new_work(memory_rows)
     acc = 0.0
     for _ in range(n):
         kernel(p, vs, (vx, vy, phi0), (rtol, rtol), out, traj, work)
@@ -69,8 +69,9 @@ def main() -> None:
         n = 200 if name == "muscle" else 5000
         t_py = _median_time(lambda: [rmap(v0, d) for _ in range(n)], n, args.repeat)
         vx, vy = math.cos(d), -math.sin(d)
-        t_nb = _median_time(lambda: _loop(rmap._kernels.stride, rmap.p, v0, vx, vy, phi0, 1e-10, n), n,
-                            args.repeat)
+        rows = rmap.leg.reference.memory.work_rows
+        t_nb = _median_time(lambda: _loop(rmap._kernels.stride, rmap.p, v0, vx, vy, phi0, 1e-10, n,
+                                          rows), n, args.repeat)
         rmap(v0, d)
         per[name] = t_py
         print(f"{name:<10} {t_py * 1e6:10.2f}us {t_nb * 1e6:10.2f}us {int(rmap._out[L.O_STEPS]):6d}")

@@ -158,3 +158,35 @@ def test_the_vmax_preset_is_the_search_result_and_reproduces_its_orbit():
                             delay=0.0055, ce_touchdown_length=1.02)
     other = nearest_fixed_point(rounded, phi0, fp.v, fp.delta)
     assert other is None or abs(other.v - fp.v) > 0.05
+
+
+def test_a_full_delay_line_drops_only_the_rows_no_later_read_reaches():
+    """The reference's delay line has a fixed capacity (the stance allocates nothing): when
+    it fills, the rows before the one holding t - delay move out. Every delayed read from a
+    later step (at or after t - delay) must return the same value as before, bit for bit;
+    a line full within one delay reports -1 (the stance then fails NUMERICAL)."""
+    from bipedmj.legs.muscle import N_HC, _append, delayed_force, pack
+
+    p = pack(params_for("muscle"))
+    cap, tau = 8, 0.25
+    ht, hc = np.zeros(cap), np.zeros((cap, N_HC))
+    rng = np.random.default_rng(1)
+    line, y, h = (ht, hc, 0), np.zeros(6), 0.1
+    for i in range(cap):  # steps of 0.1 from t = 0: the line is full at t = 0.7
+        y[5] = 1e-3 * (1 + i)
+        line = _append(line, 0.1 * i, h, y, rng.normal(0, 1e-4, (7, 6)), 0.1 * i - tau)
+    assert line[2] == cap
+    reads = np.linspace(0.8 - tau, 0.79, 11)  # what the rows held before the new one
+    before = [delayed_force(p, ht, hc, cap, tq) for tq in reads]
+    y[5] = 9e-3
+    line = _append(line, 0.8, h, y, rng.normal(0, 1e-4, (7, 6)), 0.8 - tau)
+    kept = line[2]
+    assert kept == cap - 5 + 1  # rows from t = 0.5 (holding 0.55) on, and the new one
+    assert ht[0] == 0.5 and ht[kept - 1] == 0.8
+    assert [delayed_force(p, ht, hc, kept, tq) for tq in reads] == before
+    # a line whose rows all lie within one delay cannot drop any
+    ht2, hc2 = np.zeros(4), np.zeros((4, N_HC))
+    line2 = (ht2, hc2, 0)
+    for i in range(4):
+        line2 = _append(line2, 0.01 * i, 0.01, y, np.zeros((7, 6)), 0.01 * i - tau)
+    assert _append(line2, 0.04, 0.01, y, np.zeros((7, 6)), 0.04 - tau)[2] == -1

@@ -18,7 +18,7 @@ from ..slots import P_R0
 
 
 def memory(name: str, *, line, clock, store, rate, dense: bool, mode, switch,
-           allocates: bool = True) -> Static:
+           allocates: bool = True, work_rows: int = 0) -> Static:
     """A leg's memory and modes in the reference stance, as a record of compiled functions:
 
     * ``line(work) -> (times, rows, count)``: an empty delay line for a new stance;
@@ -27,7 +27,8 @@ def memory(name: str, *, line, clock, store, rate, dense: bool, mode, switch,
       delay (dimensionless) and how many breakpoints are pending at touchdown;
     * ``store(p, t, h, dn, brk, x_end, tau, line) -> (line, n_breaks)``: keep the accepted
       part [0, x_end] of a step (dense output dn = (y, F7, n, tmp)) in the line and push
-      the breakpoints it causes (brk = (breaks, n_breaks));
+      the breakpoints it causes (brk = (breaks, n_breaks)); n_breaks < 0: the line is full
+      (the stance fails NUMERICAL, too many steps);
     * ``rate(p, vs, y, dy)``: the rate of the quantity whose minimum can end the stance
       inside a step without its ends showing it (the muscle's force; 0: none);
     * ``dense``: does every accepted step need its dense output (the line stores it)?
@@ -36,10 +37,13 @@ def memory(name: str, *, line, clock, store, rate, dense: bool, mode, switch,
       accepted step frozen in mode md, or (2, md);
     * ``allocates``: do these hooks allocate arrays (the muscle's growing delay line)? A leg
       whose hooks do not has its stance compiled without numba's reference counting
-      (:mod:`bipedmj.reference.kernels`).
+      (:mod:`bipedmj.reference.kernels`);
+    * ``work_rows``: rows of the work array the hooks keep their scratch in, past the
+      stance's own (``reference.layout.W_ROWS``, ``W_COLS`` columns).
     """
     return Static(f"{name}.memory", inline=True, line=line, clock=clock, store=store, rate=rate,
-                  dense=bool(dense), mode=mode, switch=switch, allocates=bool(allocates))
+                  dense=bool(dense), mode=mode, switch=switch, allocates=bool(allocates),
+                  work_rows=int(work_rows))
 
 
 @nb.njit(cache=True)

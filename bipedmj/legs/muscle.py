@@ -46,7 +46,7 @@ from ..laws.muscle import (
 from ..params import ModelParams, angle_in, parameter, positive, require
 from ..reference.dop853 import interp
 from ..reference.history import dense_root, push_break
-from ..reference.layout import Y_ACT, Y_DRHO, Y_RHO, Y_SIG
+from ..reference.layout import W_COLS, W_ROWS, Y_ACT, Y_DRHO, Y_RHO, Y_SIG
 from ..slots import P_LEG, P_R0
 from .base import Leg, engine_leg, pack_common, reference_leg
 from .memoryless import memory
@@ -285,10 +285,14 @@ def report(p, y):
 
 HC_H, HC_SIG = 0, 1
 N_HC = 9
-#: initial delay-line capacity (steps); grown by doubling
-_HISTORY = 256
+#: delay-line capacity (steps): the steps of the last delay are kept (older ones are
+#: dropped when it fills); a delay spanning more steps than this fails the stance NUMERICAL
+_HISTORY = 4096
 #: pending breakpoints held at once (later ones are dropped: they only refine accuracy)
 _N_BREAKS = 32
+#: the line and the breakpoints live in the work array's rows past the stance's own
+#: (W_ROWS), so the stance allocates nothing and compiles without reference counting
+_WORK_ROWS = -(-(_HISTORY * (1 + N_HC) + _N_BREAKS) // W_COLS)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -313,23 +317,46 @@ def delayed_force(p, ht, hc, nh, tq):
     return _se_force_of(p, _dense_value(row, HC_SIG, x))
 
 
+@nb.njit(inline="always")  # a view: returned from no compiled function of its own
+def _scratch(work):
+    """The memory's part of the work array, flat."""
+    return work[W_ROWS:].reshape(-1)
+
+
 @nb.njit(cache=True)
 def _line(work):
-    return np.empty(_HISTORY), np.empty((_HISTORY, N_HC)), 0
+    if work.shape[0] < W_ROWS + _WORK_ROWS:
+        raise ValueError("the work array has no rows for the muscle's delay line: make it "
+                         "with new_work(memory.work_rows)")
+    flat = _scratch(work)
+    return (flat[:_HISTORY], flat[_HISTORY:_HISTORY * (1 + N_HC)].reshape((_HISTORY, N_HC)),
+            0)
 
 
 @nb.njit(cache=True)
-def _append(line, t, h, y, F7):
+def _compact(ht, hc, nh, t_keep):
+    """Drop the rows no later read can reach (a step starting at or after t reads back to
+    t - delay = t_keep): the rows before the one holding t_keep move out, the rest to the
+    front, unchanged. Returns the count."""
+    lo = row_at(ht, nh, t_keep)
+    for i in range(lo, nh):
+        ht[i - lo] = ht[i]
+        for k in range(N_HC):
+            hc[i - lo, k] = hc[i, k]
+    return nh - lo
+
+
+@nb.njit(cache=True)
+def _append(line, t, h, y, F7, t_keep):
     """Store an accepted step (start t, length h, start state y, dense output F7) in the
-    delay line. A step cut at a mode switch keeps its full length h: its polynomial is
-    read only up to the next step's start."""
+    delay line, the rows before t_keep dropped if it is full (-1 in the count: full within
+    one delay). A step cut at a mode switch keeps its full length h: its polynomial is read
+    only up to the next step's start."""
     ht, hc, nh = line
     if nh == ht.shape[0]:
-        ht2 = np.empty(2 * nh)
-        hc2 = np.empty((2 * nh, N_HC))
-        ht2[:nh] = ht
-        hc2[:nh] = hc
-        ht, hc = ht2, hc2
+        nh = _compact(ht, hc, nh, t_keep)
+        if nh == ht.shape[0]:
+            return ht, hc, -1
     ht[nh] = t
     hc[nh, HC_H] = h
     hc[nh, HC_SIG] = y[Y_SIG]
@@ -342,7 +369,7 @@ def _append(line, t, h, y, F7):
 def _clock(p, tscale, work):
     """Delayed arguments must lie in the past, so the step is bounded by the delay; the
     feedback switches on at tau, its jump of act' echoes at 2 tau."""
-    bp = np.empty(_N_BREAKS)
+    bp = _scratch(work)[_HISTORY * (1 + N_HC):_HISTORY * (1 + N_HC) + _N_BREAKS]
     tau = p[P_DELAY] / tscale
     return (bp, min(p[P_MAXSTEP] / tscale, tau), tau, tau,
             push_break(bp, push_break(bp, 0, tau), 2.0 * tau))
@@ -354,7 +381,9 @@ def _store(p, t, h, dn, brk, x_end, tau, line):
     it causes one delay later: the stimulation reaching its clip."""
     y, F7, n, tmp = dn
     bp, nbp = brk
-    line = _append(line, t, h, y, F7)
+    line = _append(line, t, h, y, F7, t - tau)
+    if line[2] < 0:
+        return line, -1
     x = _clip_echo(p, dn, x_end)
     if x <= 1.0:
         nbp = push_break(bp, nbp, t + x * h + tau)
@@ -561,7 +590,7 @@ def force(params: MuscleParams, r: float, state: float = 0.0, rdot: float = 0.0)
 
 
 MEMORY = memory("muscle", line=_line, clock=_clock, store=_store, rate=_rate, dense=True,
-                mode=_mode, switch=_switch)
+                mode=_mode, switch=_switch, allocates=False, work_rows=_WORK_ROWS)
 REFERENCE = reference_leg("muscle", n_states=6, touchdown=touchdown, rhs=rhs, liftoff=liftoff,
                           report=report, memory=MEMORY)
 

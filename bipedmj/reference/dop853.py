@@ -13,7 +13,7 @@ import numba as nb
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _dc
 
-from .layout import W_ROWS
+from .layout import W_COLS, W_ROWS
 from .rhs import rhs
 
 _A = np.ascontiguousarray(_dc.A[:_dc.N_STAGES, :_dc.N_STAGES])
@@ -32,9 +32,10 @@ ORDER_EXP = 8.0
 
 
 @nb.njit(cache=True)
-def new_work():
-    """Scratch space of the stance integrator, reused across strides."""
-    return np.zeros((W_ROWS, 6))
+def new_work(memory_rows=0):
+    """Scratch space of the stance integrator, reused across strides, with ``memory_rows``
+    more rows for the leg's memory (its ``memory.work_rows``)."""
+    return np.zeros((W_ROWS + memory_rows, W_COLS))
 
 
 @nb.njit(error_model="numpy", fastmath={"reassoc", "contract"}, _nrt=False, inline="always")

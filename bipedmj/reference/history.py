@@ -8,15 +8,18 @@ window, the breakpoints, and the root of an event on a step's dense output.
 * **Breakpoints**: instants where a derivative of the right-hand side jumps and a step must
   end (for the muscle: the feedback's switch-on at t = delay, its echoes one delay later),
   an ascending list the leg's memory pushes to.
-* **Events on the dense output**: :func:`dense_root`, the Illinois iteration that locates
-  lift-off and the leg's mode switches inside an accepted step.
+* **Events on the dense output**: :func:`dense_root`, the root (the engines' shared
+  Illinois iteration, :mod:`bipedmj.roots`) that locates lift-off and the leg's mode
+  switches inside an accepted step.
 """
 
 from __future__ import annotations
 
 import numba as nb
 
+from .._static import Static
 from ..laws.delay import row_at
+from ..roots import illinois
 from .dop853 import interp
 
 #: pending breakpoints held at once (later ones are dropped: they only refine accuracy)
@@ -68,31 +71,25 @@ def next_break(bp, nbp):
 
 
 @nb.njit(error_model="numpy", _nrt=False)
+def _on_dense(ctx, x):
+    """The event ``ev.value(gp, y)`` at the fraction x of the step, ``ctx = (ev, gp, dn)``."""
+    ev, gp, dn = ctx
+    y, F7, n, tmp = dn
+    interp(y, F7, x, n, tmp)
+    return ev.value(gp, tmp)
+
+
+#: an event's value at a fraction of the step, from its dense output
+_DENSE = Static("dense output", inline=True, value=_on_dense)
+#: done when g is exactly zero or the bracket of fractions is 1e-15 wide
+_DENSE_STOP = (0.0, 1e-15, 0.0, 100)
+
+
+@nb.njit(error_model="numpy", _nrt=False)
 def dense_root(ev, gp, dn, xa, ga, xb, gb):
     """Fraction in (xa, xb] of the step where the event ``ev.value(gp, y)`` (``ev`` a record
-    of :mod:`bipedmj._static`) changes sign on the step's
-    dense output ``dn = (y, F7, n, tmp)`` (y the step's start state, n the states, tmp
-    scratch), given its
-    values ga, gb at the ends: Illinois iteration, the bracket shrinking from both ends; the
-    result lies on the far side of the sign change (for lift-off: unloaded)."""
-    y, F7, n, tmp = dn
-    side = 0
-    for _ in range(100):
-        xc = xb - gb * (xb - xa) / (gb - ga) if gb != ga else 0.5 * (xa + xb)
-        if not (xa < xc < xb):
-            xc = 0.5 * (xa + xb)
-        interp(y, F7, xc, n, tmp)
-        gc = ev.value(gp, tmp)
-        if (gc > 0.0) == (ga > 0.0):
-            xa, ga = xc, gc
-            if side == 1:
-                gb *= 0.5  # Illinois: keep the bracket shrinking from both ends
-            side = 1
-        else:
-            xb, gb = xc, gc
-            if side == -1:
-                ga *= 0.5
-            side = -1
-        if gc == 0.0 or xb - xa <= 1e-15:
-            break
-    return xb
+    of :mod:`bipedmj._static`) changes sign on the step's dense output ``dn = (y, F7, n,
+    tmp)`` (y the step's start state, n the states, tmp scratch), given its values ga, gb at
+    the ends (:func:`bipedmj.roots.illinois`); the result lies on the far side of the sign
+    change (for lift-off: unloaded)."""
+    return illinois(_DENSE, (ev, gp, dn), (xa, ga, xb, gb), -1.0, _DENSE_STOP)[2]

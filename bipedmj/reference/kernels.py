@@ -51,13 +51,15 @@ class Kernels:
         self._entries = {"stride": stride_entry, "map": map_entry,
                          "simulate": simulate_entry}
         self._made: dict = {}
+        self._noticed = False
         self._lock = threading.Lock()
 
     def _make(self, role: str):
         with self._lock:
             if role not in self._made:
                 f, q = self._entries[role], f"{role}_{self._name}"
-                if not cached(f, q, self._key):
+                if not cached(f, q, self._key) and not self._noticed:
+                    self._noticed = True  # one line for a leg's entries, not one each
                     compile_notice(f"{self._name} reference",
                                    COMPILE_SECONDS[self._functions.memory.dense])
                 # without reference counting where the leg's hooks allocate nothing (the

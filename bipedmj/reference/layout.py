@@ -16,9 +16,11 @@ Y_RHO, Y_PHI, Y_DRHO, Y_DPHI, Y_ACT, Y_SIG = range(6)
  O_LIFTED) = range(18)
 N_OUT = 18
 
-# Scratch rows of the (W_ROWS x 6) work array: stages, dense output, states
+# Scratch rows of the (W_ROWS + the leg's memory's rows) x W_COLS work array: stages, dense
+# output, states; a leg's memory keeps its own scratch in the rows past W_ROWS
 W_K, W_F7, W_Y, W_YNEW, W_TMP, W_F0, W_Y0 = 0, 16, 23, 24, 25, 26, 27
 W_ROWS = 28
+W_COLS = 6
 
 #: accepted + rejected steps allowed in one stance
 MAX_STEPS = 200_000

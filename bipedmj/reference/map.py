@@ -77,7 +77,7 @@ class ReferenceMap:
         self._tol = (self.rtol, self.atol)
         self._out = np.zeros(N_OUT)
         self._traj = np.zeros((0, 7))
-        self._work = new_work()
+        self._work = new_work(self.leg.reference.memory.work_rows)
         #: one stride at a time: the kernel leaves its results in self._out, works in
         #: self._work, and step() sets the ground height in self.p
         self._lock = threading.Lock()

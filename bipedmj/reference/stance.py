@@ -179,8 +179,11 @@ def _liftoff(leg, p, out, y, traj, itraj, t, steps):
 
 
 @nb.njit(cache=True)
-def _after_step(out, y, F):
-    """Stance statistics and the failures an accepted step can show: (code, reason)."""
+def _after_step(out, y, F, nbp):
+    """Stance statistics and the failures an accepted step can show: (code, reason);
+    ``nbp`` < 0: the leg's memory is full."""
+    if nbp < 0:
+        return NUMERICAL, R_STEP_LIMIT
     if y[Y_RHO] < out[O_RHO_MIN]:
         out[O_RHO_MIN] = y[Y_RHO]
     if F > out[O_F_PEAK]:
@@ -304,6 +307,8 @@ def _cut(sy, md, line, dn, brk, clk, f0):
     bp, nbp = brk
     t, h, x, tau, t_on = clk
     line, nbp = leg.memory.store(p, t, h, dn, brk, x, tau, line)
+    if nbp < 0:  # the memory is full
+        return line, nbp, t, (0.0, 0.0, 0.0)
     nbp = push_break(bp, nbp, t + x * h + tau)
     _move_to(dn[0], dn[1], x, dn[2], dn[3])
     t = t + x * h
@@ -320,6 +325,8 @@ def _accept(sy, md, line, dn, brk, clk, w, ev):
     t, h, land, tau, t_on = clk
     y, f0 = dn[0], w[4]
     line, nbp = leg.memory.store(p, t, h, dn, brk, 1.0, tau, line)
+    if nbp < 0:  # the memory is full
+        return line, nbp, t, ev
     t = next_break(bp, nbp) if land else t + h
     _take(y, w[1], f0, w[0], dn[2])
     if land:
@@ -391,7 +398,7 @@ def stance(leg, p, vs, y0, tol, out, traj, work):
                                                      (F_new, gnew, dfm))
         flips = 0
         itraj = _record(leg, p, traj, itraj, t, y)
-        code, reason = _after_step(out, y, F)
+        code, reason = _after_step(out, y, F, nbp)
         if code != OK:
             return _finish(out, steps, code, reason), t
         free = x_sw > 1.0 and not land  # a step not truncated by an event or breakpoint
