@@ -6,7 +6,7 @@ For each leg and engine: the Python call of the return map (``rmap(v, delta)``: 
 searches and sweeps pay), its result's difference between the two (0: bit-identical), and
 the machine's load.
 
-    python benchmarks/bench_legs.py [--repeat 9] [--legacy REV]
+    python benchmarks/bench_legs.py [--repeat 9] [--legacy REV] [--engine E] [--case C]
 """
 
 from __future__ import annotations
@@ -32,15 +32,19 @@ CASES = {
 }
 
 
-def _median(fn, n: int, repeat: int) -> float:
-    fn()
-    ts = []
+def _medians(fns, n: int, repeat: int) -> list[float]:
+    """Median time per call of each function, the functions timed in turn within every
+    repeat (so a change of the machine's load reaches both alike)."""
+    for fn in fns:
+        fn()
+    ts = [[] for _ in fns]
     for _ in range(repeat):
-        t = time.perf_counter()
-        for _ in range(n):
-            fn()
-        ts.append((time.perf_counter() - t) / n)
-    return statistics.median(ts)
+        for fn, t_fn in zip(fns, ts):
+            t = time.perf_counter()
+            for _ in range(n):
+                fn()
+            t_fn.append((time.perf_counter() - t) / n)
+    return [statistics.median(t) for t in ts]
 
 
 def _maps(pkg, model, preset, phi0, v, engine):
@@ -54,6 +58,8 @@ def main() -> None:
     ap.add_argument("--legacy", default=LEGACY, help=f"revision of the old kernels ({LEGACY})")
     ap.add_argument("--engine", choices=ENGINES, action="append",
                     help="only this engine (repeatable; default both)")
+    ap.add_argument("--case", choices=tuple(CASES), action="append",
+                    help="only this case (repeatable; default all)")
     a = ap.parse_args()
     engines = tuple(a.engine or ENGINES)
     import bipedmj
@@ -64,12 +70,14 @@ def main() -> None:
     print(f"{'leg':<12} {'engine':<10} {'legacy us':>10} {'now us':>9} {'legacy/now':>10} "
           f"{'|d delta| rad':>13}")
     for name, (model, preset, phi0, v, d) in CASES.items():
+        if a.case and name not in a.case:
+            continue
         for engine in engines:
             new_map = _maps(bipedmj, model, preset, phi0, v, engine)
             old_map = _maps(old, model, preset, phi0, v, engine)
             n = 2000 if engine == "reference" and model != "muscle" else 20
-            t_old = _median(lambda m=old_map: m(v, d), n, a.repeat)
-            t_new = _median(lambda m=new_map: m(v, d), n, a.repeat)
+            t_old, t_new = _medians((lambda m=old_map: m(v, d), lambda m=new_map: m(v, d)), n,
+                                    a.repeat)
             diff = abs(new_map(v, d)[2] - old_map(v, d)[2])
             print(f"{name:<12} {engine:<10} {t_old * 1e6:10.2f} {t_new * 1e6:9.2f} "
                   f"{t_old / t_new:10.2f} {diff:13.1e}")
