@@ -76,18 +76,29 @@ class RunnerKernels(NamedTuple):
     supervisor: object
 
 
-@functools.cache
-def kernels(name: str, record) -> Kernels:
-    """The entry points of the leg ``name`` whose engine record is ``record``."""
+def _entries(name: str, record):
+    """The leg's entry points as Python functions (not compiled yet), their names, and
+    their cache key."""
     leg = record
-    key = leg_stamp(name, record)
 
     def stride_entry(mj, ia, st, save, v0, out, traj):
         return stride(leg, mj, ia, st, save, v0, out, traj)
 
-    opts = dict(error_model="numpy")
-    control, act_dyn = _control(leg), _act_dyn(leg)
     names = (f"engine_stride_{name}", f"engine_control_{name}", f"engine_act_dyn_{name}")
+    return (stride_entry, _control(leg), _act_dyn(leg)), names, leg_stamp(name, record)
+
+
+def is_cached(name: str, record) -> bool:
+    """Are the leg's entry points on disk already (made without compiling)?"""
+    fns, names, key = _entries(name, record)
+    return all(cached(f, q, key) for f, q in zip(fns, names))
+
+
+@functools.cache
+def kernels(name: str, record) -> Kernels:
+    """The entry points of the leg ``name`` whose engine record is ``record``."""
+    (stride_entry, control, act_dyn), names, key = _entries(name, record)
+    opts = dict(error_model="numpy")
     if not all(cached(f, q, key) for f, q in zip((stride_entry, control, act_dyn), names)):
         compile_notice(f"{name} MuJoCo", COMPILE_SECONDS[record.n_act > 0])
     return Kernels(

@@ -54,6 +54,11 @@ class Kernels:
         self._noticed = False
         self._lock = threading.Lock()
 
+    def is_cached(self) -> bool:
+        """Are all the leg's entry points on disk already?"""
+        return all(cached(f, f"{role}_{self._name}", self._key)
+                   for role, f in self._entries.items())
+
     def _make(self, role: str):
         with self._lock:
             if role not in self._made:

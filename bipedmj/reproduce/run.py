@@ -122,6 +122,8 @@ def _reproduce_locked(out, report, plan, workers, scheduler, progress) -> Reprod
 def _reproduce(out, report, plan, workers, scheduler, label, progress) -> Reproduction:
     t_start = _time.perf_counter()
     run = _Runner(out, workers=workers, scheduler=scheduler, progress=progress)
+    if label in (None, "local"):  # a remote cluster's workers keep caches of their own
+        _prewarm(run, workers)
     data = {name: run(name, spec) for name, spec in studies(plan).items()}
     history = _tuning(out, plan, run, workers, scheduler, progress)
     limited = _tuning(out, plan, run, workers, scheduler, progress, limited=True)
@@ -251,6 +253,18 @@ def _curve_row(m: str, ds, plan):
                       int(periodic(ds).sum()), len(g.misplaced), len(g.beyond()), flip,
                       max(b.param_deg for b in folds) if folds else math.nan, tuple(mujoco),
                       _time.perf_counter() - t0, tuple(g.beyond()))
+
+
+def _prewarm(run: _Runner, workers) -> None:
+    """A fresh install's kernels, compiled on all workers at once (:mod:`.warm`)."""
+    from ..engines import ENGINES
+    from .warm import prewarm
+
+    t0 = _time.perf_counter()
+    jobs = prewarm(MODELS_3, ENGINES, workers or os.cpu_count() or 1)
+    if jobs:
+        run.log.append(StudyRun("compiling the kernels (once per install)", len(jobs),
+                                _time.perf_counter() - t0, False))
 
 
 def _branch_end(label: str, params, v: float, phi0_deg: float) -> C.BranchEnd | None:
