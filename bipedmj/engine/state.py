@@ -75,19 +75,23 @@ def steppable(leg, k):
 
 
 @nb.njit(cache=True)
-def advance(sim, h):
-    """Save the state, then take one RK4 step of length h."""
+def _state_and_step(sim, h, state_fn):
+    """Save (mj_getState) or restore (mj_setState) the state, then one RK4 step of length
+    h."""
     fn, m, d, save = sim
-    call_state(fn[F_GET_STATE], m, d, save.ctypes.data, STATE_FULLPHYSICS)
+    call_state(fn[state_fn], m, d, save.ctypes.data, STATE_FULLPHYSICS)
     f64view(m + M_TIMESTEP, 1)[0] = h
     call_md(fn[F_STEP], m, d)
 
 
 @nb.njit(cache=True)
+def advance(sim, h):
+    """Save the state, then take one RK4 step of length h."""
+    _state_and_step(sim, h, F_GET_STATE)
+
+
+@nb.njit(cache=True)
 def retake(sim, h):
     """Restore the saved state and take the step again with length h."""
-    fn, m, d, save = sim
-    call_state(fn[F_SET_STATE], m, d, save.ctypes.data, STATE_FULLPHYSICS)
-    f64view(m + M_TIMESTEP, 1)[0] = h
-    call_md(fn[F_STEP], m, d)
+    _state_and_step(sim, h, F_SET_STATE)
 
