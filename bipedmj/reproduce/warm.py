@@ -12,11 +12,10 @@ load them in seconds. A warm install starts no process.
 from __future__ import annotations
 
 import math
-import multiprocessing
-from concurrent.futures import ProcessPoolExecutor
 
 from .. import legs
 from ..engines import REFERENCE
+from ..sweep.pool import imap_unordered
 
 
 def _is_cached(model: str, engine: str) -> bool:
@@ -61,7 +60,8 @@ def prewarm(models, engines, workers: int) -> list[tuple[str, str]]:
     jobs = pending(models, engines)
     if len(jobs) < 2 or workers < 2:
         return []
-    ctx = multiprocessing.get_context("spawn")  # a clean interpreter: nothing compiled
-    with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=ctx) as ex:
-        list(ex.map(compile_kernels, jobs))
+    # the sweeps' pool: a stopped or failed run kills its workers, a dead one is named
+    for _ in imap_unordered(compile_kernels, jobs, workers=min(workers, len(jobs)),
+                            describe=lambda j: f"compiling the {j[0]} {j[1]} kernels"):
+        pass
     return jobs
