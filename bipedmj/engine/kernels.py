@@ -90,16 +90,20 @@ def _entries(name: str, record):
 
 def is_cached(name: str, record) -> bool:
     """Are the leg's entry points on disk already (made without compiling)?"""
-    fns, names, key = _entries(name, record)
+    return _all_cached(*_entries(name, record))
+
+
+def _all_cached(fns, names, key) -> bool:
     return all(cached(f, q, key) for f, q in zip(fns, names))
 
 
 @functools.cache
 def kernels(name: str, record) -> Kernels:
     """The entry points of the leg ``name`` whose engine record is ``record``."""
-    (stride_entry, control, act_dyn), names, key = _entries(name, record)
+    fns, names, key = _entries(name, record)
+    stride_entry, control, act_dyn = fns
     opts = dict(error_model="numpy")
-    if not all(cached(f, q, key) for f, q in zip((stride_entry, control, act_dyn), names)):
+    if not _all_cached(fns, names, key):
         compile_notice(f"{name} MuJoCo", COMPILE_SECONDS[record.n_act > 0])
     return Kernels(
         specialised(stride_entry, names[0], key, nogil=True, **opts),

@@ -292,7 +292,8 @@ _HISTORY = 4096
 _N_BREAKS = 32
 #: the line and the breakpoints live in the work array's rows past the stance's own
 #: (W_ROWS), so the stance allocates nothing and compiles without reference counting
-_WORK_ROWS = -(-(_HISTORY * (1 + N_HC) + _N_BREAKS) // W_COLS)
+_BREAKS_AT = _HISTORY * (1 + N_HC)  # the breakpoints' offset in the memory's rows
+_WORK_ROWS = -(-(_BREAKS_AT + _N_BREAKS) // W_COLS)
 
 
 @nb.njit(cache=True, error_model="numpy")
@@ -329,8 +330,7 @@ def _line(work):
         raise ValueError("the work array has no rows for the muscle's delay line: make it "
                          "with new_work(memory.work_rows)")
     flat = _scratch(work)
-    return (flat[:_HISTORY], flat[_HISTORY:_HISTORY * (1 + N_HC)].reshape((_HISTORY, N_HC)),
-            0)
+    return flat[:_HISTORY], flat[_HISTORY:_BREAKS_AT].reshape((_HISTORY, N_HC)), 0
 
 
 @nb.njit(cache=True)
@@ -369,7 +369,7 @@ def _append(line, t, h, y, F7, t_keep):
 def _clock(p, tscale, work):
     """Delayed arguments must lie in the past, so the step is bounded by the delay; the
     feedback switches on at tau, its jump of act' echoes at 2 tau."""
-    bp = _scratch(work)[_HISTORY * (1 + N_HC):_HISTORY * (1 + N_HC) + _N_BREAKS]
+    bp = _scratch(work)[_BREAKS_AT:_BREAKS_AT + _N_BREAKS]
     tau = p[P_DELAY] / tscale
     return (bp, min(p[P_MAXSTEP] / tscale, tau), tau, tau,
             push_break(bp, push_break(bp, 0, tau), 2.0 * tau))

@@ -53,10 +53,8 @@ def _combine(coef, m, K, n, out):
 @nb.njit(error_model="numpy", fastmath={"reassoc", "contract"}, _nrt=False)
 def step(sy, fz, t, y, f0, h, w, tol):
     """One DOP853 step of the system ``sy`` frozen in ``fz`` (:mod:`.rhs`); fills ynew and
-    K[12] = f(t+h, ynew) of the work ``w = (K, ynew, tmp, n, ...)`` (n: the states, a value
-    the stage loops are compiled for, not the leg's constant: the sums, reassociated, then
-    vectorise as they did before the kernels were specialised per leg, bit for bit);
-    ``tol = (rtol, atol)``.
+    K[12] = f(t+h, ynew) of the work ``w = (K, ynew, tmp, f0)`` (the stage loops run over
+    the leg's states, a constant of its record); ``tol = (rtol, atol)``.
 
     Returns (error norm, leg force [N] at ynew) -- the force of the FSAL evaluation, so the
     accepted step's force is not computed again.
@@ -78,14 +76,16 @@ def step(sy, fz, t, y, f0, h, w, tol):
     for i in range(n):
         ynew[i] = y[i] + h * ynew[i]
     F_end = rhs(sy, fz, t + h, ynew, K[NS])
+    # the error estimates; K[NS + 1] is free until dense() fills it from the stages
+    e3v = K[NS + 1]
     _combine(_E5, NS + 1, K, n, tmp)
+    _combine(_E3, NS + 1, K, n, e3v)
     e5 = 0.0
-    for i in range(n):
-        e5 += (tmp[i] / (atol + rtol * max(abs(y[i]), abs(ynew[i])))) ** 2
-    _combine(_E3, NS + 1, K, n, tmp)
     e3 = 0.0
     for i in range(n):
-        e3 += (tmp[i] / (atol + rtol * max(abs(y[i]), abs(ynew[i])))) ** 2
+        sc = atol + rtol * max(abs(y[i]), abs(ynew[i]))
+        e5 += (tmp[i] / sc) ** 2
+        e3 += (e3v[i] / sc) ** 2
     if e5 == 0.0 and e3 == 0.0:
         return 0.0, F_end
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * n), F_end
@@ -94,7 +94,7 @@ def step(sy, fz, t, y, f0, h, w, tol):
 @nb.njit(error_model="numpy", fastmath={"reassoc", "contract"}, _nrt=False)
 def dense(sy, fz, t, y, h, w, F7):
     """Dense-output coefficients F7 of the last step (scipy DOP853's interpolant, 7th
-    order), from its stages in the work ``w = (K, ynew, tmp, n, ...)``."""
+    order), from its stages in the work ``w = (K, ynew, tmp, f0)``."""
     K, ynew, tmp = w[0], w[1], w[2]
     n = sy[0].n_states
     for s in range(NS + 1, 16):

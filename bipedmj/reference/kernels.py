@@ -56,13 +56,16 @@ class Kernels:
 
     def is_cached(self) -> bool:
         """Are all the leg's entry points on disk already?"""
-        return all(cached(f, f"{role}_{self._name}", self._key)
+        return all(cached(f, self._qualname(role), self._key)
                    for role, f in self._entries.items())
+
+    def _qualname(self, role: str) -> str:
+        return f"{role}_{self._name}"
 
     def _make(self, role: str):
         with self._lock:
             if role not in self._made:
-                f, q = self._entries[role], f"{role}_{self._name}"
+                f, q = self._entries[role], self._qualname(role)
                 if not cached(f, q, self._key) and not self._noticed:
                     self._noticed = True  # one line for a leg's entries, not one each
                     compile_notice(f"{self._name} reference",

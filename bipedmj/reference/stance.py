@@ -323,7 +323,7 @@ def _accept(sy, md, line, dn, brk, clk, w, ev):
     leg, p, vs = sy
     bp, nbp = brk
     t, h, land, tau, t_on = clk
-    y, f0 = dn[0], w[4]
+    y, f0 = dn[0], w[3]
     line, nbp = leg.memory.store(p, t, h, dn, brk, 1.0, tau, line)
     if nbp < 0:  # the memory is full
         return line, nbp, t, ev
@@ -351,7 +351,7 @@ def stance(leg, p, vs, y0, tol, out, traj, work):
     lift-off state in out[O_RHO_LO:...], a failure's reason in out[O_REASON]; ``tol = (rtol,
     atol)``; ``traj`` (k x 7) the accepted steps and their Gauss nodes (empty: none)."""
     sy, n = (leg, p, vs), leg.n_states
-    w = (work[W_K:W_K + 16], work[W_YNEW], work[W_TMP], n, work[W_F0])
+    w = (work[W_K:W_K + 16], work[W_YNEW], work[W_TMP], work[W_F0])
     F7, y, f0 = work[W_F7:W_F7 + DENSE_ROWS], work[W_Y], work[W_F0]
     line, (bp, h_max, t_on, tau, nbp), md, (F, g, dfm_prev), itraj = _start(sy, y0, out, traj,
                                                                             work)
