@@ -509,3 +509,32 @@ def test_a_lock_file_that_is_a_link_or_foreign_is_refused(tmp_path):
     with pytest.raises(InputError, match="not a bipedmj lock file"):
         run_sweep(SPEC, str(out), workers=1, progress=False)
     assert lock.read_text() == "someone's notes" and not out.exists()
+
+
+def _slow_square(x: float) -> float:
+    time.sleep(0.05 * (3 - x))  # the first calls finish last
+    return x * x
+
+
+def _segfault() -> None:
+    import faulthandler
+
+    faulthandler.disable()  # pytest's would print the crash's stack: the crash is meant
+    os.kill(os.getpid(), signal.SIGSEGV)
+
+
+def test_calls_on_the_pool_keep_their_order_and_name_a_failing_or_dying_one():
+    """sweep.pool.call_all (the reproduction's continuation studies): results in the calls'
+    order whatever order they finish in; a call's bug raised as itself with a note naming
+    the call; a call whose worker dies on every try a RunError naming it, within seconds."""
+    from bipedmj.sweep.pool import call_all
+
+    calls = [(_slow_square, (x,), {}, f"square {x}") for x in range(4)]
+    assert call_all(calls, workers=2) == [0, 1, 4, 9]
+    with pytest.raises(ValueError, match="invalid literal") as e:
+        call_all(calls[:1] + [(int, ("x",), {}, "the bad one")], workers=2)
+    assert "(at the bad one)" in e.value.__notes__
+    t0 = time.monotonic()
+    with pytest.raises(RunError, match=r"SIGSEGV\) on each of 3 tries at the crash"):
+        call_all(calls[:1] + [(_segfault, (), {}, "the crash")], workers=2)
+    assert time.monotonic() - t0 < FAULT_LIMIT

@@ -5,10 +5,13 @@ The fixed points z = (u, ln v, delta), u = phi0 (rad), solve F(z) = P_u(v, delta
 (v, delta) = 0 in (ln v, delta): a curve in three dimensions. From a point on it, a step h
 along the unit tangent (the null vector of the 2 x 3 derivative [F_u, J - I], J the map's
 Jacobian in (ln v, delta)) predicts the next point, and Newton's method on F = 0 and
-t . (z - z_pred) = 0 corrects it. The multipliers are the eigenvalues of J (the package's
-central differences on the map at FD_RTOL). Stability changes are detected between
-successive points by the test functions of a 2 x 2 map and located by bisection in the
-arclength, each trial point corrected onto the curve:
+t . (z - z_pred) = 0 corrects it: the chord method, which keeps the derivative of the point
+the step started from while the residual halves at each iteration (one stride an iteration
+instead of seven; the derivative is taken afresh where it does not). The multipliers are
+the eigenvalues of J (the package's central differences on the map at FD_RTOL). Stability
+changes are detected between successive points by the test functions of a 2 x 2 map and
+located by Brent's method in the arclength along the chord, each trial point corrected onto
+the curve:
 
 * fold: det(J - I) (a multiplier +1);
 * flip: det(J + I) (a multiplier -1);
@@ -28,7 +31,9 @@ from ..params import ModelParams, check_gait
 from .fixed_points import FD_RTOL, FD_STEP, jacobian, nearest_fixed_point
 
 CORRECTOR_TOL = 1e-11
+CORRECTOR_ITER = 12    #: corrector iterations before a step counts as failed
 LOCATE_TOL = 1e-10     #: arclength bracket of a located point (scaled units)
+MIN_STEP = 1e-6        #: the shortest step (scaled units): the branch ends there
 
 
 @dataclass(frozen=True)
@@ -102,17 +107,24 @@ def _tangent(DF: np.ndarray, previous: np.ndarray | None, sign: float) -> np.nda
     return t if t[0] * sign > 0 else -t
 
 
-def _correct(curve: _Curve, z: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray,
-                                                                   np.ndarray]:
-    """Newton on F = 0, t.(z - z0) = 0 from the prediction z; (z, DF, J) at the result."""
-    z0 = z.copy()
-    for _ in range(8):
+def _correct(curve: _Curve, z: np.ndarray, t: np.ndarray, DF: np.ndarray | None = None
+             ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Newton on F = 0, t.(z - z0) = 0 from the prediction z; (z, DF, J) at the result.
+
+    With ``DF`` (the derivative at the point the step started from) the iteration keeps
+    that matrix (the chord method: one stride per iteration instead of seven) for as long as
+    it halves the residual each time, and takes the derivative afresh where it does not."""
+    z0, A, best = z.copy(), None if DF is None else np.vstack([DF, t]), math.inf
+    for _ in range(CORRECTOR_ITER):
         f = curve.F(z)
-        DF, J = curve.derivative(z)
-        g = np.concatenate([f, [t @ (z - z0)]])
-        if np.max(np.abs(f)) < CORRECTOR_TOL:
+        r = float(np.max(np.abs(f)))
+        if r < CORRECTOR_TOL:
+            DF, J = curve.derivative(z)
             return z, DF, J
-        z = z - np.linalg.solve(np.vstack([DF, t]), g)
+        if A is None or r > 0.5 * best:
+            A = np.vstack([curve.derivative(z)[0], t])
+        best = min(best, r)
+        z = z - np.linalg.solve(A, np.concatenate([f, [t @ (z - z0)]]))
     raise _Failed("the corrector did not converge")
 
 
@@ -129,25 +141,44 @@ def _point(z, J) -> Point2D:
     return Point2D(float(z[0]), math.exp(z[1]), float(z[2]), (complex(lam[0]), complex(lam[1])))
 
 
-def _locate(curve, kind, za, zb) -> Bifurcation2D | None:
-    """Bisection in the arclength between two points whose test function of ``kind``
-    changed sign."""
-    fa = _tests(curve.jac(za))[kind]
-    lo, hi = 0.0, float(np.linalg.norm(zb - za))
+def _locate(curve, kind, za, zb, DFa) -> Bifurcation2D | None:
+    """The root in the arclength of the test function of ``kind``, which changed sign
+    between two successive points (Brent's method, each trial point corrected onto the
+    curve across the chord)."""
+    from scipy.optimize import brentq
+
+    hi = float(np.linalg.norm(zb - za))
     chord = (zb - za) / hi
-    z, J = zb, curve.jac(zb)
-    while hi - lo > LOCATE_TOL:
-        mid = 0.5 * (lo + hi)
-        z, _, J = _correct(curve, za + mid * chord, chord)
-        fm = _tests(J)[kind]
-        if not math.isfinite(fm):
-            return None
-        if (fm > 0) == (fa > 0):
-            lo, fa = mid, fm
-        else:
-            hi = mid
+    at: dict[float, tuple] = {}
+
+    def test(s: float) -> float:
+        if s not in at:
+            z, _, J = (za, None, curve.jac(za)) if s == 0.0 else \
+                _correct(curve, za + s * chord, chord, DFa)
+            at[s] = (z, J, _tests(J)[kind])
+        return at[s][2]
+
+    if not (math.isfinite(test(0.0)) and math.isfinite(test(hi))):
+        return None
+    s = brentq(test, 0.0, hi, xtol=LOCATE_TOL, rtol=4 * np.finfo(float).eps)
+    z, J, fm = at[s] if s in at else (test(s), at[s])[1]
+    if not math.isfinite(fm):
+        return None
     p = _point(z, J)
-    return Bifurcation2D(kind, p.phi0, p.v, p.delta, p.multipliers, abs(_tests(J)[kind]))
+    return Bifurcation2D(kind, p.phi0, p.v, p.delta, p.multipliers, abs(fm))
+
+
+def _changes(curve, z, J, DF, zn, Jn) -> list[Bifurcation2D]:
+    """The bifurcations between two successive branch points, located (DF: the derivative
+    at the first)."""
+    found = []
+    for kind, fa in _tests(J).items():
+        fb = _tests(Jn)[kind]
+        if math.isfinite(fa) and math.isfinite(fb) and (fa > 0) != (fb > 0):
+            b = _locate(curve, kind, z, zn, DF)
+            if b is not None:
+                found.append(b)
+    return found
 
 
 def bounds_stable(points: list[Point2D], b: Bifurcation2D) -> bool:
@@ -157,12 +188,36 @@ def bounds_stable(points: list[Point2D], b: Bifurcation2D) -> bool:
     return any(p.stable for p in near[:2])
 
 
+def _follow(curve: _Curve, start, sign: float, lo: float, hi: float, step: float,
+            max_step: float, max_points: int):
+    """The branch from ``start`` = (z, t, J, DF) one way: its points and bifurcations."""
+    pts, bifs, h = [start], [], step
+    while len(pts) < max_points:
+        z, t, J, DF = pts[-1]
+        try:
+            zn, DFn, Jn = _correct(curve, z + h * t, t, DF)
+            if not lo <= zn[0] <= hi:
+                break
+            found = _changes(curve, z, J, DF, zn, Jn)
+        except _Failed:  # the step (or locating a bifurcation on it) again, shorter
+            h *= 0.5
+            if h < MIN_STEP:
+                break
+            continue
+        bifs.extend(found)
+        pts.append((zn, _tangent(DFn, t, sign), Jn, DFn))
+        h = min(1.5 * h, max_step)
+    return pts, bifs
+
+
 def continue_2d(params: ModelParams, phi0: float, v: float, delta: float, *, lo: float,
                 hi: float, step: float = 5e-3, max_step: float = 2e-2, max_points: int = 400,
                 engine: str = "reference") -> tuple[list[Point2D], list[Bifurcation2D]]:
     """The branch of fixed points through the one next to (v, delta) at phi0 (rad),
     continued both ways within lo <= phi0 <= hi, and its folds, flips and Neimark-Sacker
-    points located on it."""
+    points located on it. A step whose corrector, or the location of a bifurcation on it,
+    fails is taken again at half the length; the branch ends where the step is shorter
+    than MIN_STEP."""
     check_gait(v, phi0, min(max(delta, 0.0), 0.5 * math.pi))
     fp = nearest_fixed_point(params, phi0, v, delta, engine=engine)
     if fp is None:
@@ -175,31 +230,8 @@ def continue_2d(params: ModelParams, phi0: float, v: float, delta: float, *, lo:
     except _Failed as e:
         raise InputError(f"the map fails next to the fixed point at phi0 = "
                          f"{math.degrees(phi0):g} deg ({e}): no branch") from None
-    runs = []
-    for sign in (-1.0, 1.0):
-        pts, bifs = [(z0, _tangent(DF0, None, sign), J0)], []
-        h = step
-        while len(pts) < max_points:
-            z, t, J = pts[-1]
-            try:
-                zn, DFn, Jn = _correct(curve, z + h * t, t)
-            except _Failed:
-                h *= 0.5
-                if h < 1e-6:
-                    break
-                continue
-            if not lo <= zn[0] <= hi:
-                break
-            tn = _tangent(DFn, t, sign)
-            for kind, fa in _tests(J).items():
-                fb = _tests(Jn)[kind]
-                if math.isfinite(fa) and math.isfinite(fb) and (fa > 0) != (fb > 0):
-                    b = _locate(curve, kind, z, zn)
-                    if b is not None:
-                        bifs.append(b)
-            pts.append((zn, tn, Jn))
-            h = min(1.5 * h, max_step)
-        runs.append((pts, bifs))
-    (down, bdown), (up, bup) = runs
-    points = [_point(z, J) for z, _, J in down[::-1] + up[1:]]
+    (down, bdown), (up, bup) = (
+        _follow(curve, (z0, _tangent(DF0, None, sign), J0, DF0), sign, lo, hi, step, max_step,
+                max_points) for sign in (-1.0, 1.0))
+    points = [_point(z, J) for z, _, J, _ in down[::-1] + up[1:]]
     return points, bdown[::-1] + bup

@@ -9,6 +9,7 @@ claim's criterion, change its function and the constant it names.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -483,7 +484,9 @@ def judge_band(ds, exact, fpd, ce: tuple[float, float], v_search: tuple[float, f
 class ActivationSet:
     stim0: float
     feedback_gain: float         #: a
-    orbits: tuple[Orbit, ...]    #: its stable orbits
+    orbits: tuple[Orbit, ...]    #: its stable orbits (the scan)
+    #: by continuation: where its branch's stable part ends (None: no stable part on it)
+    end: BranchEnd | None = None
 
 
 @dataclass(frozen=True)
@@ -491,15 +494,20 @@ class ActivationClaim:
     """The paper: the ~7.5 m/s limit "could not be moved to higher velocities by changing the
     parameters of the activation model"."""
 
-    phi: tuple[float, ...]
+    phi: tuple[float, ...]       #: the scan's leg angles (deg; () by continuation)
     v_search: Range
     sets: tuple[ActivationSet, ...]
     ok: bool
     verdict: str
+    #: "scan" (fixed-point scans over leg angles at one speed), or "continuation" (each
+    #: set's branch through the default's gait, to the end of its stable part)
+    source: str = "scan"
 
     @property
     def fastest(self) -> list[float]:
         """The fastest stable orbit of each set that has one (m/s)."""
+        if self.source == "continuation":
+            return [s.end.fastest for s in self.sets if s.end is not None]
         return [max(o.v for o in s.orbits) for s in self.sets if s.orbits]
 
     @property
@@ -507,14 +515,21 @@ class ActivationClaim:
         return max(self.fastest, default=math.nan)
 
 
-def judge_activation(runs: list, v_search: tuple[float, float]) -> ActivationClaim | None:
-    if not runs:
+def judge_activation(runs: list, v_search: tuple[float, float],
+                     continued: list | None = None) -> ActivationClaim | None:
+    """From the sets' fixed-point scans ``runs`` [(stim0, a, dataset)], or without them from
+    their branches ``continued`` [(stim0, a, BranchEnd or None)]; None if neither ran."""
+    if runs:
+        sets = tuple(ActivationSet(s0, a, tuple(stable_orbits(d))) for s0, a, d in runs)
+        phi, source = tuple(float(x) for x in runs[0][2].phi0_deg.values), "scan"
+    elif continued:
+        sets = tuple(ActivationSet(s0, a, (), end) for s0, a, end in continued)
+        phi, source = (), "continuation"
+    else:
         return None
-    sets = tuple(ActivationSet(s0, a, tuple(stable_orbits(d))) for s0, a, d in runs)
-    fastest = [max(o.v for o in s.orbits) for s in sets if s.orbits]
-    ok = bool(fastest) and max(fastest) <= LIT["paper_vmax_muscle"] + VMAX_SLACK
-    return ActivationClaim(tuple(float(x) for x in runs[0][2].phi0_deg.values),
-                           Range(*v_search), sets, ok, reading(ok))
+    claim = ActivationClaim(phi, Range(*v_search), sets, False, "", source)
+    ok = bool(claim.fastest) and claim.vmax <= LIT["paper_vmax_muscle"] + VMAX_SLACK
+    return dataclasses.replace(claim, ok=ok, verdict=reading(ok))
 
 
 @dataclass(frozen=True)

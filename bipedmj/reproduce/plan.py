@@ -69,6 +69,9 @@ class Plan:
     #: speed-limit study: factors on the default (STIM0, a), and its leg angles
     act_factors: tuple[tuple[float, float], ...] = ACT_FACTORS
     act_phi: tuple[float, float, int] = (0.0, 20.0, 41)
+    #: the same sets' branches by continuation from the default's gait (without the scans:
+    #: the quick run's claim 3c)
+    act_continued: tuple[tuple[float, float], ...] = ()
     #: evaluations of the search for the fastest stable orbit (0: not run)
     tune_budget: int = 400
     #: the same search under physiological limits (touchdown force, GRF peak; body weights:
@@ -106,9 +109,9 @@ def _plan(quick: bool) -> Plan:
     if quick:
         return Plan(quick=True, n_main=23, time=TIME_SPAN, time_muscle=TIME_SPAN, n_fp=12,
                     n_fp_muscle=0, n_coarse=14, n_band=451, orbit_phi=(5.0, 15.0, 21),
-                    orbit_phi_fp=None, act_factors=(), n_engine=8, tune_budget=0,
-                    tune_limited_budget=0, control=False, boundary_engine_speeds=(),
-                    curve_step=2e-2,
+                    orbit_phi_fp=None, act_factors=(), act_continued=ACT_FACTORS,
+                    n_engine=8, tune_budget=0, tune_limited_budget=0, control=False,
+                    boundary_engine_speeds=(), curve_step=2e-2,
                     nu_engine=False, robust_engines=("reference",), muscle_basin=None)
     return Plan(quick=False, n_main=61, time=TIME_SPAN, time_muscle=TIME_SPAN, n_fp=41, n_fp_muscle=5,
                 n_coarse=31, n_band=901, rest_angles=(160.0, 170.0, 175.0),

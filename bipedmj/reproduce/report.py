@@ -134,7 +134,8 @@ def summary_rows(f: Findings) -> list[SummaryRow]:
                    tuned(b.verdict)),
         SummaryRow("3c. the speed limit does not move with (STIM0, a)",
                    "not run (quick)" if act is None else
-                   f"fastest stable orbit over {len(act.sets)} sets {fmt(act.vmax)} m/s",
+                   f"fastest stable orbit over {len(act.sets)} sets {fmt(act.vmax)} m/s"
+                   + (" (continuation)" if act.source == "continuation" else ""),
                    tuned(verdict_of(act))),
     ]
     rows.extend(_rows_3de(f))
@@ -190,7 +191,10 @@ def _rows_3de(f: Findings) -> list[SummaryRow]:
     rows = [SummaryRow("3d. no activation within physiological bounds runs stably above "
                        "~7.5 m/s (global search)",
                        "not run (quick)" if t is None else
-                       f"fastest stable orbit {fmt(t.fastest)} m/s over {t.evaluations} sets",
+                       f"fastest stable orbit {fmt(t.fastest)} m/s over {t.evaluations} sets"
+                       if t.source == "search" else
+                       f"fastest stable orbit {fmt(t.fastest)} m/s on the branch of the "
+                       "fastest set a search found (continuation)",
                        tuned(verdict_of(t)))]
     lt = f.limited_tuning
     rows.append(SummaryRow("3d. the same under physiological limits (leg force at touchdown, "
@@ -484,6 +488,9 @@ def _activation(w, a) -> None:
 
     n_v, n_d = ORBIT_FP_GRID
     w("### 3c. Does the speed limit move with the activation parameters?\n")
+    if a.source == "continuation":
+        _activation_continued(w, a)
+        return
     w(f"Stable fixed points of "
       f"the default muscle with {len(a.sets)} (STIM0, a) sets around its own at leg angles "
       f"{min(a.phi):g}-{max(a.phi):g} deg ({len(a.phi)} values; search over speeds "
@@ -507,6 +514,36 @@ def _activation(w, a) -> None:
       f"somewhere; across all of them the fastest stable orbit runs at {fmt(a.vmax)} m/s "
       f"(paper: the ~{LIT['paper_vmax_muscle']:g} m/s limit did not move with the activation "
       f"parameters; criterion: none faster than {LIT['paper_vmax_muscle'] + VMAX_SLACK:g} m/s).\n")
+
+
+def _activation_continued(w, a) -> None:
+    from .branches import ACT_WINDOW
+
+    w(f"By continuation (the fixed-point scans run in the full reproduction only): each of "
+      f"the {len(a.sets)} (STIM0, a) sets around the default's, its branch of fixed points "
+      f"through the one next to the default's gait continued in phi0 over "
+      f"{ACT_WINDOW[0]:g}-{ACT_WINDOW[1]:g} deg (the scans' leg angles), to where its stable "
+      "part ends: the fastest bifurcation bounding it, or the branch's speed maximum inside "
+      "it where that is faster (Stability boundaries below for the method).\n")
+    w("| STIM0 | a | stable band (deg) | fastest stable orbit (m/s) | there | at phi0 (deg) "
+      "| abs(lambda) there |")
+    w("|---|---|---|---|---|---|---|")
+    for s in a.sets:
+        e = s.end
+        if e is None:
+            w(f"| {s.stim0:.3g} | {s.feedback_gain:.3g} | none on the branch | n/a | n/a | "
+              "n/a | n/a |")
+            continue
+        w(f"| {s.stim0:.3g} | {s.feedback_gain:.3g} | {e.band[0]:.3f}-{e.band[1]:.3f} | "
+          f"{e.fastest:.4f} | {e.type} | {e.phi0:.4f} | "
+          + ", ".join(f"{m:.4f}" for m in e.multipliers) + " |")
+    w("")
+    w(f"**{tuned(a.verdict)}**: {len(a.fastest)} of {len(a.sets)} sets have a stable part on "
+      f"their branch; the fastest stable orbit of them all runs at {fmt(a.vmax, '.4f')} m/s "
+      f"(paper: the ~{LIT['paper_vmax_muscle']:g} m/s limit did not move with the activation "
+      f"parameters; criterion: none faster than {LIT['paper_vmax_muscle'] + VMAX_SLACK:g} "
+      "m/s). A set whose stable orbits lie on another branch than the one through the "
+      "default's gait is not seen here; the full run's scans look at every leg angle.\n")
 
 
 def _tuning(w, t, plan, figs) -> None:

@@ -129,7 +129,7 @@ def _reproduce(out, report, plan, workers, scheduler, label, progress) -> Reprod
     limited = _tuning(out, plan, run, workers, scheduler, progress, limited=True)
     perturb = _perturbations(out, plan, data, run)
     control = _control(out, plan, data, run, workers, progress)
-    boundaries = _boundaries(plan, data, run)
+    boundaries = _boundaries(plan, data, run, workers)
     grf = _grf_study()
     figs = _figures(out, plan, run.paths, workers)
     if history is not None:
@@ -267,54 +267,32 @@ def _prewarm(run: _Runner, workers) -> None:
                                 _time.perf_counter() - t0, False))
 
 
-def _branch_end(label: str, params, v: float, phi0_deg: float) -> C.BranchEnd | None:
-    """Where the muscle set's branch through the stable orbit next to (v, phi0) ends: the
-    fastest of the bifurcations that bound its stable part."""
-    from ..analysis.continuation2d import bounds_stable, continue_2d
-    from ..analysis.fixed_points import nearest_fixed_point
-    from ..analysis.flips import classify_flip, unstable_side
-
-    phi = math.radians(phi0_deg)
-    fp = nearest_fixed_point(params, phi, v, math.radians(4.0))
-    if fp is None:
-        return None
-    pts, bifs = continue_2d(params, phi, fp.v, fp.delta, lo=max(0.0, phi - math.radians(8.0)),
-                            hi=phi + math.radians(8.0))
-    stable = [p for p in pts if p.stable]
-    ends = [b for b in bifs if bounds_stable(pts, b)]
-    if not ends or not stable:
-        return None
-    b = max(ends, key=lambda b: b.v)
-    cls = ""
-    if b.type == "flip":
-        side = unstable_side([p.phi0 for p in pts], [p.stable for p in pts], b.phi0)
-        cls = classify_flip(params, b.v, b.delta, b.phi0, unstable_side=side, two_d=True).kind
-    # the band: between the bifurcations that bound it (its sampled points lie inside)
-    lo = min([e.phi0 for e in ends] + [p.phi0 for p in stable])
-    hi = max([e.phi0 for e in ends] + [p.phi0 for p in stable])
-    from ..tune.space import SPACE
-
-    return C.BranchEnd(label, b.v, b.type, math.degrees(b.phi0),
-                       tuple(float(abs(z)) for z in b.multipliers), cls,
-                       (math.degrees(lo), math.degrees(hi)),
-                       tuple((x.name, float(getattr(params, x.name))) for x in SPACE))
-
-
-def _boundaries(plan, data: dict, run: _Runner) -> dict:
+def _boundaries(plan, data: dict, run: _Runner, workers) -> dict:
     """Stability boundaries by continuation (issue: exact edges): the passive legs' flip and
     fold curves over their Fig. 5 grids, the default muscle's branch from its gait and the
-    fastest set's (preset vmax), each to the bifurcation that ends it."""
+    fastest set's (preset vmax), each to the bifurcation that ends it; and the activation
+    sets' branches of ``plan.act_continued`` (claim 3c without its scans)."""
+    from ..sweep.pool import call_all
+    from .branches import activation_calls, branch_call
+
     t0 = _time.perf_counter()
-    rows = [_curve_row(m, data[f"fig5-{m}"], plan) for m in MODELS_3 if legs.get(m).conservative]
-    branches = []
+    curves = [(_curve_row, (m, data[f"fig5-{m}"], plan), {}, f"the {m} boundary curves")
+              for m in MODELS_3 if legs.get(m).conservative]
     mg = muscle_gait(data) or legs.get("muscle").gait[:2]  # else the leg's own stable gait
-    branches.append(_branch_end("default", legs.get("muscle").params(), *mg))
-    branches.append(_branch_end(f"preset {VMAX_PRESET}",
-                                legs.params_for("muscle", VMAX_PRESET), *VMAX_ORBIT))
+    branches = [branch_call("default", legs.get("muscle").params(), *mg),
+                branch_call(f"preset {VMAX_PRESET}", legs.params_for("muscle", VMAX_PRESET),
+                            *VMAX_ORBIT)]
+    calls = curves + branches + activation_calls(plan.act_continued, mg)
+    # every curve and branch on a worker of its own (a dead one is retried, then named)
+    done = call_all(calls, workers=workers or os.cpu_count() or 1)
+    rows, ends = done[:len(curves)], done[len(curves):]
+    activation = [(act_values(f, g)["stim0"], act_values(f, g)["feedback_gain"], e)
+                  for (f, g), e in zip(plan.act_continued, ends[2:], strict=True)]
     wall = _time.perf_counter() - t0
-    run.log.append(StudyRun("stability boundaries (continuation)", len(rows) + len(branches),
+    run.log.append(StudyRun("stability boundaries (continuation)", len(calls),
                             wall, False))
-    return {"rows": rows, "branches": [b for b in branches if b is not None], "seconds": wall}
+    return {"rows": rows, "branches": [b for b in ends[:2] if b is not None],
+            "activation": activation, "seconds": wall}
 
 
 def _grf_study() -> list:
@@ -481,7 +459,8 @@ def judge(plan, data: dict, history=None, perturb=None, limited=None, control=No
         band=C.judge_band(data["muscle-band"], data.get("muscle-band-exact-fv"),
                           data.get("fp-muscle-band"), C.default_ce_state(muscle),
                           (0.3 * ORBIT_V0, 2.5 * ORBIT_V0)),
-        activation=C.judge_activation(runs, (0.3 * ORBIT_V0, 2.5 * ORBIT_V0)),
+        activation=C.judge_activation(runs, (0.3 * ORBIT_V0, 2.5 * ORBIT_V0),
+                                      (boundaries or {}).get("activation")),
         tuning=C.judge_tuning(history, ends.get(f"preset {VMAX_PRESET}")),
         limited_tuning=C.judge_limited_tuning(limited, plan.tune_limits),
         control=C.judge_control(control, main["muscle"], plan.tune_limits),

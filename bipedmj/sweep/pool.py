@@ -216,3 +216,23 @@ def imap_unordered(fn: Callable[[Any], Any], tasks: Sequence[Any], *, workers: i
             w.kill()
         for w in pool:
             w.reap()
+
+
+def call_all(calls: Sequence[tuple[Callable, tuple, dict, str]], *, workers: int) -> list:
+    """``fn(*args, **kw)`` for each call ``(fn, args, kw, what)`` on the pool, the results in
+    the calls' order. A call's exception is raised here with a note naming ``what``; a call
+    whose worker died more than ``RETRIES`` times, a :class:`RunError` naming it."""
+    out: list[Any] = [None] * len(calls)
+    for i, result in imap_unordered(_call, list(enumerate(calls)), workers=workers,
+                                    describe=lambda job: job[1][3]):
+        out[i] = result
+    return out
+
+
+def _call(job):
+    i, (fn, args, kw, what) = job
+    try:
+        return i, fn(*args, **kw)
+    except Exception as e:
+        e.add_note(f"(at {what})")
+        raise
