@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 
 import numba as nb
+import numpy as np
 
 from ..section import (
     BACKDROPPED,
@@ -197,7 +198,7 @@ def _stance_checks(k, t):
     return OK, R_NONE
 
 
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(inline="always", error_model="numpy")  # literal reasons: no copy per literal
 def _stance_fail(d, out, nst, reason):
     out[O_NSTEP_ST] = nst
     out[O_T_STANCE] = sim_time(d)
@@ -239,7 +240,8 @@ def _stance(leg, sim, k, st, out, traj):
         g1, gd1 = g_stance(leg, k)
         if not (math.isfinite(g1) and math.isfinite(gd1)):
             return _stance_fail(d, out, nst, R_NONFINITE)
-        if crossing(leg, sim, k, h, (g0, gd0, g1, gd1), st[S_PHI0], False, out):
+        # a bool, not a literal: stance and flight share one compiled crossing and root
+        if crossing(leg, sim, k, h, (g0, gd0, g1, gd1), st[S_PHI0], np.bool_(False), out):
             break
         code, reason, r, F = _stance_accept(leg, sim, k, h, traj, out)
         if reason == R_STEP_LIMIT:
@@ -302,7 +304,7 @@ def _flight(leg, sim, k, st, out, traj):
         nfl += 1
         g1, gd1 = g_flight(leg, sim, k, phi0)
         if armed:
-            if crossing(leg, sim, k, h, (g0, gd0, g1, gd1), phi0, True, out):
+            if crossing(leg, sim, k, h, (g0, gd0, g1, gd1), phi0, np.bool_(True), out):
                 break
         elif g1 > 0.0:
             armed = True

@@ -11,6 +11,7 @@ leg's stance kernel holds none of the muscle's delay line, breakpoints or mode s
 from __future__ import annotations
 
 import numba as nb
+import numpy as np
 
 from .._static import Static
 from ..reference.layout import W_Y0
@@ -46,14 +47,17 @@ def memory(name: str, *, line, clock, store, rate, dense: bool, mode, switch,
                   work_rows=int(work_rows))
 
 
+# The integer constants below are typed int64, not as numba's literal 0: a literal in a
+# returned tuple keeps its literal type, and every kernel it is passed to would be compiled
+# twice, once for the literal and once for the int64 the stance later stores there.
 @nb.njit(cache=True)
 def _line(work):
-    return work[W_Y0], work[W_Y0:W_Y0 + 1], 0
+    return work[W_Y0], work[W_Y0:W_Y0 + 1], np.int64(0)
 
 
 @nb.njit(cache=True)
 def _clock(p, tscale, work):
-    return work[W_Y0][:0], 1e300, 1e300, 1e300, 0
+    return work[W_Y0][:0], 1e300, 1e300, 1e300, np.int64(0)
 
 
 @nb.njit
@@ -68,7 +72,7 @@ def _rate(p, vs, y, dy):
 
 @nb.njit(cache=True)
 def _mode(p, y):
-    return 0
+    return np.int64(0)
 
 
 @nb.njit

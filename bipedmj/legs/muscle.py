@@ -544,7 +544,7 @@ def _switch(p, md, dn, ynew):
         xa, xb = 0.5, 1.0
     best, new = 2.0, md
     if (md >= FLOORED) != (target >= FLOORED):
-        x = _crossing(p, dn, 2, xa, xb)
+        x = _crossing(p, dn, np.int64(2), xa, xb)  # int64: one compiled _crossing
         if x < best:
             best, new = x, md - FLOORED if md >= FLOORED else md + FLOORED
     kind, branch = branch_switch(md, target)
@@ -562,7 +562,7 @@ def _clip_echo(p, dn, x_end):
     follows one delay later: a breakpoint."""
     if p[P_GAIN] <= 0.0 or p[P_STIM0] >= 1.0:
         return 2.0
-    return _crossing(p, dn, 3, 0.0, x_end)
+    return _crossing(p, dn, np.int64(3), 0.0, x_end)
 
 
 @nb.njit(cache=True, error_model="numpy")

@@ -65,7 +65,7 @@ from .layout import (
 from .rhs import rhs
 
 
-@nb.njit(cache=True)
+@nb.njit(inline="always")  # called with literal codes: no compiled copy per literal
 def _finish(out, steps, code, reason):
     out[O_STEPS] = steps
     out[O_REASON] = reason
@@ -250,7 +250,7 @@ def _take(y, ynew, f0, K, n):
         f0[i] = K[NS, i]
 
 
-@nb.njit(cache=True)
+@nb.njit(inline="always")
 def _growth(err, rejected, free, free_prev, h, h_prev, err_prev):
     """Factor for the next step after an accepted one (err: its error norm)."""
     fac = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / ORDER_EXP))
@@ -335,7 +335,7 @@ def _accept(sy, md, line, dn, brk, clk, w, ev):
     return line, nbp, t, ev
 
 
-@nb.njit(cache=True)
+@nb.njit(inline="always")
 def _limit(out, steps, t, t_max):
     """A stance that took too many steps or too long: its outcome code, or -1."""
     if steps >= MAX_STEPS:

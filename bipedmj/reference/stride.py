@@ -68,7 +68,7 @@ def representable(p, vs, vx, vy):
     return math.isfinite(vx * vx + vy * vy) and FLOAT_MIN_NORMAL <= gam < math.inf
 
 
-@nb.njit(cache=True)
+@nb.njit(inline="always")  # called with literal codes: no compiled copy per literal
 def _fail(out, code, reason):
     out[O_REASON] = reason
     return code
