@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numba as nb
+import numpy as np
 
 from .._static import Static
 from ..roots import illinois
@@ -177,7 +178,7 @@ def rise(leg, sim, k, h, gs, phi0, out):
         out[O_NEVAL] += 1
         if gm > 0.0:
             out[O_GRAZE] += 1
-            _illinois(leg, sim, k, (s * h, gm, h, g1), phi0, True, out, -1.0)
+            _illinois(leg, sim, k, (s * h, gm, h, g1), phi0, np.bool_(True), out, -1.0)
             return True, g1, gd1
         retake(sim, h)
         g1, gd1 = g_flight(leg, sim, k, phi0)

@@ -330,7 +330,8 @@ def _line(work):
         raise ValueError("the work array has no rows for the muscle's delay line: make it "
                          "with new_work(memory.work_rows)")
     flat = _scratch(work)
-    return flat[:_HISTORY], flat[_HISTORY:_BREAKS_AT].reshape((_HISTORY, N_HC)), 0
+    # int64, not a literal 0: the stance's helpers compile once (legs/memoryless.py)
+    return flat[:_HISTORY], flat[_HISTORY:_BREAKS_AT].reshape((_HISTORY, N_HC)), np.int64(0)
 
 
 @nb.njit(cache=True)
@@ -372,7 +373,7 @@ def _clock(p, tscale, work):
     bp = _scratch(work)[_BREAKS_AT:_BREAKS_AT + _N_BREAKS]
     tau = p[P_DELAY] / tscale
     return (bp, min(p[P_MAXSTEP] / tscale, tau), tau, tau,
-            push_break(bp, push_break(bp, 0, tau), 2.0 * tau))
+            push_break(bp, push_break(bp, np.int64(0), tau), 2.0 * tau))
 
 
 @nb.njit(error_model="numpy")

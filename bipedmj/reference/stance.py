@@ -294,7 +294,7 @@ def _start(sy, y0, out, traj, work):
     md = leg.memory.mode(p, y)
     ev = _refresh(sy, md, line, 0.0, y, f0, clock[2])
     out[O_F_PEAK], out[O_RHO_MIN] = ev[0], y[Y_RHO]
-    return line, clock, md, ev, _record(leg, p, traj, 0, 0.0, y)
+    return line, clock, md, ev, _record(leg, p, traj, np.int64(0), 0.0, y)
 
 
 @nb.njit(error_model="numpy")
