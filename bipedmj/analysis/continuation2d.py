@@ -141,27 +141,26 @@ def _point(z, J) -> Point2D:
     return Point2D(float(z[0]), math.exp(z[1]), float(z[2]), (complex(lam[0]), complex(lam[1])))
 
 
-def _locate(curve, kind, za, zb, DFa) -> Bifurcation2D | None:
+def _locate(curve, kind, a, b, DFa) -> Bifurcation2D | None:
     """The root in the arclength of the test function of ``kind``, which changed sign
-    between two successive points (Brent's method, each trial point corrected onto the
-    curve across the chord)."""
+    between two successive points a = (z, J) and b (Brent's method, each trial point
+    corrected onto the curve across the chord; DFa: the derivative at a)."""
     from scipy.optimize import brentq
 
+    (za, Ja), (zb, Jb) = a, b
     hi = float(np.linalg.norm(zb - za))
     chord = (zb - za) / hi
-    at: dict[float, tuple] = {}
+    at = {0.0: (za, Ja, _tests(Ja)[kind]), hi: (zb, Jb, _tests(Jb)[kind])}
 
     def test(s: float) -> float:
         if s not in at:
-            z, _, J = (za, None, curve.jac(za)) if s == 0.0 else \
-                _correct(curve, za + s * chord, chord, DFa)
+            z, _, J = _correct(curve, za + s * chord, chord, DFa)
             at[s] = (z, J, _tests(J)[kind])
         return at[s][2]
 
-    if not (math.isfinite(test(0.0)) and math.isfinite(test(hi))):
-        return None
     s = brentq(test, 0.0, hi, xtol=LOCATE_TOL, rtol=4 * np.finfo(float).eps)
-    z, J, fm = at[s] if s in at else (test(s), at[s])[1]
+    test(s)
+    z, J, fm = at[s]
     if not math.isfinite(fm):
         return None
     p = _point(z, J)
@@ -175,7 +174,7 @@ def _changes(curve, z, J, DF, zn, Jn) -> list[Bifurcation2D]:
     for kind, fa in _tests(J).items():
         fb = _tests(Jn)[kind]
         if math.isfinite(fa) and math.isfinite(fb) and (fa > 0) != (fb > 0):
-            b = _locate(curve, kind, z, zn, DF)
+            b = _locate(curve, kind, (z, J), (zn, Jn), DF)
             if b is not None:
                 found.append(b)
     return found

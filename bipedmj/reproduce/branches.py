@@ -46,14 +46,12 @@ def branch_end(label: str, params, v: float, phi0_deg: float,
     b = max(ends, key=lambda b: b.v)
     top = _speed_maximum(params, pts)
     if top is not None and top[1] > b.v:
-        phi_top, v_top, mult = top
-        kind, at, cls = "speed maximum", phi_top, ""
-        fastest, multipliers = v_top, mult
+        (at, fastest, multipliers), kind, cls = top, "speed maximum", ""
     else:
         kind, at, fastest, multipliers = b.type, b.phi0, b.v, b.multipliers
         cls = _flip_class(params, b, pts) if classify and b.type == "flip" else ""
     # the band: between the bifurcations that bound it (its sampled points lie inside)
-    band = ([e.phi0 for e in ends] + [p.phi0 for p in stable])
+    band = [e.phi0 for e in ends] + [p.phi0 for p in stable]
     from ..tune.space import SPACE
 
     return C.BranchEnd(label, fastest, kind, math.degrees(at),
@@ -63,7 +61,8 @@ def branch_end(label: str, params, v: float, phi0_deg: float,
 
 
 def _flip_class(params, b, pts) -> str:
-    """supercritical or subcritical (flips.classify_flip); why not where it cannot say."""
+    """supercritical or subcritical (flips.classify_flip), or unclassified where its
+    normal form cannot be computed (the reason is logged)."""
     from ..analysis.flips import classify_flip, unstable_side
 
     side = unstable_side([p.phi0 for p in pts], [p.stable for p in pts], b.phi0)
