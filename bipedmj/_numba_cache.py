@@ -22,7 +22,7 @@ from numba.core.caching import CacheImpl, FunctionCache, InTreeCacheLocator, Use
 _PACKAGE = Path(__file__).resolve().parent
 #: the sources compiled kernels can depend on (the rest of the package is plain Python)
 KERNEL_SOURCES = ("laws", "legs", "reference", "engine", "convergence.py", "section.py",
-                  "params.py", "roots.py", "_static.py", "_numba_cache.py")
+                  "params.py", "roots.py", "_static.py", "_numba_cache.py", "_inner.py")
 
 
 @functools.lru_cache(maxsize=1)

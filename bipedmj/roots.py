@@ -15,10 +15,10 @@ event function is continuous.
 
 from __future__ import annotations
 
-import numba as nb
+from ._inner import inner
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def illinois(fn, ctx, bracket, guess, stop):
     """Root of g(x) = ``fn.value(ctx, x)`` in ``bracket = (xa, ga, xb, gb)``, ga and gb of
     opposite signs. ``guess`` in (xa, xb) replaces the first secant point (outside: none);

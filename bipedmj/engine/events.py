@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
 import numpy as np
 
+from .._inner import inner
 from .._static import Static
 from ..roots import illinois
 from .ffi import (
@@ -35,14 +35,14 @@ from .state import retake
 DISTMAX = 100.0
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def g_stance(leg, k):
     """Lift-off event function and its time derivative at the current state."""
     r, rdot = leg_length(k)
     return leg.liftoff(k[1], r, rdot, k[6])
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def g_flight(leg, sim, k, phi0):
     """Touchdown event function: MuJoCo's foot-terrain distance in the touchdown pose."""
     fn, m, d, save = sim
@@ -58,14 +58,14 @@ def g_flight(leg, sim, k, phi0):
     return g, k[5][ia[I_VZ]]
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def event(leg, sim, k, phi0, flight):
     if flight:
         return g_flight(leg, sim, k, phi0)
     return g_stance(leg, k)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _hermite(g0, gd0, g1, gd1, h):
     """Coefficients (a, b, c, e) of the cubic Hermite p(s) of g on a step, s in [0, 1]."""
     c = h * gd0
@@ -74,7 +74,7 @@ def _hermite(g0, gd0, g1, gd1, h):
     return a, b, c, g0
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _hermite_extremum(g0, gd0, g1, gd1, h, want_min):
     """Interior extremum (s in (0, 1), value) of the cubic Hermite of g; s = -1 if none."""
     a, b, c, e = _hermite(g0, gd0, g1, gd1, h)
@@ -100,7 +100,7 @@ def _hermite_extremum(g0, gd0, g1, gd1, h, want_min):
     return best_s, best_v
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _hermite_root(g0, gd0, g1, gd1, h):
     """The root of the cubic Hermite of g in a step with g0 > 0 > g1 (bisection); the first
     guess of the event (exact for the ballistic flight's quadratic)."""
@@ -115,7 +115,7 @@ def _hermite_root(g0, gd0, g1, gd1, h):
     return 0.5 * (lo + hi) * h
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _on_retake(ctx, h):
     """The event function after re-taking the saved step with length h."""
     leg, sim, k, phi0, flight, out = ctx
@@ -130,7 +130,7 @@ _RETAKE = Static("re-taken step", value=_on_retake)
 _RETAKE_STOP = (1e-15, 4e-16, 4e-16, 80)
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _illinois(leg, sim, k, bracket, phi0, flight, out, guess):
     """Root of g(h) for h in bracket = (a, ga, b, gb) (ga > 0 > gb), each evaluation
     restoring the saved state and re-taking the step; ``guess`` in (a, b) replaces the first
@@ -139,7 +139,7 @@ def _illinois(leg, sim, k, bracket, phi0, flight, out, guess):
     return h, g
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def crossing(leg, sim, k, h, gs, phi0, flight, out):
     """After a step of length h from g0 > 0 (gs = (g0, gd0, g1, gd1)): locate a crossing
     g = 0 inside it, also one that dips below zero and back (found at the cubic Hermite's
@@ -165,7 +165,7 @@ def crossing(leg, sim, k, h, gs, phi0, flight, out):
     return False
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def rise(leg, sim, k, h, gs, phi0, out):
     """The foot (held at the touchdown pose) under the terrain at both ends of a flight step:
     did it rise above it inside the step and come down again? Returns (touched down, g1,

@@ -33,6 +33,7 @@ import math
 import numba as nb
 import numpy as np
 
+from .._inner import inner
 from ..section import (
     BACKDROPPED,
     MAX_STANCE_TIME,
@@ -120,7 +121,7 @@ MAX_STEPS = 200_000
 # ---------------------------------------------------------------------------------------
 # leg placement and event functions
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _stance_step(leg, k, t, dt, theta):
     """Length of the next stance step: dt, with theta > 0 at most theta / omega (omega^2 the
     leg's local stiffness |dF/dr| over the body mass, a smooth function of the state, so the
@@ -144,7 +145,7 @@ def _stance_step(leg, k, t, dt, theta):
 # ---------------------------------------------------------------------------------------
 # the stride
 
-@nb.njit
+@inner
 def _record(leg, traj, out, t, k, phase, F):
     ia, p, u, ext, qpos, qvel, s = k
     n = int(out[O_NTRAJ])
@@ -163,7 +164,7 @@ def _record(leg, traj, out, t, k, phase, F):
         out[O_NTRAJ] = n + 1
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _touchdown(leg, k, vx0, vz0, phi0):
     """The stride's initial state: body at (0, r0 cos phi0) with velocity (vx0, vz0), the
     foot pinned where the touchdown pose puts it, the leg's states at touchdown."""
@@ -182,7 +183,7 @@ def _touchdown(leg, k, vx0, vz0, phi0):
     leg.touchdown(p, r, rdot, s, ext)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _stance_checks(k, t):
     """Failures an accepted stance step can show: (code, reason)."""
     ia, p, u, ext, qpos, qvel, s = k
@@ -205,7 +206,7 @@ def _stance_fail(d, out, nst, reason):
     return NUMERICAL, reason
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _stance_accept(leg, sim, k, h, traj, out):
     """Bookkeeping of an accepted stance step that did not lift off: the leg's after-step
     hook, the leg placed, the row recorded; returns (code, reason, r, F)."""
@@ -220,7 +221,7 @@ def _stance_accept(leg, sim, k, h, traj, out):
     return code, reason, r, F
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _stance(leg, sim, k, st, out, traj):
     """Integrate the stance to lift-off; returns (code, reason)."""
     d = sim[2]
@@ -258,7 +259,7 @@ def _stance(leg, sim, k, st, out, traj):
     return _liftoff(leg, sim, k, out, traj, F)
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _liftoff(leg, sim, k, out, traj, F):
     """The lift-off state placed, recorded and checked; returns (code, reason)."""
     ia, p, u, ext, qpos, qvel, s = k
@@ -278,7 +279,7 @@ def _liftoff(leg, sim, k, out, traj, F):
     return OK, R_NONE
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _flight(leg, sim, k, st, out, traj):
     """Ballistic flight to the next touchdown; returns (code, reason)."""
     ia, p, u, ext, qpos, qvel, s = k
@@ -324,7 +325,7 @@ def _flight(leg, sim, k, st, out, traj):
     return _touchdown_end(leg, sim, k, phi0, t_lo, out, traj)
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _touchdown_end(leg, sim, k, phi0, t_lo, out, traj):
     """The next touchdown's state placed, recorded and reported."""
     ia, p, u, ext, qpos, qvel, s = k
@@ -338,7 +339,7 @@ def _touchdown_end(leg, sim, k, phi0, t_lo, out, traj):
     return OK, R_NONE
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def stride(leg, mj, ia, st, save, v0, out, traj):
     """One touchdown-to-touchdown stride of the leg whose engine record is ``leg``
     (:func:`bipedmj.legs.base.engine_leg`) from touchdown velocity v0 = (vx0, vz0) (m/s).

@@ -32,6 +32,7 @@ import math
 import numba as nb
 import numpy as np
 
+from .._inner import inner
 from ..slots import P_G, P_MASS, P_R0
 from .ffi import (
     D_ACT,
@@ -125,7 +126,7 @@ def block(m):
     return f64view(load_i64(m + M_NUMERIC_DATA), N_RUNNER)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _arm(m, u, sens):
     """Fill the userdata block from the model's: flight, armed unless the toe is below the
     ground, no touchdowns yet."""
@@ -146,26 +147,26 @@ def _arm(m, u, sens):
     u[U_MAGIC] = MAGIC  # last: the other callbacks act only on a complete block
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _views(m, d, leg_ud):
     u = f64view(load_i64(d + D_USERDATA), NUD_PASSIVE + leg_ud)
     sens = f64view(load_i64(d + D_SENSORDATA), int(block(m)[N_SUSER]) + 8)
     return u, sens
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _qpos(d, u):
     n = int(max(u[U_QX], u[U_QZ], u[U_QFX], u[U_QFZ], u[U_QA], u[U_QL])) + 1
     return f64view(load_i64(d + D_QPOS), n)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _qvel(d, u):
     n = int(max(u[U_DX], u[U_DZ], u[U_VFX], u[U_VFZ], u[U_VA], u[U_VL])) + 1
     return f64view(load_i64(d + D_QVEL), n)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _leg_state(u, qpos, qvel):
     """(ex, ez, r, rdot): the leg from the pin to the body, its length and rate."""
     ex = qpos[int(u[U_QX])] - u[U_PINX]
@@ -175,7 +176,7 @@ def _leg_state(u, qpos, qvel):
     return ex, ez, r, rdot
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _normal(u, sens, depth):
     """The ground's outward normal (x, z) at the toe: the distance sensor's normal (from the
     toe's surface point to the ground's) inside the ground, reversed outside; straight up
@@ -189,14 +190,14 @@ def _normal(u, sens, depth):
     return nx, nz
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _approach(u, sens, vx, vz, depth):
     """The toe's speed towards the ground (along its normal)."""
     nx, nz = _normal(u, sens, depth)
     return -(vx * nx + vz * nz)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _since_crossing(u, sens, vx, vz, depth, g):
     """How long ago the toe crossed the ground, from its depth (< 0), its approach speed a
     and gravity's part along the normal: the flight is ballistic, so the crossing solves
@@ -208,7 +209,7 @@ def _since_crossing(u, sens, vx, vz, depth, g):
     return -2.0 * depth / (a + root) if a + root > 0.0 else 0.0
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _touchdown(leg, u, sens, q, s, ext, t, depth):
     """Touchdown dated back into the last step (module doc): the pin, the stance clock, the
     touchdown record and the leg's states at touchdown; q = (qpos, qvel)."""
@@ -237,7 +238,7 @@ def _touchdown(leg, u, sens, q, s, ext, t, depth):
     _impulse(leg, u, qvel, p, (ex, ez, r, rdot), s, tau)
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _impulse(leg, u, qvel, p, e, s, tau):
     """The leg's impulse over the tau the body already spent in stance (trapezoidal, from
     the leg at its touchdown length to now) added to the body's velocity: the touchdown
@@ -262,7 +263,7 @@ def _impulse(leg, u, qvel, p, e, s, tau):
 FELL, MOVED_BACK, NO_APEX = 1.0, 2.0, 3.0
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def _fail(u, code):
     """The runner stops: flight from here, never armed again (the body falls)."""
     u[U_PHASE] = FLIGHT
@@ -270,7 +271,7 @@ def _fail(u, code):
     u[U_ARMED] = 0.0
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _flight(u, sens, vx, vz, depth):
     """A flight step start: armed once the toe is above the ground; a touchdown due (True)
     when it has reached the ground again, approaching; a fall when the body descends before
@@ -290,7 +291,7 @@ def _flight(u, sens, vx, vz, depth):
     return True
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _stance(leg, u, q, s, ext, t, h):
     """A stance step start: lift-off at the event's sign change, a fall when the body is at
     or below the pin, else the leg's delay line and feedback flag for the coming step;
@@ -314,7 +315,7 @@ def _stance(leg, u, q, s, ext, t, h):
     leg.feedback(p, ts, ext)
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _liftoff(leg, u, qvel, p, e, s, g, h):
     """Flight from here; a force across the leg (a hip torque, which does not vanish at
     lift-off as the axial force does) acted past the event for the time since it, tau
@@ -334,7 +335,7 @@ def _liftoff(leg, u, qvel, p, e, s, g, h):
     qvel[int(u[U_DZ])] += J * ex / r
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _place(leg, u, qpos, qvel):
     """The drawn leg chain: the foot at the pin (stance) or at the toe (flight), the leg's
     joints from its length and angle; the chain's dofs at rest."""
@@ -355,7 +356,7 @@ def _place(leg, u, qpos, qvel):
         qvel[int(u[i])] = 0.0
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _report(leg, u, sens, qpos, qvel, s):
     """The runner's user sensors (layout.RUNNER_SENSORS)."""
     p = u[U_P:U_P + int(u[U_NP])]
@@ -370,7 +371,7 @@ def _report(leg, u, sens, qpos, qvel, s):
     sens[a + 7] = u[U_FALLEN]
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def supervise(leg, m, d):
     """One call of the runner's sensor callback (module doc)."""
     u, sens = _views(m, d, leg.n_userdata)

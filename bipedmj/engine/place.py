@@ -5,8 +5,7 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
-
+from .._inner import inner
 from ..slots import P_R0
 from .layout import (
     I_QA,
@@ -26,7 +25,7 @@ from .layout import (
 )
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def place(leg, k, fx, fz, phi, r):
     """The kinematic leg: foot at (fx, fz), leg angle phi (foot ahead > 0), length r."""
     ia, p, u, ext, qpos, qvel, s = k
@@ -39,7 +38,7 @@ def place(leg, k, fx, fz, phi, r):
     qvel[ia[I_VL]] = 0.0
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def touchdown_pose(leg, k, phi0):
     ia, p, u, ext, qpos, qvel, s = k
     r0 = p[P_R0]
@@ -47,7 +46,7 @@ def touchdown_pose(leg, k, phi0):
            phi0, r0)
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def stance_pose(leg, k):
     ia, p, u, ext, qpos, qvel, s = k
     ex = qpos[ia[I_QX]] - u[U_PINX]
@@ -55,7 +54,7 @@ def stance_pose(leg, k):
     place(leg, k, u[U_PINX], u[U_PINZ], math.atan2(-ex, ez), math.sqrt(ex * ex + ez * ez))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def leg_length(k):
     """(leg length r, its rate rdot) at the current stance state."""
     ia, p, u, ext, qpos, qvel, s = k
@@ -65,7 +64,7 @@ def leg_length(k):
     return r, (ex * qvel[ia[I_VX]] + ez * qvel[ia[I_VZ]]) / r
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def leg_state(leg, k):
     """(leg length r, compressive leg force F) at the current stance state."""
     r, rdot = leg_length(k)

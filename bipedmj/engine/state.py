@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numba as nb
 
+from .._inner import inner
 from .ffi import (
     D_ACT,
     D_QPOS,
@@ -74,7 +75,7 @@ def steppable(leg, k):
     return leg.finite(s)
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def _state_and_step(sim, h, state_fn):
     """Save (mj_getState) or restore (mj_setState) the state, then one RK4 step of length
     h."""
@@ -84,13 +85,13 @@ def _state_and_step(sim, h, state_fn):
     call_md(fn[F_STEP], m, d)
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def advance(sim, h):
     """Save the state, then take one RK4 step of length h."""
     _state_and_step(sim, h, F_GET_STATE)
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def retake(sim, h):
     """Restore the saved state and take the step again with length h."""
     _state_and_step(sim, h, F_SET_STATE)

@@ -10,9 +10,9 @@ leg's stance kernel holds none of the muscle's delay line, breakpoints or mode s
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
+from .._inner import inner
 from .._static import Static
 from ..reference.layout import W_Y0
 from ..slots import P_R0
@@ -50,32 +50,32 @@ def memory(name: str, *, line, clock, store, rate, dense: bool, mode, switch,
 # The integer constants below are typed int64, not as numba's literal 0: a literal in a
 # returned tuple keeps its literal type, and every kernel it is passed to would be compiled
 # twice, once for the literal and once for the int64 the stance later stores there.
-@nb.njit(cache=True)
+@inner(cache=True)
 def _line(work):
     return work[W_Y0], work[W_Y0:W_Y0 + 1], np.int64(0)
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def _clock(p, tscale, work):
     return work[W_Y0][:0], 1e300, 1e300, 1e300, np.int64(0)
 
 
-@nb.njit
+@inner
 def _store(p, t, h, dn, brk, x_end, tau, line):
     return line, brk[1]
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def _rate(p, vs, y, dy):
     return 0.0
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def _mode(p, y):
     return np.int64(0)
 
 
-@nb.njit
+@inner
 def _switch(p, md, dn, ynew):
     return 2.0, md
 
@@ -84,24 +84,24 @@ MEMORYLESS = memory("memoryless", line=_line, clock=_clock, store=_store, rate=_
                     dense=False, mode=_mode, switch=_switch, allocates=False)
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def no_tangential(p, vs, y):
     """The reference's tangential-force hook of a leg without a hip torque."""
     return 0.0
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def no_engine_tangential(p, r, rdot, s):
     """The engine's tangential-force hook of a leg without a hip torque."""
     return 0.0
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def no_states(p, y):
     """The touchdown hook of a leg without states of its own."""
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def no_report(p, y):
     """The report hook of a leg without states of its own."""
     return 0.0, 0.0
@@ -110,42 +110,42 @@ def no_report(p, y):
 # ---------------------------------------------------------------------------------------
 # the MuJoCo engine's hooks of a leg without states of its own (legs.base.engine_leg)
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def compression_liftoff(p, r, rdot, s):
     """Lift-off of a passive leg: the compression 1 - r/r0 (unloaded at rest length)."""
     return 1.0 - r / p[P_R0], -rdot / p[P_R0]
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def no_step(p, r, rdot, t, s, theta):
     return 1e300
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def no_land(p, t, h):
     return h
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def no_touchdown(p, r, rdot, s, ext):
     pass
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def no_feedback(p, t, ext):
     pass
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def no_after_step(p, t, h, r, rdot, s, ext):
     return True
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def no_finite(s):
     return True
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def no_act_dyn(p, r, t, s, sdot, ext):
     pass

@@ -13,6 +13,7 @@ import numba as nb
 import numpy as np
 from scipy.integrate._ivp import dop853_coefficients as _dc
 
+from .._inner import inner
 from .layout import W_COLS, W_ROWS
 from .rhs import rhs
 
@@ -50,7 +51,7 @@ def _combine(coef, m, K, n, out):
 
 
 # no nnan among the fastmath flags: a NaN error norm must stay detectable
-@nb.njit(error_model="numpy", fastmath={"reassoc", "contract"}, _nrt=False)
+@inner(error_model="numpy", fastmath={"reassoc", "contract"}, _nrt=False)
 def step(sy, fz, t, y, f0, h, w, tol):
     """One DOP853 step of the system ``sy`` frozen in ``fz`` (:mod:`.rhs`); fills ynew and
     K[12] = f(t+h, ynew) of the work ``w = (K, ynew, tmp, f0)`` (the stage loops run over
@@ -91,7 +92,7 @@ def step(sy, fz, t, y, f0, h, w, tol):
     return abs(h) * e5 / math.sqrt((e5 + 0.01 * e3) * n), F_end
 
 
-@nb.njit(error_model="numpy", fastmath={"reassoc", "contract"}, _nrt=False)
+@inner(error_model="numpy", fastmath={"reassoc", "contract"}, _nrt=False)
 def dense(sy, fz, t, y, h, w, F7):
     """Dense-output coefficients F7 of the last step (scipy DOP853's interpolant, 7th
     order), from its stages in the work ``w = (K, ynew, tmp, f0)``."""
@@ -114,7 +115,7 @@ def dense(sy, fz, t, y, h, w, F7):
             F7[3 + r, i] = h * acc
 
 
-@nb.njit(cache=True, error_model="numpy", _nrt=False)
+@inner(cache=True, error_model="numpy", _nrt=False)
 def interp(y, F7, x, n, out):
     """State at the fraction x of the last step from its dense output."""
     m = F7.shape[0]

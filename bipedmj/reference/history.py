@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numba as nb
 
+from .._inner import inner
 from .._static import Static
 from ..laws.delay import row_at
 from ..roots import illinois
@@ -42,7 +43,7 @@ def window(ht, hc, nh, t_from, on):
     return ht[lo:nh], hc[lo:nh], nh - lo
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def push_break(bp, nbp, tb):
     """Insert breakpoint tb into the ascending pending list bp[:nbp]; returns the count."""
     if nbp == bp.shape[0]:
@@ -57,7 +58,7 @@ def push_break(bp, nbp, tb):
     return nbp + 1
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def pop_break(bp, nbp):
     """Remove the earliest pending breakpoint; returns the count."""
     for i in range(nbp - 1):
@@ -65,12 +66,12 @@ def pop_break(bp, nbp):
     return nbp - 1
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def next_break(bp, nbp):
     return bp[0] if nbp > 0 else NO_BREAK
 
 
-@nb.njit(error_model="numpy", _nrt=False)
+@inner(error_model="numpy", _nrt=False)
 def _on_dense(ctx, x):
     """The event ``ev.value(gp, y)`` at the fraction x of the step, ``ctx = (ev, gp, dn)``."""
     ev, gp, dn = ctx
@@ -85,7 +86,7 @@ _DENSE = Static("dense output", inline=True, value=_on_dense)
 _DENSE_STOP = (0.0, 1e-15, 0.0, 100)
 
 
-@nb.njit(error_model="numpy", _nrt=False)
+@inner(error_model="numpy", _nrt=False)
 def dense_root(ev, gp, dn, xa, ga, xb, gb):
     """Fraction in (xa, xb] of the step where the event ``ev.value(gp, y)`` (``ev`` a record
     of :mod:`bipedmj._static`) changes sign on the step's dense output ``dn = (y, F7, n,

@@ -6,8 +6,7 @@ for the legs used, is made by :mod:`.kernels`.
 
 from __future__ import annotations
 
-import numba as nb
-
+from .._inner import inner
 from ..convergence import CONVERGED, CYCLE, is_zero_stride, speed_direction, verdict
 from ..section import (
     OK,
@@ -24,7 +23,7 @@ from .layout import O_LIFTED, O_REASON, O_T_FLIGHT, O_T_STANCE, O_VX, O_VY
 from .stride import stride
 
 
-@nb.njit
+@inner
 def simulate(leg, p, vs, gait, stop, tol, td, scratch):
     """Iterate the return map of the leg ``leg`` from ``gait = (vx0, vy0, phi0)`` (units of
     v_s, time unit r0/v_s); ``stop = (t_max, max_strides, tol, max_period)``; ``tol =

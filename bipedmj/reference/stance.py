@@ -22,6 +22,7 @@ import math
 import numba as nb
 import numpy as np
 
+from .._inner import inner
 from ..section import (
     BACKDROPPED,
     MAX_STANCE_TIME,
@@ -72,7 +73,7 @@ def _finish(out, steps, code, reason):
     return code
 
 
-@nb.njit
+@inner
 def _record(leg, p, traj, itraj, t, y):
     """Row (t, rho, phi, rho', phi', then the leg's report of its own states: the muscle's
     activation and CE length l_ce/l_opt) of the optional stance trajectory; returns the next
@@ -95,7 +96,7 @@ GAUSS_W = np.array([0.1739274225687269, 0.3260725774312731,
                     0.3260725774312731, 0.1739274225687269])
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _record_inside(sy, fz, dn, w, clk, traj, itraj):
     """Rows at the Gauss nodes of the accepted step's first fraction x_end (the part of the
     step the stance keeps; ``clk = (t, h, x_end)``, ``dn = (y, F7, n, tmp)`` its start state
@@ -115,7 +116,7 @@ def _record_inside(sy, fz, dn, w, clk, traj, itraj):
     return itraj
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _turns(y, ynew, dfm0, dfm1):
     """Can the lift-off event function have a minimum inside the step? The leg's length
     reaching a maximum (rho' from + to -: the passive legs' compression, the knee lock), or
@@ -126,7 +127,7 @@ def _turns(y, ynew, dfm0, dfm1):
     return dfm0 < 0.0 and dfm1 > 0.0
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _grazing(leg, p, dn):
     """A grazing lift-off inside an accepted step whose ends are loaded: the fraction x in
     (0, 1) where the dense output's event function is <= 0 near its minimum, or -1.
@@ -161,7 +162,7 @@ def _grazing(leg, p, dn):
     return best_x if best_g <= 0.0 else -1.0
 
 
-@nb.njit
+@inner
 def _liftoff(leg, p, out, y, traj, itraj, t, steps):
     """Record the lift-off state; a mass rotating backwards at lift-off has backdropped."""
     _record(leg, p, traj, itraj, t, y)
@@ -178,7 +179,7 @@ def _liftoff(leg, p, out, y, traj, itraj, t, steps):
     return _finish(out, steps, OK, R_NONE)
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def _after_step(out, y, F, nbp):
     """Stance statistics and the failures an accepted step can show: (code, reason);
     ``nbp`` < 0: the leg's memory is full."""
@@ -195,7 +196,7 @@ def _after_step(out, y, F, nbp):
     return OK, R_NONE
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _liftoff_fraction(sy, fz, t, y, h, w, F7, ev):
     """Fraction of an accepted step at which lift-off occurs (2: none), and whether the
     step's dense output has been computed. ``ev``: the event function at the step's start
@@ -224,7 +225,7 @@ def _liftoff_fraction(sy, fz, t, y, h, w, F7, ev):
     return dense_root(leg.lift, p, dn, 0.0, g, xb, gb), have_dense
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _refresh(sy, md, line, t, y, f0, t_on):
     """Right-hand side after a jump of the frozen mode or of the delayed feedback (a cut
     step, a breakpoint), where the FSAL derivative is stale: (F, g, watched rate)."""
@@ -234,7 +235,7 @@ def _refresh(sy, md, line, t, y, f0, t_on):
     return F, leg.liftoff(p, y), leg.memory.rate(p, vs, y, f0)
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def _move_to(y, F7, x, n, tmp):
     """Set y to the dense output at fraction x of the step (an event inside it)."""
     interp(y, F7, x, n, tmp)
@@ -242,7 +243,7 @@ def _move_to(y, F7, x, n, tmp):
         y[i] = tmp[i]
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def _take(y, ynew, f0, K, n):
     """Accept the whole step: its end state and (FSAL) derivative."""
     for i in range(n):
@@ -263,7 +264,7 @@ def _growth(err, rejected, free, free_prev, h, h_prev, err_prev):
     return fac
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _events(sy, fz, t, y, h, w, F7, prev):
     """Events inside an accepted step: (g at its end, watched rate there, lift-off
     fraction (2: none), mode-switch fraction (> 1: none), the mode switched into).
@@ -281,7 +282,7 @@ def _events(sy, fz, t, y, h, w, F7, prev):
     return gnew, dfm, x_lo, x_sw, md_new
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _start(sy, y0, out, traj, work):
     """The stance's initial state in work[W_Y], its line, clock and mode, and the first
     right-hand side: (line, clock, md, (F, g, rate), itraj)."""
@@ -297,7 +298,7 @@ def _start(sy, y0, out, traj, work):
     return line, clock, md, ev, _record(leg, p, traj, np.int64(0), 0.0, y)
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _cut(sy, md, line, dn, brk, clk, f0):
     """A mode switch at the fraction x of an accepted step: the step ends there, the next
     starts in the new mode md. Keep the step, push the
@@ -315,7 +316,7 @@ def _cut(sy, md, line, dn, brk, clk, f0):
     return line, nbp, t, _refresh(sy, md, line, t, dn[0], f0, t_on)
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _accept(sy, md, line, dn, brk, clk, w, ev):
     """Accept the whole step: keep it, take its end state and (FSAL) derivative; at a
     breakpoint (a derivative jumps there) f from the right. ``clk = (t, h, land, tau,
@@ -345,7 +346,7 @@ def _limit(out, steps, t, t_max):
     return -1
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def stance(leg, p, vs, y0, tol, out, traj, work):
     """One stance from touchdown state y0 to lift-off or failure: (outcome, t_liftoff); the
     lift-off state in out[O_RHO_LO:...], a failure's reason in out[O_REASON]; ``tol = (rtol,

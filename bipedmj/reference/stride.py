@@ -7,6 +7,7 @@ import math
 
 import numba as nb
 
+from .._inner import inner
 from ..section import (
     BACKDROPPED,
     NUMERICAL,
@@ -41,7 +42,7 @@ from .layout import (
 from .stance import stance
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def touchdown_state(vx, vy, phi0, y):
     """Polar stance state at touchdown for a velocity (vx, vy) (units of v_s, vy < 0 down),
     the leg's own states zero (the leg's touchdown hook sets them)."""
@@ -59,7 +60,7 @@ def touchdown_state(vx, vy, phi0, y):
 FLOAT_MIN_NORMAL = 2.2250738585072014e-308
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def representable(p, vs, vx, vy):
     """Can the dimensionless stride hold this touchdown velocity (units of v_s)? Its square
     finite, and the dimensionless gravity g r0 / v_s^2 a normal float: at v_s > ~2e154 m/s
@@ -74,7 +75,7 @@ def _fail(out, code, reason):
     return code
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def flight(p, vs, phi0, out):
     """Ballistic flight from the lift-off state in ``out`` to the next touchdown (closed form).
 
@@ -105,7 +106,7 @@ def flight(p, vs, phi0, out):
     return OK
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def stride(leg, p, vs, gait, tol, out, traj, work):
     """One touchdown-to-touchdown stride of the leg ``leg`` (its compiled functions) from
     ``gait = (vx, vy, phi0)``: the touchdown velocity (units of v_s) and leg angle;
@@ -139,7 +140,7 @@ def stride(leg, p, vs, gait, tol, out, traj, work):
     return code
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def return_map(leg, p, vs, state, tol, out, traj, work):
     """The return map of the leg ``leg`` at ``state = (v, delta, phi0)`` (m/s, rad below
     the horizontal, leg angle): (outcome code, v', delta'), NaN for a failed stride (its
