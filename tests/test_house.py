@@ -4,7 +4,7 @@ breaks one fails here rather than in review:
 * nothing outside bipedmj/legs/ asks which leg it has: no comparison with a leg's name, no
   isinstance on a leg's parameter class (the registry's Leg records say everything);
 * no function longer than 60 lines;
-* no compiled function (numba njit / cfunc) with more than 8 positional arguments (group
+* no compiled function (numba njit / cfunc, or the kernels' ``@inner``) with more than 8 positional arguments (group
   them into tuples or records instead).
 """
 
@@ -77,7 +77,7 @@ def test_no_function_is_longer_than_60_lines():
 def _compiled(node: ast.FunctionDef) -> bool:
     for d in node.decorator_list:
         text = ast.unparse(d)
-        if "njit" in text or "cfunc" in text or text.startswith(("nb.jit", "numba.jit")):
+        if "njit" in text or "cfunc" in text or text.startswith(("nb.jit", "numba.jit", "inner")):
             return True
     return False
 
@@ -88,3 +88,21 @@ def test_no_compiled_helper_takes_more_than_8_positional_arguments():
             if isinstance(node, ast.FunctionDef) and _compiled(node)
             and len(node.args.posonlyargs + node.args.args) > MAX_ARGS]
     assert not wide, "\n".join(wide)
+
+
+def test_an_inner_helper_called_from_python_raises_instead_of_crashing():
+    """@inner helpers have no Python entry wrapper (calling one would jump through a missing
+    wrapper): the dispatcher refuses the call with a TypeError naming the helper, while the
+    kernels that call it from compiled code run (every stride of the test suite)."""
+    import numpy as np
+    import pytest
+
+    from bipedmj.reference import stance
+
+    with pytest.raises(TypeError, match=r"bipedmj\.reference\.stance\._turns is compiled for "
+                                        r"the kernels only"):
+        stance._turns(np.zeros(4), np.zeros(4), 0.0, 0.0)
+    inner = [n for path, tree in _sources() for n in ast.walk(tree)
+             if isinstance(n, ast.FunctionDef)
+             and any(ast.unparse(d).startswith("inner") for d in n.decorator_list)]
+    assert len(inner) > 50, "the kernels' helpers are compiled with @inner"
