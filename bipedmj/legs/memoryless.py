@@ -10,6 +10,7 @@ leg's stance kernel holds none of the muscle's delay line, breakpoints or mode s
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 
 from .._inner import inner
@@ -126,7 +127,7 @@ def no_land(p, t, h):
     return h
 
 
-@inner(cache=True)
+@nb.njit(cache=True)
 def no_touchdown(p, r, rdot, s, ext):
     pass
 

@@ -25,6 +25,7 @@ from typing import ClassVar
 import numba as nb
 import numpy as np
 
+from .._inner import inner
 from .._static import Static
 from ..laws.delay import history_value, row_at
 from ..laws.legs import knee_angle, knee_lever
@@ -244,20 +245,20 @@ def pack(params: MuscleParams) -> np.ndarray:
 # ---------------------------------------------------------------------------------------
 # the leg's states: SE elongation and CE length
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def ce_length(p, rho, sig):
     """CE length / l_opt at leg length rho (units of r0) and SE elongation sig."""
     l_mtc = mtc_length(knee_angle(rho * p[P_R0], p[P_S]), p[P_LREF], p[P_D], p[P_PSIREF])
     return (l_mtc - p[P_LSLACK]) / p[P_LOPT] - sig
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def se_elongation(p, rho, lam):
     """SE elongation (l_se - l_slack)/l_opt at leg length rho and CE length lam * l_opt."""
     return ce_length(p, rho, lam)  # the map is its own inverse: sig + lam = const(rho)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _se_force_of(p, sig):
     """Normalised MTC force at SE elongation sig (eq. 8): zero when slack."""
     if sig <= 0.0:
@@ -266,14 +267,14 @@ def _se_force_of(p, sig):
     return x * x
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def touchdown(p, y):
     """At touchdown the CE rests at its touchdown length, activated at stim0."""
     y[Y_SIG] = se_elongation(p, 1.0, p[P_LCE_TD])
     y[Y_ACT] = p[P_STIM0]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def report(p, y):
     """(activation, CE length l_ce/l_opt) at a stance state."""
     return y[Y_ACT], ce_length(p, y[Y_RHO], y[Y_SIG])
@@ -296,7 +297,7 @@ _BREAKS_AT = _HISTORY * (1 + N_HC)  # the breakpoints' offset in the memory's ro
 _WORK_ROWS = -(-(_BREAKS_AT + _N_BREAKS) // W_COLS)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _dense_value(row, off, x):
     """Value at the fraction x of a step from its stored dense output (dop853.interp)."""
     acc = 0.0
@@ -324,7 +325,7 @@ def _scratch(work):
     return work[W_ROWS:].reshape(-1)
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def _line(work):
     if work.shape[0] < W_ROWS + _WORK_ROWS:
         raise ValueError("the work array has no rows for the muscle's delay line: make it "
@@ -334,7 +335,7 @@ def _line(work):
     return flat[:_HISTORY], flat[_HISTORY:_BREAKS_AT].reshape((_HISTORY, N_HC)), np.int64(0)
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def _compact(ht, hc, nh, t_keep):
     """Drop the rows no later read can reach (a step starting at or after t reads back to
     t - delay = t_keep): the rows before the one holding t_keep move out, the rest to the
@@ -366,7 +367,7 @@ def _append(line, t, h, y, F7, t_keep):
     return ht, hc, nh + 1
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def _clock(p, tscale, work):
     """Delayed arguments must lie in the past, so the step is bounded by the delay; the
     feedback switches on at tau, its jump of act' echoes at 2 tau."""
@@ -376,7 +377,7 @@ def _clock(p, tscale, work):
             push_break(bp, push_break(bp, np.int64(0), tau), 2.0 * tau))
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _store(p, t, h, dn, brk, x_end, tau, line):
     """Keep the accepted part [0, x_end] of a step in the delay line, with the breakpoint
     it causes one delay later: the stimulation reaching its clip."""
@@ -394,7 +395,7 @@ def _store(p, t, h, dn, brk, x_end, tau, line):
 # ---------------------------------------------------------------------------------------
 # the stance right-hand side and lift-off
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def rhs(p, vs, md, t, y, dy, line):
     """The leg force (N) and the rates of activation and SE elongation (kept in one
     function: a call costs 1.6x). ``md``: the frozen CE mode; ``line``: the delay line
@@ -440,12 +441,12 @@ def liftoff_value(p, r, l_ce):
     return eps if eps < lock else lock
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def liftoff(p, y):
     return liftoff_value(p, y[Y_RHO] * p[P_R0], ce_length(p, y[Y_RHO], y[Y_SIG]) * p[P_LOPT])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _rate(p, vs, y, dy):
     """The rate of the normalised MTC force per unit dimensionless time at state y: its
     minimum can end the stance (the SE going slack) between the ends of a step."""
@@ -459,7 +460,7 @@ def _rate(p, vs, y, dy):
 # ---------------------------------------------------------------------------------------
 # the CE's force-velocity branches as modes (laws.muscle.ce_mode)
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _force_and_drive(p, y):
     """(f_se, act f_l) at stance state y."""
     lam = ce_length(p, y[Y_RHO], y[Y_SIG])
@@ -467,14 +468,14 @@ def _force_and_drive(p, y):
                                                                p[P_FLW], p[P_FLC])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _mode(p, y):
     """The CE mode the muscle is in at state y."""
     f, af = _force_and_drive(p, y)
     return ce_mode(f, af, p[P_FVK], p[P_FVN], p[P_REG], p[P_AFLOOR])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def branch_switch(md0, md1):
     """The f_v boundary a switch from mode md0 towards md1 crosses first (-1: none): 0 the
     kink at q = 1, 1 the start of the tangent continuation q = q_lin; and the branch beyond."""
@@ -489,7 +490,7 @@ def branch_switch(md0, md1):
     return (0, FV_CONCENTRIC) if b1 == FV_CONCENTRIC else (1, FV_LINEAR)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def switch_value(p, y, kind):
     """Switching function of a boundary at state y, zero on it: 0 and 1 the f_v boundaries
     (:func:`branch_switch`), 2 the activation floor, 3 the force at which the fed-back
@@ -506,7 +507,7 @@ def switch_value(p, y, kind):
     return q - p[P_REG] * fv_asymptote(p[P_FVK], p[P_FVN])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _switch_g(pk, y):
     return switch_value(pk[0], y, pk[1])
 
@@ -515,7 +516,7 @@ def _switch_g(pk, y):
 _SWITCH = Static("muscle.switch", inline=True, value=_switch_g)
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _crossing(p, dn, kind, xa, xb):
     """Fraction of the first sign change of switch_value(kind) in (xa, xb], or 2."""
     y, F7, n, tmp = dn
@@ -528,7 +529,7 @@ def _crossing(p, dn, kind, xa, xb):
     return dense_root(_SWITCH, (p, kind), dn, xa, ga, xb, gb)
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _switch(p, md, dn, ynew):
     """The first CE mode switch inside an accepted step frozen in mode md: (fraction, mode
     beyond it), or (2, md). The mode is probed at the step's middle and end, so a boundary
@@ -556,7 +557,7 @@ def _switch(p, md, dn, ynew):
     return best, new
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def _clip_echo(p, dn, x_end):
     """Fraction in (0, x_end] where the MTC force crosses the level at which the fed-back
     stimulation reaches its clip at 1 (stim0 + a f = 1), or 2. The stimulation's kink
@@ -616,19 +617,19 @@ CE_RATE = 50.0
 SE_STEP = 2.5
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def engine_force(p, r, rdot, s):
     return axial_force(p, r, s[1] * p[P_LOPT])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def place(p, r, phi):
     """The MJCF's joints: the shank's angle and the knee angle of a leg of length r."""
     psi = knee_angle(r, p[P_S])
     return phi - 0.5 * (math.pi - psi), psi
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def ce_velocity(p, r, lam, a):
     """CE velocity (m/s) of force equilibrium at leg length r, CE length lam l_opt and
     activation a (eq. 12)."""
@@ -638,7 +639,7 @@ def ce_velocity(p, r, lam, a):
                                  p[P_REG], p[P_AFLOOR]))
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def engine_liftoff(p, r, rdot, s):
     """Lift-off event (:func:`liftoff_value`) and its time derivative."""
     g = liftoff_value(p, r, s[1] * p[P_LOPT])
@@ -652,7 +653,7 @@ def engine_liftoff(p, r, rdot, s):
     return g, -psidot
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def force_rate(p, r, rdot, s):
     """Normalised MTC force f_se and its time derivative (1/s)."""
     l_mtc = mtc_length(knee_angle(r, p[P_S]), p[P_LREF], p[P_D], p[P_PSIREF])
@@ -667,7 +668,7 @@ def force_rate(p, r, rdot, s):
     return se_force(l_se, p[P_LSLACK], er), 2.0 * eps / (er * er) * deps
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def history_append(ext, t, f, df, keep_from):
     """Store an accepted step in the delay line; when full, drop the entries before
     ``keep_from`` (older than the delay needs). False if nothing can be dropped."""
@@ -701,19 +702,19 @@ def engine_touchdown(p, r, rdot, s, ext):
     history_append(ext, 0.0, f, df, 0.0)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def feedback(p, t, ext):
     """Does the step from t lie after the feedback's switch-on t = delay?"""
     ext[E_FEEDBACK] = 1.0 if t >= p[P_DELAY] * (1.0 - 1e-12) else 0.0
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def after_step(p, t, h, r, rdot, s, ext):
     f, df = force_rate(p, r, rdot, s)
     return history_append(ext, t, f, df, t - p[P_DELAY] - 2.0 * h)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def _se_step(p, r, rdot, s, theta):
     """Step bound from the SE's relative elongation rate: h <= SE_STEP theta / (d ln x/dt)
     with x = l_se - l_slack while x grows (a smooth function of the state there)."""
@@ -727,7 +728,7 @@ def _se_step(p, r, rdot, s, theta):
     return SE_STEP * theta * x / rate
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def engine_step(p, r, rdot, t, s, theta):
     """With theta > 0: at most theta CE_RATE / |dv_ce/dl_ce| and the SE's bound."""
     h = 1e300
@@ -742,7 +743,7 @@ def engine_step(p, r, rdot, t, s, theta):
     return h
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def land(p, t, h):
     """At most the delay (the delay line is read only in the past), landing on the
     feedback's switch-on t = delay."""
@@ -754,12 +755,12 @@ def land(p, t, h):
     return h
 
 
-@nb.njit(cache=True)
+@inner(cache=True)
 def finite(s):
     return math.isfinite(s[0]) and math.isfinite(s[1])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@inner(cache=True, error_model="numpy")
 def act_dyn(p, r, t, s, sdot, ext):
     """Rates of activation (eq. 10, the delayed feedback of eq. 11 from the delay line, in
     steps after its switch-on) and l_ce/l_opt (eq. 12)."""
