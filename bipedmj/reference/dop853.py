@@ -32,8 +32,7 @@ DENSE_ROWS = _dc.INTERPOLATOR_POWER
 ORDER_EXP = 8.0
 
 
-@nb.njit(cache=True)
-def new_work(memory_rows=0):
+def new_work(memory_rows: int = 0) -> np.ndarray:
     """Scratch space of the stance integrator, reused across strides, with ``memory_rows``
     more rows for the leg's memory (its ``memory.work_rows``)."""
     return np.zeros((W_ROWS + memory_rows, W_COLS))
