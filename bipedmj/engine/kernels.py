@@ -57,9 +57,10 @@ SENSOR_SIG = types.void(types.int64, types.int64, types.int32)
 ACT_DYN_SIG = types.float64(types.int64, types.int64, types.int32)
 
 
-#: seconds to compile a leg's engine kernels on 2 cores: a leg without activation states
-#: (the SLIP's stride and callbacks: 9 s), one with (the muscle's, estimated: 30 s)
-COMPILE_SECONDS = {False: 10.0, True: 30.0}
+#: seconds to compile a leg's engine kernels on 2 cores, measured from an empty cache (load
+#: 1.5): a leg without activation states (the SLIP's and the segmented leg's strides and
+#: callbacks: 15-16 s), one with (the muscle's: 23 s)
+COMPILE_SECONDS = {False: 15.0, True: 25.0}
 
 
 class Kernels(NamedTuple):

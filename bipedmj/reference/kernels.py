@@ -16,9 +16,9 @@ from .._numba_cache import cached, compile_notice, leg_stamp, specialised
 from .iterate import simulate
 from .stride import return_map, stride
 
-#: seconds to compile a leg's reference kernels on 2 cores: a memoryless leg's (a fresh
-#: install's first `simulate slip`: 22 s, the shared force laws included), one with a delay
-#: line and modes (the muscle's simulate entry: 25 s)
+#: seconds to compile a leg's reference kernels (all three entries) on 2 cores, measured
+#: from an empty cache (load 1.5), the shared force laws included: a memoryless leg's (the
+#: SLIP's 14 s, the segmented leg's 23 s), one with a delay line and modes (the muscle's 27 s)
 COMPILE_SECONDS = {False: 20.0, True: 30.0}
 
 
