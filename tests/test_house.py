@@ -4,8 +4,8 @@ breaks one fails here rather than in review:
 * nothing outside bipedmj/legs/ asks which leg it has: no comparison with a leg's name, no
   isinstance on a leg's parameter class (the registry's Leg records say everything);
 * no function longer than 60 lines;
-* no compiled function (numba njit / cfunc, or the kernels' ``@inner``) with more than 8 positional arguments (group
-  them into tuples or records instead).
+* no compiled function (numba njit / cfunc, or the kernels' ``@inner``) with more than 8
+  positional arguments (group them into tuples or records instead).
 """
 
 from __future__ import annotations
