@@ -245,3 +245,22 @@ def test_a_delay_shorter_than_the_step_limit_reads_only_the_past():
     fine = rmap(1.8, math.pi / 2)
     assert coarse[0] == fine[0] == 0
     assert coarse[1] == pytest.approx(fine[1], rel=1e-8)
+
+
+def test_the_written_out_tableau_is_scipys_bit_for_bit():
+    """bipedmj.reference.tableau spells out scipy's DOP853 coefficients (so a stance does not
+    import scipy.integrate): every array equal to scipy's in shape and in every bit, and the
+    method's defining sums hold (a row of A sums to its node c, the weights to 1)."""
+    from scipy.integrate._ivp import dop853_coefficients as scipy_dop
+
+    from bipedmj.reference import tableau
+
+    for name in ("A", "B", "C", "E3", "E5", "D"):
+        ours, theirs = getattr(tableau, name), getattr(scipy_dop, name)
+        assert ours.dtype == theirs.dtype and ours.shape == theirs.shape, name
+        assert np.array_equal(ours.view(np.uint64), theirs.view(np.uint64)), name
+    for name in ("N_STAGES", "N_STAGES_EXTENDED", "INTERPOLATOR_POWER"):
+        assert getattr(tableau, name) == getattr(scipy_dop, name), name
+    n = tableau.N_STAGES
+    assert np.allclose(tableau.A[:n, :n].sum(axis=1), tableau.C[:n], atol=1e-14)
+    assert abs(tableau.B.sum() - 1.0) < 1e-14

@@ -1,8 +1,9 @@
 """The Dormand-Prince 8(5,3) step of the reference stance, its dense output and interpolant.
 
-The tableau and error norm are those of ``scipy.integrate.DOP853``; the step is compiled with
-numba against the stance right-hand side (:func:`bipedmj.reference.rhs.rhs`). The dense output
-is scipy's 7th-order interpolant (3 extra stages), used to locate events inside a step.
+The tableau (:mod:`.tableau`) and error norm are those of ``scipy.integrate.DOP853``; the step
+is compiled with numba against the stance right-hand side (:func:`bipedmj.reference.rhs.rhs`).
+The dense output is scipy's 7th-order interpolant (3 extra stages), used to locate events
+inside a step.
 """
 
 from __future__ import annotations
@@ -11,9 +12,9 @@ import math
 
 import numba as nb
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _dc
 
 from .._inner import inner
+from . import tableau as _dc
 from .layout import W_COLS, W_ROWS
 from .rhs import rhs
 
