@@ -23,13 +23,12 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
-
+from .._inner import inner
 from ..slots import P_G, P_MASS, P_R0
 from .layout import Y_DPHI, Y_DRHO, Y_PHI, Y_RHO
 
 
-@nb.njit(error_model="numpy")
+@inner(error_model="numpy")
 def rhs(sy, fz, t, y, dy):
     """Stance right-hand side in dimensionless time into dy; returns the leg force in N."""
     leg, p, vs = sy
