@@ -10,6 +10,7 @@ from Python (where the missing wrapper would crash the interpreter) it raises a 
 
 from __future__ import annotations
 
+import numba as nb
 from numba.core.registry import CPUDispatcher
 
 
@@ -23,7 +24,6 @@ class InnerDispatcher(CPUDispatcher):
 
 def inner(func=None, **options):
     """``numba.njit(**options)`` without the entry wrappers: usable bare or with options."""
-    import numba as nb
 
     def decorate(f):
         d = nb.njit(no_cpython_wrapper=True, no_cfunc_wrapper=True, **options)(f)

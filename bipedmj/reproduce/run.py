@@ -286,8 +286,8 @@ def _boundaries(plan, data: dict, run: _Runner, workers) -> dict:
     # every curve and branch on a worker of its own (a dead one is retried, then named)
     done = call_all(calls, workers=workers or os.cpu_count() or 1)
     rows, ends = done[:len(curves)], done[len(curves):]
-    activation = [(act_values(f, g)["stim0"], act_values(f, g)["feedback_gain"], e)
-                  for (f, g), e in zip(plan.act_continued, ends[2:], strict=True)]
+    sets = [act_values(f, g) for f, g in plan.act_continued]
+    activation = [(x["stim0"], x["feedback_gain"], e) for x, e in zip(sets, ends[2:], strict=True)]
     wall = _time.perf_counter() - t0
     run.log.append(StudyRun("stability boundaries (continuation)", len(calls),
                             wall, False))
