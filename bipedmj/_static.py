@@ -31,6 +31,8 @@ from numba.extending import (
     typeof_impl,
 )
 
+from ._inner import JIT_OPTIONS as _JIT  # a record's call: only compiled callers make it
+
 _IDS = itertools.count()
 _LOCK = threading.Lock()
 _METHODS: set[str] = set()
@@ -153,7 +155,7 @@ def _method(name: str) -> None:
             return
         _METHODS.add(name)
 
-    @overload_method(StaticType, name)
+    @overload_method(StaticType, name, jit_options=_JIT)
     def _call(rec, *args):
         f = rec.record.fields.get(name)
         if not hasattr(f, "py_func"):
@@ -189,4 +191,4 @@ def _inline_method(name: str, arity: int) -> None:
          f"    def impl(rec, {args}):\n"
          f"        return f({args})\n"
          f"    return impl\n", namespace)
-    overload_method(InlineStaticType, name, inline="always")(namespace["_call"])
+    overload_method(InlineStaticType, name, inline="always", jit_options=_JIT)(namespace["_call"])
