@@ -1,6 +1,6 @@
 """The reference's compiled entry points for one leg, made on first use and cached on disk.
 
-:func:`kernels` closes the leg-generic :func:`~.stride.stride` and :func:`~.iterate.simulate`
+:func:`kernels` closes the leg-generic :func:`~.stride.return_map` and :func:`~.iterate.simulate`
 over one leg's compiled functions, so numba specialises the whole stance on them (a
 memoryless leg's kernel holds none of the muscle's bookkeeping) and compiles only the legs
 a run uses. The entries are cached on disk under a stamp of the leg's sources
@@ -14,31 +14,30 @@ import threading
 
 from .._numba_cache import cached, compile_notice, leg_stamp, specialised
 from .iterate import simulate
-from .stride import return_map, stride
+from .stride import return_map
 
-#: seconds to compile a leg's reference kernels (all three entries) on 2 cores, measured
-#: from an empty cache (load 1.5), the shared force laws included: a memoryless leg's (the
-#: SLIP's 14 s, the segmented leg's 23 s), one with a delay line and modes (the muscle's 27 s)
-COMPILE_SECONDS = {False: 20.0, True: 30.0}
+#: seconds to compile a leg's reference kernels (both entries) on 2 cores, measured from an
+#: empty cache in a process of its own (load 0.8-0.9), the shared force laws included: a
+#: memoryless leg's (the SLIP's and the segmented leg's 11 s), one with a delay line and
+#: modes (the muscle's 16 s)
+COMPILE_SECONDS = {False: 11.0, True: 16.0}
 
 
 class Kernels:
     """The entry points of one leg, each made (loaded from disk, or compiled with a notice on
-    stderr) when first used: a run of ``simulate`` never compiles the single stride.
+    stderr) when first used: a run of ``simulate`` never compiles the return map.
 
-    * ``stride(p, vs, (vx, vy, phi0), (rtol, atol), out, traj, work)`` -> outcome code;
     * ``simulate(p, vs, (vx0, vy0, phi0), (t_max, max_strides, tol, max_period),
       (rtol, atol), td, (out, traj, work))`` -> (outcome, reason, strides, period, t_fail,
       lifted);
     * ``map(p, vs, (v, delta, phi0), (rtol, atol), out, traj, work)`` -> (outcome code,
-      v', delta'), the return map in one call (:func:`~.stride.return_map`).
+      v', delta'), the return map in one call (:func:`~.stride.return_map`), which is also
+      the single stride: its results are in ``out`` (a third entry for the stride alone
+      would compile the whole stance into machine code once more).
     """
 
     def __init__(self, name: str, functions) -> None:
         leg = functions
-
-        def stride_entry(p, vs, gait, tol, out, traj, work):
-            return stride(leg, p, vs, gait, tol, out, traj, work)
 
         def map_entry(p, vs, state, tol, out, traj, work):
             return return_map(leg, p, vs, state, tol, out, traj, work)
@@ -48,8 +47,7 @@ class Kernels:
 
         self._name, self._functions = name, functions
         self._key = leg_stamp(name, functions)
-        self._entries = {"stride": stride_entry, "map": map_entry,
-                         "simulate": simulate_entry}
+        self._entries = {"map": map_entry, "simulate": simulate_entry}
         self._made: dict = {}
         self._noticed = False
         self._lock = threading.Lock()
@@ -76,10 +74,6 @@ class Kernels:
                 nrt = self._functions.memory.allocates
                 self._made[role] = specialised(f, q, self._key, _nrt=nrt)
             return self._made[role]
-
-    @property
-    def stride(self):
-        return self._made.get("stride") or self._make("stride")
 
     @property
     def map(self):

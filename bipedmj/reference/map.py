@@ -72,7 +72,6 @@ class ReferenceMap:
         self.rtol = float(rtol)
         self.atol = float(rtol if atol is None else atol)
         self._kernels = kernels(self.leg.name, self.leg.reference)
-        self._stride = None
         self._map = None
         self._tol = (self.rtol, self.atol)
         self._out = np.zeros(N_OUT)
@@ -87,12 +86,12 @@ class ReferenceMap:
         """Seconds per unit of the kernels' dimensionless time, r0 / v_scale."""
         return self.p[P_R0] / self.v_scale
 
-    def _run(self, v: float, delta: float, traj: np.ndarray) -> int:
-        ux, uy = touchdown_velocity(v / self.v_scale, delta)
-        if self._stride is None:  # made on first use (loaded, or compiled once per install)
-            self._stride = self._kernels.stride
-        return self._stride(self.p, self.v_scale, (ux, uy, self.phi0), self._tol, self._out,
-                            traj, self._work)
+    def _run(self, v: float, delta: float, traj: np.ndarray) -> tuple[int, float, float]:
+        """The return map's entry: the stride's results in self._out, its stance in traj."""
+        if self._map is None:  # made on first use (loaded, or compiled once per install)
+            self._map = self._kernels.map
+        return self._map(self.p, self.v_scale, (float(v), float(delta), self.phi0), self._tol,
+                         self._out, traj, self._work)
 
     def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
         """Fast path: (outcome code, v', delta'), in one compiled call."""
@@ -108,7 +107,7 @@ class ReferenceMap:
         with self._lock:
             self.p[P_GROUND] = ground
             try:
-                code = self._run(v, delta, self._traj)
+                code = self._run(v, delta, self._traj)[0]
             finally:
                 self.p[P_GROUND] = 0.0
             s = self._stride_from_out(code)
@@ -121,7 +120,7 @@ class ReferenceMap:
         dense output at ``stance.GAUSS_X``) and one at its end; the last is lift-off."""
         traj = np.zeros((n_max, 7))
         with self._lock:
-            code = self._run(v, delta, traj)
+            code = self._run(v, delta, traj)[0]
             stride = self._stride_from_out(code)
         rows = traj[:, 0]
         n = 1 + int(np.argmax(~(rows[1:] > 0))) if n_max > 1 else 1
