@@ -57,10 +57,10 @@ SENSOR_SIG = types.void(types.int64, types.int64, types.int32)
 ACT_DYN_SIG = types.float64(types.int64, types.int64, types.int32)
 
 
-#: seconds to compile a leg's engine kernels on 2 cores, measured from an empty cache (load
-#: 1.5): a leg without activation states (the SLIP's and the segmented leg's strides and
-#: callbacks: 15-16 s), one with (the muscle's: 23 s)
-COMPILE_SECONDS = {False: 15.0, True: 25.0}
+#: seconds to compile a leg's engine kernels on 2 cores, measured from an empty cache in a
+#: process of its own (load 0.8-0.9): a leg without activation states (the SLIP's and the
+#: segmented leg's strides and callbacks: 10.7-11.0 s), one with (the muscle's: 13.5-14.6 s)
+COMPILE_SECONDS = {False: 11.0, True: 15.0}
 
 
 class Kernels(NamedTuple):

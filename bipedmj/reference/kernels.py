@@ -17,10 +17,10 @@ from .iterate import simulate
 from .stride import return_map
 
 #: seconds to compile a leg's reference kernels (both entries) on 2 cores, measured from an
-#: empty cache in a process of its own (load 0.8-0.9), the shared force laws included: a
-#: memoryless leg's (the SLIP's and the segmented leg's 11 s), one with a delay line and
-#: modes (the muscle's 16 s)
-COMPILE_SECONDS = {False: 11.0, True: 16.0}
+#: empty cache in a process of its own (load 0.5-0.7), the shared force laws included: a
+#: memoryless leg's (the SLIP's and the segmented leg's 12.3-13.4 s), one with a delay line
+#: and modes (the muscle's 13.8-18.9 s, as the machine's speed varied)
+COMPILE_SECONDS = {False: 13.0, True: 17.0}
 
 
 class Kernels:
