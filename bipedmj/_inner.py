@@ -13,9 +13,14 @@ helper's own module-wide optimisation and machine code (of everything it calls, 
 would only ever serve Python calls. Its library (:class:`_LinkOnlyLibrary`) stops at LLVM
 IR optimised function by function, which its callers link, and is cached on disk as that
 IR (numba's "bitcode" form; a process that loads it makes it machine code). The first
-``bipedmj simulate slip`` of a fresh install: 13.2 s before, 10.1 s after (bench_compile,
-side by side, load 1.0); every stride bit-identical. The records of :mod:`._static`
-compile their calls the same way (:data:`JIT_OPTIONS`).
+``bipedmj simulate slip`` of a fresh install: 11.6-13.2 s before, 8.9-10.1 s after
+(bench_compile, side by side, two pairs an hour apart); every stride bit-identical. The
+records of :mod:`._static` compile their calls the same way (:data:`JIT_OPTIONS`).
+
+Never in the execution engine, a helper's numba environment is never set: an exception it
+raises with run-time values (which the environment builds into Python objects) would come
+out as numba's RuntimeError about its arguments. Helpers raise only with constant
+arguments (tests/test_house.py), which need none.
 
 This reaches into numba's code library (``numba.core.codegen``); with a numba whose
 library lacks the methods it overrides, helpers compile as plain ``njit`` without wrappers.

@@ -106,3 +106,27 @@ def test_an_inner_helper_called_from_python_raises_instead_of_crashing():
              if isinstance(n, ast.FunctionDef)
              and any(ast.unparse(d).startswith("inner") for d in n.decorator_list)]
     assert len(inner) > 50, "the kernels' helpers are compiled with @inner"
+
+
+def _constant_raise(node: ast.Raise) -> bool:
+    exc = node.exc
+    if exc is None or isinstance(exc, ast.Name):
+        return True
+    return isinstance(exc, ast.Call) and all(isinstance(a, ast.Constant) for a in exc.args) \
+        and not exc.keywords
+
+
+def test_inner_helpers_raise_only_constant_exceptions():
+    """An @inner helper has no environment of its own at run time (its callers' copies of its
+    code are never given one), which an exception carrying run-time values needs to build its
+    arguments: raised there, it would surface as numba's RuntimeError about its arguments
+    instead of itself (tried). The kernels report failures as outcome codes; a helper may
+    raise, but only with constant arguments, which need no environment (tests/test_inner.py)."""
+    bad = []
+    for path, tree in _sources():
+        for fn in ast.walk(tree):
+            if isinstance(fn, ast.FunctionDef) and any(
+                    ast.unparse(d).startswith("inner") for d in fn.decorator_list):
+                bad += [f"{path.name}:{r.lineno} {fn.name}" for r in ast.walk(fn)
+                        if isinstance(r, ast.Raise) and not _constant_raise(r)]
+    assert not bad, bad

@@ -97,3 +97,27 @@ def test_a_helper_cached_on_disk_as_ir_links_into_a_caller_compiled_in_another_p
     (tmp_path / "linked.py").write_text(textwrap.dedent(_MODULE))
     assert _run(tmp_path, "first") == (13.0, 0, 1)  # the helper compiled, and cached
     assert _run(tmp_path, "second") == (130.0, 1, 0)  # loaded from disk, linked
+
+
+@inner(error_model="python")
+def _checked_inverse(x):
+    if x < 0.0:
+        raise ValueError("negative")
+    return 1.0 / x
+
+
+@nb.njit
+def _inverse_plus_one(x):
+    return _checked_inverse(x) + 1.0
+
+
+def test_a_helper_raises_its_constant_exceptions_through_its_caller():
+    """Exceptions with constant arguments (and numba's own, a division by zero) reach Python
+    from a helper as themselves; tests/test_house.py keeps the helpers to those."""
+    import pytest
+
+    assert _inverse_plus_one(4.0) == 1.25
+    with pytest.raises(ValueError, match="negative"):
+        _inverse_plus_one(-1.0)
+    with pytest.raises(ZeroDivisionError):
+        _inverse_plus_one(0.0)
