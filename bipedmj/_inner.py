@@ -88,7 +88,7 @@ class _LinkOnly(LoweringPass):
 
     _name = "bipedmj_link_only_library"
 
-    def __init__(self):
+    def __init__(self):  # abstract in numba's CompilerPass
         LoweringPass.__init__(self)
 
     def run_pass(self, state):

@@ -90,6 +90,15 @@ def test_no_compiled_helper_takes_more_than_8_positional_arguments():
     assert not wide, "\n".join(wide)
 
 
+def _inner_helpers():
+    """(path, function definition) of every function the package compiles with @inner."""
+    for path, tree in _sources():
+        for fn in ast.walk(tree):
+            if isinstance(fn, ast.FunctionDef) and any(
+                    ast.unparse(d).startswith("inner") for d in fn.decorator_list):
+                yield path, fn
+
+
 def test_an_inner_helper_called_from_python_raises_instead_of_crashing():
     """@inner helpers have no Python entry wrapper (calling one would jump through a missing
     wrapper): the dispatcher refuses the call with a TypeError naming the helper, while the
@@ -102,10 +111,7 @@ def test_an_inner_helper_called_from_python_raises_instead_of_crashing():
     with pytest.raises(TypeError, match=r"bipedmj\.reference\.stance\._turns is compiled for "
                                         r"the kernels only"):
         stance._turns(np.zeros(4), np.zeros(4), 0.0, 0.0)
-    inner = [n for path, tree in _sources() for n in ast.walk(tree)
-             if isinstance(n, ast.FunctionDef)
-             and any(ast.unparse(d).startswith("inner") for d in n.decorator_list)]
-    assert len(inner) > 50, "the kernels' helpers are compiled with @inner"
+    assert len(list(_inner_helpers())) > 50, "the kernels' helpers are compiled with @inner"
 
 
 def _constant_raise(node: ast.Raise) -> bool:
@@ -122,11 +128,6 @@ def test_inner_helpers_raise_only_constant_exceptions():
     arguments: raised there, it would surface as numba's RuntimeError about its arguments
     instead of itself (tried). The kernels report failures as outcome codes; a helper may
     raise, but only with constant arguments, which need no environment (tests/test_inner.py)."""
-    bad = []
-    for path, tree in _sources():
-        for fn in ast.walk(tree):
-            if isinstance(fn, ast.FunctionDef) and any(
-                    ast.unparse(d).startswith("inner") for d in fn.decorator_list):
-                bad += [f"{path.name}:{r.lineno} {fn.name}" for r in ast.walk(fn)
-                        if isinstance(r, ast.Raise) and not _constant_raise(r)]
+    bad = [f"{path.name}:{r.lineno} {fn.name}" for path, fn in _inner_helpers()
+           for r in ast.walk(fn) if isinstance(r, ast.Raise) and not _constant_raise(r)]
     assert not bad, bad
