@@ -26,7 +26,7 @@ from legacy import legacy_package
 from bipedmj import MuscleParams
 from bipedmj.legs import muscle as P
 from bipedmj.reference import layout as L
-from bipedmj.reference.dop853 import new_work
+from bipedmj.reference.dop853 import new_buffer
 from bipedmj.reference.kernels import kernels
 
 #: the last revision with the previous muscle kernel
@@ -47,17 +47,24 @@ OLD_FIELDS = ("stim0", "feedback_gain", "activation_time", "delay")
 
 
 def positional(kernel):
-    """The current stride entry (its touchdown and tolerances as tuples) with the previous
-    kernels' positional signature, so both run through the same loop."""
+    """The current return map's entry with the previous kernel's positional signature, so
+    both run through the same loop: ``work`` is the current entry's buffer
+    (``dop853.new_buffer``), ``p`` and ``out`` are views of it, and (vx, vy) is a unit vector
+    (v = vs)."""
     @nb.njit
     def stride(p, vs, vx, vy, phi0, rtol, atol, out, traj, work):
-        return kernel(p, vs, (vx, vy, phi0), (rtol, atol), out, traj, work)
+        return kernel(work, vs, vs, math.atan2(-vy, vx), phi0, rtol, atol, traj)[0]
     return stride
 
 
+def _current(p):
+    """(work, p, out) for the current kernel: its buffer and the views of it."""
+    buf, _, out, pv = new_buffer(P.LEG.reference.memory.work_rows, p)
+    return buf, pv, out
+
+
 @nb.njit
-def _loop(kernel, work, p, vs, vx, vy, phi0, rtol, n):
-    out = np.zeros(32)
+def _loop(kernel, work, p, out, vs, vx, vy, phi0, rtol, n):
     traj = np.zeros((0, 7))
     acc = 0.0
     for _ in range(n):
@@ -66,8 +73,7 @@ def _loop(kernel, work, p, vs, vx, vy, phi0, rtol, n):
     return acc
 
 
-def _stride(kernel, work, p, v, delta, phi0, rtol):
-    out = np.zeros(32)
+def _stride(kernel, work, p, out, v, delta, phi0, rtol):
     code = kernel(p, v, math.cos(delta), -math.sin(delta), phi0, rtol, rtol, out,
                   np.zeros((0, 7)), work)
     vx, vy = out[L.O_VX] * v, out[L.O_VY] * v
@@ -96,7 +102,7 @@ def main() -> None:
     from bipedmj_legacy.reference.dop853 import new_work as old_work
     from bipedmj_legacy.reference.iterate import STRIDE as OLD_STRIDE
 
-    new_k = positional(kernels(P.LEG.name, P.LEG.reference).stride)
+    new_k = positional(kernels(P.LEG.name, P.LEG.reference).map)
     old_k = OLD_STRIDE[OP.MUSCLE]
     rt = P.LEG.reference_rtol
     print(f"bipedmj_legacy {a.legacy} ({old.__file__}); load {os.getloadavg()[0]:.2f}; "
@@ -111,16 +117,16 @@ def main() -> None:
             **{k: getattr(params, k) for k in OLD_FIELDS}))
         fine = p.copy()
         fine[P.P_MAXSTEP] = p[P.P_DELAY] / 16
-        ref = _stride(new_k, new_work(P.LEG.reference.memory.work_rows), fine, v, d, phi0, 1e-13)
+        ref = _stride(new_k, *_current(fine), v, d, phi0, 1e-13)
         vx, vy = math.cos(d), -math.sin(d)
-        rows = [("previous, 1e-10", old_k, old_work(), po, 1e-10),
-                (f"current, {rt:g}", new_k, new_work(P.LEG.reference.memory.work_rows), p, rt),
-                ("current, 1e-10", new_k, new_work(P.LEG.reference.memory.work_rows), p, 1e-10)]
+        rows = [("previous, 1e-10", old_k, (old_work(), po, np.zeros(32)), 1e-10),
+                (f"current, {rt:g}", new_k, _current(p), rt),
+                ("current, 1e-10", new_k, _current(p), 1e-10)]
         times = {}
-        for label, k, w, pp, rtol in rows:
-            times[label] = _median(lambda n: _loop(k, w, pp, v, vx, vy, phi0, rtol, n), 20,
+        for label, k, arrays, rtol in rows:
+            times[label] = _median(lambda n: _loop(k, *arrays, v, vx, vy, phi0, rtol, n), 20,
                                    a.repeat)
-            r = _stride(k, w, pp, v, d, phi0, rtol)
+            r = _stride(k, *arrays, v, d, phi0, rtol)
             print(f"{name:<30} {label:<18} {times[label] * 1e6:9.1f} {r[4]:6.0f} "
                   f"{abs(r[1] - ref[1]) / ref[1]:8.1e} {abs(r[2] - ref[2]):9.1e} "
                   f"{abs(r[3] - ref[3]):8.1e}")

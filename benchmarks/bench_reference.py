@@ -24,19 +24,17 @@ from bipedmj import SegmentedParams, SlipParams
 from bipedmj.baseline import baseline_stride
 from bipedmj.legs import params_for
 from bipedmj.reference import layout as L
-from bipedmj.reference.dop853 import new_work
+from bipedmj.reference.dop853 import new_buffer
 from bipedmj.reference.map import ReferenceMap
 
 
 @nb.njit
-def _loop(kernel, p, vs, vx, vy, phi0, rtol, n, memory_rows):
-    out = np.zeros(L.N_OUT)
+def _loop(kernel, buf, vs, v, delta, phi0, rtol, n):
+    """The map's compiled entry called n times from inside numba (its own buffer)."""
     traj = np.zeros((0, 7))
-    work = new_work(memory_rows)
     acc = 0.0
     for _ in range(n):
-        kernel(p, vs, (vx, vy, phi0), (rtol, rtol), out, traj, work)
-        acc += out[L.O_VX]
+        acc += kernel(buf, vs, v, delta, phi0, rtol, rtol, traj)[1]
     return acc
 
 
@@ -68,10 +66,9 @@ def main() -> None:
         rmap = ReferenceMap(params, phi0, v_scale=v0, rtol=1e-10)
         n = 200 if name == "muscle" else 5000
         t_py = _median_time(lambda: [rmap(v0, d) for _ in range(n)], n, args.repeat)
-        vx, vy = math.cos(d), -math.sin(d)
-        rows = rmap.leg.reference.memory.work_rows
-        t_nb = _median_time(lambda: _loop(rmap._kernels.stride, rmap.p, v0, vx, vy, phi0, 1e-10, n,
-                                          rows), n, args.repeat)
+        buf = new_buffer(rmap.leg.reference.memory.work_rows, rmap.p)[0]
+        t_nb = _median_time(lambda: _loop(rmap._kernels.map, buf, v0, v0, d, phi0, 1e-10, n), n,
+                            args.repeat)
         rmap(v0, d)
         per[name] = t_py
         print(f"{name:<10} {t_py * 1e6:10.2f}us {t_nb * 1e6:10.2f}us {int(rmap._out[L.O_STEPS]):6d}")

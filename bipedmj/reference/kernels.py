@@ -13,6 +13,7 @@ import functools
 import threading
 
 from .._numba_cache import cached, compile_notice, leg_stamp, specialised
+from .dop853 import split
 from .iterate import simulate
 from .stride import return_map
 
@@ -30,17 +31,20 @@ class Kernels:
     * ``simulate(p, vs, (vx0, vy0, phi0), (t_max, max_strides, tol, max_period),
       (rtol, atol), td, (out, traj, work))`` -> (outcome, reason, strides, period, t_fail,
       lifted);
-    * ``map(p, vs, (v, delta, phi0), (rtol, atol), out, traj, work)`` -> (outcome code,
-      v', delta'), the return map in one call (:func:`~.stride.return_map`), which is also
-      the single stride: its results are in ``out`` (a third entry for the stride alone
-      would compile the whole stance into machine code once more).
+    * ``map(buf, vs, v, delta, phi0, rtol, atol, traj)`` -> (outcome code, v', delta'), the
+      return map in one call (:func:`~.stride.return_map`), which is also the single
+      stride: its results are in the ``out`` of ``buf`` (:func:`~.dop853.new_buffer`: the
+      work, the output and the parameters in one array, and plain floats, which a call
+      from Python unboxes fastest); a third entry for the stride alone would compile the
+      whole stance into machine code once more.
     """
 
     def __init__(self, name: str, functions) -> None:
         leg = functions
 
-        def map_entry(p, vs, state, tol, out, traj, work):
-            return return_map(leg, p, vs, state, tol, out, traj, work)
+        def map_entry(buf, vs, v, delta, phi0, rtol, atol, traj):
+            work, out, p = split(leg.memory.work_rows, buf)
+            return return_map(leg, p, vs, (v, delta, phi0), (rtol, atol), out, traj, work)
 
         def simulate_entry(p, vs, gait, stop, tol, td, scratch):
             return simulate(leg, p, vs, gait, stop, tol, td, scratch)

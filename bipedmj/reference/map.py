@@ -25,10 +25,9 @@ from ..section import (
     touchdown_velocity,
 )
 from ..slots import P_GROUND, P_R0
-from .dop853 import new_work
+from .dop853 import new_buffer
 from .kernels import kernels
 from .layout import (
-    N_OUT,
     O_APEX,
     O_DPHI_LO,
     O_DPHI_TD,
@@ -60,7 +59,9 @@ class ReferenceMap:
                  rtol: float | None = None, atol: float | None = None) -> None:
         check_gait(v_scale, phi0)
         self.leg = legs.of(params)
-        self.p = self.leg.pack(params)
+        #: the work, output and parameters of the kernels, views of one array (new_buffer)
+        self._buf, self._work, self._out, self.p = new_buffer(
+            self.leg.reference.memory.work_rows, self.leg.pack(params))
         if rtol is None:
             rtol = self.leg.reference_rtol
         for name, tol in (("rtol", rtol), ("atol", atol)):
@@ -73,10 +74,7 @@ class ReferenceMap:
         self.atol = float(rtol if atol is None else atol)
         self._kernels = kernels(self.leg.name, self.leg.reference)
         self._map = None
-        self._tol = (self.rtol, self.atol)
-        self._out = np.zeros(N_OUT)
         self._traj = np.zeros((0, 7))
-        self._work = new_work(self.leg.reference.memory.work_rows)
         #: one stride at a time: the kernel leaves its results in self._out, works in
         #: self._work, and step() sets the ground height in self.p
         self._lock = threading.Lock()
@@ -90,16 +88,16 @@ class ReferenceMap:
         """The return map's entry: the stride's results in self._out, its stance in traj."""
         if self._map is None:  # made on first use (loaded, or compiled once per install)
             self._map = self._kernels.map
-        return self._map(self.p, self.v_scale, (float(v), float(delta), self.phi0), self._tol,
-                         self._out, traj, self._work)
+        return self._map(self._buf, self.v_scale, float(v), float(delta), self.phi0, self.rtol,
+                         self.atol, traj)
 
     def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
         """Fast path: (outcome code, v', delta'), in one compiled call."""
         if self._map is None:
             self._map = self._kernels.map
         with self._lock:
-            return self._map(self.p, self.v_scale, (float(v), float(delta), self.phi0),
-                             self._tol, self._out, self._traj, self._work)
+            return self._map(self._buf, self.v_scale, float(v), float(delta), self.phi0,
+                             self.rtol, self.atol, self._traj)
 
     def step(self, v: float, delta: float, ground: float = 0.0) -> Stride:
         """One stride; ``ground``: height (m) of the ground at its closing touchdown above

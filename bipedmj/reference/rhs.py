@@ -21,11 +21,10 @@ leg's functions): they are compiled into, and cached with, the per-leg entry poi
 
 from __future__ import annotations
 
-import math
-
 from .._inner import inner
 from ..slots import P_G, P_MASS, P_R0
 from .layout import Y_DPHI, Y_DRHO, Y_PHI, Y_RHO
+from .trig import sincos
 
 
 @inner(error_model="numpy")
@@ -40,12 +39,13 @@ def rhs(sy, fz, t, y, dy):
     dphi = y[Y_DPHI]
     F = leg.rhs(p, vs, md, t, y, dy, line)
     gam = p[P_G] * r0 / (vs * vs)
+    sin_phi, cos_phi = sincos(phi)
     dy[Y_RHO] = drho
     dy[Y_PHI] = dphi
-    dy[Y_DRHO] = rho * dphi * dphi + F * r0 / (p[P_MASS] * vs * vs) - gam * math.cos(phi)
+    dy[Y_DRHO] = rho * dphi * dphi + F * r0 / (p[P_MASS] * vs * vs) - gam * cos_phi
     if leg.torque:  # a force across the leg (a hip torque), positive forwards
         T = leg.tangential(p, vs, y) * r0 / (p[P_MASS] * vs * vs)
-        dy[Y_DPHI] = (-2.0 * drho * dphi + gam * math.sin(phi) + T) / rho
+        dy[Y_DPHI] = (-2.0 * drho * dphi + gam * sin_phi + T) / rho
     else:
-        dy[Y_DPHI] = (-2.0 * drho * dphi + gam * math.sin(phi)) / rho
+        dy[Y_DPHI] = (-2.0 * drho * dphi + gam * sin_phi) / rho
     return F

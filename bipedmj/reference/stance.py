@@ -37,7 +37,7 @@ from ..section import (
     STUMBLED,
 )
 from ..slots import P_R0
-from .dop853 import DENSE_ROWS, NS, ORDER_EXP, dense, interp, step
+from .dop853 import DENSE_ROWS, NS, dense, interp, root8, step
 from .history import dense_root, next_break, pop_break, push_break, window
 from .layout import (
     MAX_STEPS,
@@ -64,6 +64,7 @@ from .layout import (
     Y_RHO,
 )
 from .rhs import rhs
+from .trig import sincos
 
 
 @nb.njit(inline="always")  # called with literal codes: no compiled copy per literal
@@ -189,7 +190,7 @@ def _after_step(out, y, F, nbp):
         out[O_RHO_MIN] = y[Y_RHO]
     if F > out[O_F_PEAK]:
         out[O_F_PEAK] = F
-    if y[Y_RHO] * math.cos(y[Y_PHI]) <= 0.0 or y[Y_RHO] <= 1e-6:
+    if y[Y_RHO] * sincos(y[Y_PHI])[1] <= 0.0 or y[Y_RHO] <= 1e-6:
         return STUMBLED, R_GROUND
     if y[Y_DPHI] < 0.0:
         return BACKDROPPED, R_MOVED_BACK
@@ -254,13 +255,13 @@ def _take(y, ynew, f0, K, n):
 @nb.njit(inline="always")
 def _growth(err, rejected, free, free_prev, h, h_prev, err_prev):
     """Factor for the next step after an accepted one (err: its error norm)."""
-    fac = 10.0 if err == 0.0 else min(10.0, 0.9 * err ** (-1.0 / ORDER_EXP))
+    fac = 10.0 if err == 0.0 else min(10.0, 0.9 / root8(err))
     if rejected:
         fac = min(1.0, fac)
     if free and free_prev and err > 0.0 and err_prev > 0.0:
         # Gustafsson's predictive control: follow the trend of the last two errors, so a
         # solution growing steadily harder (the knee locking) costs no rejections
-        fac = min(fac, fac * (h / h_prev) * (err_prev / err) ** (1.0 / ORDER_EXP))
+        fac = min(fac, fac * (h / h_prev) * root8(err_prev / err))
     return fac
 
 
@@ -357,7 +358,7 @@ def stance(leg, p, vs, y0, tol, out, traj, work):
     line, (bp, h_max, t_on, tau, nbp), md, (F, g, dfm_prev), itraj = _start(sy, y0, out, traj,
                                                                             work)
     t, h_prev, err_prev, steps, flips, rejected, free_prev = 0.0, 0.0, 0.0, 0, 0, False, False
-    h = min(0.2 * tol[0] ** 0.125, h_max)  # ~0.011 at rtol 1e-10: a few % of a stance
+    h = min(0.2 * root8(tol[0]), h_max)  # ~0.011 at rtol 1e-10: a few % of a stance
     while True:
         code = _limit(out, steps, t, MAX_STANCE_TIME / (p[P_R0] / vs))
         if code >= 0:
@@ -375,7 +376,7 @@ def stance(leg, p, vs, y0, tol, out, traj, work):
         fz = (md, window(line[0], line[1], line[2], t - t_on, t >= t_on))  # t_on: the delay
         err, F_new = step(sy, fz, t, y, f0, h, w, tol)
         if not err <= 1.0:  # also catches NaN
-            h *= 0.2 if not err == err else max(0.2, 0.9 * err ** (-1.0 / ORDER_EXP))
+            h *= 0.2 if not err == err else max(0.2, 0.9 / root8(err))
             rejected = True
             continue
         gnew, dfm, x_lo, x_sw, md_new = _events(sy, fz, t, y, h, w, F7, (g, dfm_prev))
