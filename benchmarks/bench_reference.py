@@ -66,12 +66,11 @@ def main() -> None:
         rmap = ReferenceMap(params, phi0, v_scale=v0, rtol=1e-10)
         n = 200 if name == "muscle" else 5000
         t_py = _median_time(lambda: [rmap(v0, d) for _ in range(n)], n, args.repeat)
-        buf = new_buffer(rmap.leg.reference.memory.work_rows, rmap.p)[0]
+        buf, _, out, _ = new_buffer(rmap.leg.reference.memory.work_rows, rmap.p)
         t_nb = _median_time(lambda: _loop(rmap._kernels.map, buf, v0, v0, d, phi0, 1e-10, n), n,
                             args.repeat)
-        rmap(v0, d)
         per[name] = t_py
-        print(f"{name:<10} {t_py * 1e6:10.2f}us {t_nb * 1e6:10.2f}us {int(rmap._out[L.O_STEPS]):6d}")
+        print(f"{name:<10} {t_py * 1e6:10.2f}us {t_nb * 1e6:10.2f}us {int(out[L.O_STEPS]):6d}")
 
     # side by side with solve_ivp at the same requested tolerance, SLIP
     params, v0, phi_deg, d_deg = CASES["slip"]

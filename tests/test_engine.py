@@ -327,12 +327,14 @@ def test_a_stride_without_a_flight_phase_fails_alike_in_both_engines(nu):
 @pytest.mark.parametrize("engine", ["mujoco", "reference"])
 def test_one_map_shared_by_two_threads_gives_every_stride_of_a_serial_run(engine):
     """Two threads taking strides of one map at once (400 touchdown states at 2-8 m/s and
-    0-60 deg, a quarter of them failing, through step() and the fast path alike): every result is
-    bit-identical to the same stride of a fresh map run serially, and MuJoCo raised no
-    warning (unguarded, the threads stepped one mjData at once: NaN states, wrong strides, a
-    crash). The reference's kernel holds the GIL, so there a race needs a thread switch
-    between a stride and the read-out of its results: the test asks for switches every
-    microsecond, and catches an unguarded reference map in some runs only."""
+    0-60 deg, a quarter of them failing, through step() -- in the reference every other one onto
+    a step up of 2 cm -- and the fast path alike): every result is bit-identical to the same stride of a
+    fresh map run serially, and MuJoCo raised no warning (unguarded, the threads stepped one
+    mjData at once: NaN states, wrong strides, a crash). The reference's kernel holds the
+    GIL: its fast path takes no lock, and step() runs on a buffer of its own, so a race
+    there (a step's ground height or output seen by a call) needs a thread switch between a
+    stride and the read-out of its results: the test asks for switches every microsecond,
+    and catches an unguarded reference map in some runs only."""
     import os
     import sys
 
@@ -345,7 +347,8 @@ def test_one_map_shared_by_two_threads_gives_every_stride_of_a_serial_run(engine
 
     def record(rmap, i):
         v, d = states[i]
-        s = rmap.step(v, d) if i % 2 else None
+        step_up = {"ground": 0.02} if engine == "reference" and i % 4 == 1 else {}
+        s = rmap.step(v, d, **step_up) if i % 2 else None
         return repr((s, rmap(v, d)))  # repr: NaN fields of failed strides compare equal
 
     serial_map = make()

@@ -12,6 +12,8 @@ from __future__ import annotations
 import functools
 import threading
 
+from numba.core import types
+
 from .._numba_cache import cached, compile_notice, leg_stamp, specialised
 from .dop853 import split
 from .iterate import simulate
@@ -22,6 +24,11 @@ from .stride import return_map
 #: memoryless leg's (the SLIP's and the segmented leg's 12.3-13.4 s), one with a delay line
 #: and modes (the muscle's 13.8-18.9 s, as the machine's speed varied)
 COMPILE_SECONDS = {False: 13.0, True: 17.0}
+#: the map entry's arguments (buffer, vs, v, delta, phi0, rtol, atol, traj): compiled for
+#: these alone, so a call converts an int or a numpy scalar instead of compiling the whole
+#: stance again for it, and needs no float() of its own (Python's conversions were 4 % of a
+#: SLIP stride)
+MAP_SIGNATURE = (types.float64[::1],) + (types.float64,) * 6 + (types.float64[:, ::1],)
 
 
 class Kernels:
@@ -76,7 +83,11 @@ class Kernels:
                 # callers pass the work arrays): counting the array views a stance makes
                 # at every step was a third of a SLIP stride's time
                 nrt = self._functions.memory.allocates
-                self._made[role] = specialised(f, q, self._key, _nrt=nrt)
+                d = specialised(f, q, self._key, _nrt=nrt)
+                if role == "map":  # its one signature, made now; a call converts to it
+                    d.compile(MAP_SIGNATURE)
+                    d.disable_compile()
+                self._made[role] = d
             return self._made[role]
 
     @property

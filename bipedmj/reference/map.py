@@ -49,8 +49,12 @@ from .layout import (
 class ReferenceMap:
     """The reference engine's return map (compiled stance, analytic flight).
 
-    Thread-safe: threads sharing one map take its strides one at a time (a lock around the
-    kernel and the read-out of its results).
+    Thread-safe. A call of the map holds the GIL for the whole compiled stride (the entries
+    are compiled without ``nogil``) and takes its results from the kernel's return value,
+    so calls need no lock (a lock's acquire and release were a tenth of a SLIP stride from
+    Python). The methods that read the kernel's output array after it returns (``step``,
+    ``stance_trajectory``, ``iterate``) run one at a time, under a lock, on a buffer of their
+    own, whose parameters are copied from ``p`` at each call.
     """
 
     engine = "reference"
@@ -59,9 +63,10 @@ class ReferenceMap:
                  rtol: float | None = None, atol: float | None = None) -> None:
         check_gait(v_scale, phi0)
         self.leg = legs.of(params)
-        #: the work, output and parameters of the kernels, views of one array (new_buffer)
-        self._buf, self._work, self._out, self.p = new_buffer(
-            self.leg.reference.memory.work_rows, self.leg.pack(params))
+        #: the calls' work, output and parameters, views of one array (new_buffer); ``p``
+        #: is the map's packed parameters, which the other methods copy
+        self._buf, _, _, self.p = new_buffer(self.leg.reference.memory.work_rows,
+                                             self.leg.pack(params))
         if rtol is None:
             rtol = self.leg.reference_rtol
         for name, tol in (("rtol", rtol), ("atol", atol)):
@@ -75,8 +80,7 @@ class ReferenceMap:
         self._kernels = kernels(self.leg.name, self.leg.reference)
         self._map = None
         self._traj = np.zeros((0, 7))
-        #: one stride at a time: the kernel leaves its results in self._out, works in
-        #: self._work, and step() sets the ground height in self.p
+        self._own = None  # (buffer, work, out, p) of the locked methods, made on first use
         self._lock = threading.Lock()
 
     @property
@@ -84,32 +88,39 @@ class ReferenceMap:
         """Seconds per unit of the kernels' dimensionless time, r0 / v_scale."""
         return self.p[P_R0] / self.v_scale
 
-    def _run(self, v: float, delta: float, traj: np.ndarray) -> tuple[int, float, float]:
-        """The return map's entry: the stride's results in self._out, its stance in traj."""
-        if self._map is None:  # made on first use (loaded, or compiled once per install)
-            self._map = self._kernels.map
-        return self._map(self._buf, self.v_scale, float(v), float(delta), self.phi0, self.rtol,
-                         self.atol, traj)
+    def _buffer(self, ground: float = 0.0) -> tuple[np.ndarray, ...]:
+        """The locked methods' (buffer, work, out, p), p copied from the map's and the ground
+        height set; the caller holds the lock."""
+        if self._own is None:
+            self._own = new_buffer(self.leg.reference.memory.work_rows, self.p)
+        own = self._own
+        own[3][:] = self.p
+        own[3][P_GROUND] = ground
+        return own
+
+    def _run(self, v: float, delta: float, traj: np.ndarray, ground: float = 0.0
+             ) -> tuple[int, np.ndarray]:
+        """The return map's entry on the locked methods' buffer (the caller holds the lock):
+        (outcome code, the stride's output array); its stance in traj."""
+        buf, _, out, _ = self._buffer(ground)
+        code = self._kernels.map(buf, self.v_scale, v, delta, self.phi0, self.rtol, self.atol,
+                                 traj)[0]
+        return code, out
 
     def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
         """Fast path: (outcome code, v', delta'), in one compiled call."""
-        if self._map is None:
+        if self._map is None:  # made on first use (loaded, or compiled once per install)
             self._map = self._kernels.map
-        with self._lock:
-            return self._map(self._buf, self.v_scale, float(v), float(delta), self.phi0,
-                             self.rtol, self.atol, self._traj)
+        return self._map(self._buf, self.v_scale, v, delta, self.phi0, self.rtol, self.atol,
+                         self._traj)
 
     def step(self, v: float, delta: float, ground: float = 0.0) -> Stride:
         """One stride; ``ground``: height (m) of the ground at its closing touchdown above
         the ground it started on (a step or an obstacle)."""
         with self._lock:
-            self.p[P_GROUND] = ground
-            try:
-                code = self._run(v, delta, self._traj)[0]
-            finally:
-                self.p[P_GROUND] = 0.0
-            s = self._stride_from_out(code)
-            return dataclasses.replace(s, ground=float(ground) if code == OK else math.nan)
+            code, out = self._run(v, delta, self._traj, ground)
+            s = self._stride_from_out(code, out)
+        return dataclasses.replace(s, ground=float(ground) if code == OK else math.nan)
 
     def stance_trajectory(self, v: float, delta: float, n_max: int = 20000
                           ) -> tuple[Stride, np.ndarray]:
@@ -118,16 +129,15 @@ class ReferenceMap:
         dense output at ``stance.GAUSS_X``) and one at its end; the last is lift-off."""
         traj = np.zeros((n_max, 7))
         with self._lock:
-            code = self._run(v, delta, traj)[0]
-            stride = self._stride_from_out(code)
+            code, out = self._run(v, delta, traj)
+            stride = self._stride_from_out(code, out)
         rows = traj[:, 0]
         n = 1 + int(np.argmax(~(rows[1:] > 0))) if n_max > 1 else 1
         out = traj[:n].copy()
         out[:, 0] *= self.time_unit
         return stride, out
 
-    def _stride_from_out(self, code: int) -> Stride:
-        o = self._out
+    def _stride_from_out(self, code: int, o: np.ndarray) -> Stride:
         tscale = self.time_unit
         r0 = self.p[P_R0]
         ok = code == OK
@@ -160,11 +170,12 @@ class ReferenceMap:
         t_max = time / self.time_unit
         cap = min(strides, stride_cap(self.params, v0, time))
         td = np.zeros((cap + 1, 5))
-        with self._lock:  # the loop reads self.p, which step() changes while it runs
+        with self._lock:
+            _, work, out, p = self._buffer()
             code, reason, k, period, t_fail, lifted = self._kernels.simulate(
-                self.p, v0, (*touchdown_velocity(1.0, delta0), self.phi0),
+                p, v0, (*touchdown_velocity(1.0, delta0), self.phi0),
                 (t_max, cap, tol, max_period), (self.rtol, self.atol), td,
-                (self._out, self._traj, self._work))
+                (out, self._traj, work))
         td = td[:k + 1]
         tu = self.time_unit
         rows = np.column_stack([td[:, 0] * tu, td[:, 1] * v0, td[:, 2]])

@@ -40,6 +40,8 @@ def sincos(x):
     """(sin x, cos x)."""
     if not abs(x) <= PI_4:  # also NaN
         return math.sin(x), math.cos(x)
+    if abs(x) < 7.450580596923828e-09:  # 2^-27: x and 1 are the rounded values (and -0 stays)
+        return x, 1.0
     z = x * x
     w = z * z
     r = _S2 + z * (_S3 + z * _S4) + z * w * (_S5 + z * _S6)
