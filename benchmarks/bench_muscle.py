@@ -26,7 +26,7 @@ from legacy import legacy_package
 from bipedmj import MuscleParams
 from bipedmj.legs import muscle as P
 from bipedmj.reference import layout as L
-from bipedmj.reference.dop853 import new_buffer
+from bipedmj.reference.buffer import new_buffer
 from bipedmj.reference.kernels import kernels
 
 #: the last revision with the previous muscle kernel
@@ -49,18 +49,18 @@ OLD_FIELDS = ("stim0", "feedback_gain", "activation_time", "delay")
 def positional(kernel):
     """The current return map's entry with the previous kernel's positional signature, so
     both run through the same loop: ``work`` is the current entry's buffer
-    (``dop853.new_buffer``), ``p`` and ``out`` are views of it, and (vx, vy) is a unit vector
-    (v = vs)."""
+    (``buffer.new_buffer``, which holds vs, phi0 and the tolerances), ``p`` and ``out`` are
+    views of it, and (vx, vy) is a unit vector (v = vs)."""
     @nb.njit
     def stride(p, vs, vx, vy, phi0, rtol, atol, out, traj, work):
-        return kernel(work, vs, vs, math.atan2(-vy, vx), phi0, rtol, atol, traj)[0]
+        return kernel(work, vs, math.atan2(-vy, vx))[0]
     return stride
 
 
-def _current(p):
+def _current(p, v, phi0, rtol):
     """(work, p, out) for the current kernel: its buffer and the views of it."""
-    buf, _, out, pv = new_buffer(P.LEG.reference.memory.work_rows, p)
-    return buf, pv, out
+    b = new_buffer(P.LEG.reference.memory.work_rows, p, (v, phi0, rtol, rtol))
+    return b.buf, b.p, b.out
 
 
 @nb.njit
@@ -117,11 +117,11 @@ def main() -> None:
             **{k: getattr(params, k) for k in OLD_FIELDS}))
         fine = p.copy()
         fine[P.P_MAXSTEP] = p[P.P_DELAY] / 16
-        ref = _stride(new_k, *_current(fine), v, d, phi0, 1e-13)
+        ref = _stride(new_k, *_current(fine, v, phi0, 1e-13), v, d, phi0, 1e-13)
         vx, vy = math.cos(d), -math.sin(d)
         rows = [("previous, 1e-10", old_k, (old_work(), po, np.zeros(32)), 1e-10),
-                (f"current, {rt:g}", new_k, _current(p), rt),
-                ("current, 1e-10", new_k, _current(p), 1e-10)]
+                (f"current, {rt:g}", new_k, _current(p, v, phi0, rt), rt),
+                ("current, 1e-10", new_k, _current(p, v, phi0, 1e-10), 1e-10)]
         times = {}
         for label, k, arrays, rtol in rows:
             times[label] = _median(lambda n: _loop(k, *arrays, v, vx, vy, phi0, rtol, n), 20,

@@ -24,17 +24,16 @@ from bipedmj import SegmentedParams, SlipParams
 from bipedmj.baseline import baseline_stride
 from bipedmj.legs import params_for
 from bipedmj.reference import layout as L
-from bipedmj.reference.dop853 import new_buffer
+from bipedmj.reference.buffer import new_buffer
 from bipedmj.reference.map import ReferenceMap
 
 
 @nb.njit
-def _loop(kernel, buf, vs, v, delta, phi0, rtol, n):
-    """The map's compiled entry called n times from inside numba (its own buffer)."""
-    traj = np.zeros((0, 7))
+def _loop(kernel, buf, v, delta, n):
+    """The map's compiled entry called n times from inside numba (on a buffer of its own)."""
     acc = 0.0
     for _ in range(n):
-        acc += kernel(buf, vs, v, delta, phi0, rtol, rtol, traj)[1]
+        acc += kernel(buf, v, delta)[1]
     return acc
 
 
@@ -66,11 +65,10 @@ def main() -> None:
         rmap = ReferenceMap(params, phi0, v_scale=v0, rtol=1e-10)
         n = 200 if name == "muscle" else 5000
         t_py = _median_time(lambda: [rmap(v0, d) for _ in range(n)], n, args.repeat)
-        buf, _, out, _ = new_buffer(rmap.leg.reference.memory.work_rows, rmap.p)
-        t_nb = _median_time(lambda: _loop(rmap._kernels.map, buf, v0, v0, d, phi0, 1e-10, n), n,
-                            args.repeat)
+        b = new_buffer(rmap.leg.reference.memory.work_rows, rmap.p, (v0, phi0, 1e-10, 1e-10))
+        t_nb = _median_time(lambda: _loop(rmap._kernels.map, b.buf, v0, d, n), n, args.repeat)
         per[name] = t_py
-        print(f"{name:<10} {t_py * 1e6:10.2f}us {t_nb * 1e6:10.2f}us {int(out[L.O_STEPS]):6d}")
+        print(f"{name:<10} {t_py * 1e6:10.2f}us {t_nb * 1e6:10.2f}us {int(b.out[L.O_STEPS]):6d}")
 
     # side by side with solve_ivp at the same requested tolerance, SLIP
     params, v0, phi_deg, d_deg = CASES["slip"]

@@ -15,7 +15,7 @@ import numpy as np
 
 from .._inner import inner
 from . import tableau as _dc
-from .layout import N_OUT, W_COLS, W_ROWS
+from .layout import W_COLS, W_ROWS
 from .rhs import rhs
 
 _A = np.ascontiguousarray(_dc.A[:_dc.N_STAGES, :_dc.N_STAGES])
@@ -44,27 +44,6 @@ def new_work(memory_rows: int = 0) -> np.ndarray:
     """Scratch space of the stance integrator, reused across strides, with ``memory_rows``
     more rows for the leg's memory (its ``memory.work_rows``)."""
     return np.zeros((W_ROWS + memory_rows, W_COLS))
-
-
-def new_buffer(memory_rows: int, p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
-                                                          np.ndarray]:
-    """One array holding a stride's work (:func:`new_work`), its output (N_OUT) and a copy of
-    the packed parameters ``p``, in that order, and the three as views of it: (buffer, work,
-    out, p). The return map's entry takes the buffer and splits it again (:func:`split`), so
-    a call from Python unboxes one array instead of three (0.2 us of a 5 us stride)."""
-    n_work = (W_ROWS + memory_rows) * W_COLS
-    buf = np.zeros(n_work + N_OUT + p.size)
-    buf[n_work + N_OUT:] = p
-    return (buf, buf[:n_work].reshape(W_ROWS + memory_rows, W_COLS),
-            buf[n_work:n_work + N_OUT], buf[n_work + N_OUT:])
-
-
-@nb.njit(inline="always")
-def split(memory_rows, buf):
-    """(work, out, p): the views of a :func:`new_buffer` ``buf``."""
-    rows = W_ROWS + memory_rows
-    n_work = rows * W_COLS
-    return buf[:n_work].reshape((rows, W_COLS)), buf[n_work:n_work + N_OUT], buf[n_work + N_OUT:]
 
 
 @nb.njit(error_model="numpy", fastmath={"reassoc", "contract"}, _nrt=False, inline="always")

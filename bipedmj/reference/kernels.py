@@ -15,7 +15,7 @@ import threading
 from numba.core import types
 
 from .._numba_cache import cached, compile_notice, leg_stamp, specialised
-from .dop853 import split
+from .buffer import split
 from .iterate import simulate
 from .stride import return_map
 
@@ -24,11 +24,10 @@ from .stride import return_map
 #: memoryless leg's (the SLIP's and the segmented leg's 12.3-13.4 s), one with a delay line
 #: and modes (the muscle's 13.8-18.9 s, as the machine's speed varied)
 COMPILE_SECONDS = {False: 13.0, True: 17.0}
-#: the map entry's arguments (buffer, vs, v, delta, phi0, rtol, atol, traj): compiled for
-#: these alone, so a call converts an int or a numpy scalar instead of compiling the whole
-#: stance again for it, and needs no float() of its own (Python's conversions were 4 % of a
-#: SLIP stride)
-MAP_SIGNATURE = (types.float64[::1],) + (types.float64,) * 6 + (types.float64[:, ::1],)
+#: the map entry's arguments (buffer, v, delta): compiled for these alone, so a call
+#: converts an int or a numpy scalar instead of compiling the whole stance again for it,
+#: and needs no float() of its own (Python's conversions were 4 % of a SLIP stride)
+MAP_SIGNATURE = (types.float64[::1], types.float64, types.float64)
 
 
 class Kernels:
@@ -38,19 +37,19 @@ class Kernels:
     * ``simulate(p, vs, (vx0, vy0, phi0), (t_max, max_strides, tol, max_period),
       (rtol, atol), td, (out, traj, work))`` -> (outcome, reason, strides, period, t_fail,
       lifted);
-    * ``map(buf, vs, v, delta, phi0, rtol, atol, traj)`` -> (outcome code, v', delta'), the
-      return map in one call (:func:`~.stride.return_map`), which is also the single
-      stride: its results are in the ``out`` of ``buf`` (:func:`~.dop853.new_buffer`: the
-      work, the output and the parameters in one array, and plain floats, which a call
-      from Python unboxes fastest); a third entry for the stride alone would compile the
-      whole stance into machine code once more.
+    * ``map(buf, v, delta)`` -> (outcome code, v', delta'), the return map in one call
+      (:func:`~.stride.return_map`) on a :func:`~.buffer.new_buffer` (the work, output,
+      the map's constants, a trajectory and the parameters in one array, which a call
+      from Python unboxes fastest); it is also the single stride, whose results are in
+      the buffer's ``out`` (a third entry for the stride alone would compile the whole
+      stance into machine code once more).
     """
 
     def __init__(self, name: str, functions) -> None:
         leg = functions
 
-        def map_entry(buf, vs, v, delta, phi0, rtol, atol, traj):
-            work, out, p = split(leg.memory.work_rows, buf)
+        def map_entry(buf, v, delta):
+            work, out, traj, p, (vs, phi0, rtol, atol) = split(leg.memory.work_rows, buf)
             return return_map(leg, p, vs, (v, delta, phi0), (rtol, atol), out, traj, work)
 
         def simulate_entry(p, vs, gait, stop, tol, td, scratch):

@@ -25,7 +25,7 @@ from ..section import (
     touchdown_velocity,
 )
 from ..slots import P_GROUND, P_R0
-from .dop853 import new_buffer
+from .buffer import Buffer, new_buffer
 from .kernels import kernels
 from .layout import (
     O_APEX,
@@ -63,10 +63,6 @@ class ReferenceMap:
                  rtol: float | None = None, atol: float | None = None) -> None:
         check_gait(v_scale, phi0)
         self.leg = legs.of(params)
-        #: the calls' work, output and parameters, views of one array (new_buffer); ``p``
-        #: is the map's packed parameters, which the other methods copy
-        self._buf, _, _, self.p = new_buffer(self.leg.reference.memory.work_rows,
-                                             self.leg.pack(params))
         if rtol is None:
             rtol = self.leg.reference_rtol
         for name, tol in (("rtol", rtol), ("atol", atol)):
@@ -77,49 +73,57 @@ class ReferenceMap:
         self.v_scale = float(v_scale)
         self.rtol = float(rtol)
         self.atol = float(rtol if atol is None else atol)
+        #: the calls' buffer (work, output, constants, parameters: buffer.new_buffer); ``p``,
+        #: a view of it, is the map's packed parameters, which the other methods copy
+        self._buf = self._new_buffer(self.leg.pack(params))
+        self.p = self._buf.p
         self._kernels = kernels(self.leg.name, self.leg.reference)
         self._map = None
-        self._traj = np.zeros((0, 7))
-        self._own = None  # (buffer, work, out, p) of the locked methods, made on first use
+        self._own = None  # the locked methods' buffer, made on first use
         self._lock = threading.Lock()
+
+    def _new_buffer(self, p: np.ndarray, n_traj: int = 0) -> Buffer:
+        return new_buffer(self.leg.reference.memory.work_rows, p,
+                          (self.v_scale, self.phi0, self.rtol, self.atol), n_traj)
 
     @property
     def time_unit(self) -> float:
         """Seconds per unit of the kernels' dimensionless time, r0 / v_scale."""
         return self.p[P_R0] / self.v_scale
 
-    def _buffer(self, ground: float = 0.0) -> tuple[np.ndarray, ...]:
-        """The locked methods' (buffer, work, out, p), p copied from the map's and the ground
-        height set; the caller holds the lock."""
-        if self._own is None:
-            self._own = new_buffer(self.leg.reference.memory.work_rows, self.p)
-        own = self._own
-        own[3][:] = self.p
-        own[3][P_GROUND] = ground
+    def _buffer(self, ground: float = 0.0, n_traj: int = 0) -> Buffer:
+        """The locked methods' buffer (one of ``n_traj`` trajectory rows made for the call),
+        its parameters copied from the map's and the ground height set; the caller holds
+        the lock."""
+        if n_traj:
+            own = self._new_buffer(self.p, n_traj)
+        else:
+            if self._own is None:
+                self._own = self._new_buffer(self.p)
+            own = self._own
+            own.p[:] = self.p
+        own.p[P_GROUND] = ground
         return own
 
-    def _run(self, v: float, delta: float, traj: np.ndarray, ground: float = 0.0
-             ) -> tuple[int, np.ndarray]:
-        """The return map's entry on the locked methods' buffer (the caller holds the lock):
-        (outcome code, the stride's output array); its stance in traj."""
-        buf, _, out, _ = self._buffer(ground)
-        code = self._kernels.map(buf, self.v_scale, v, delta, self.phi0, self.rtol, self.atol,
-                                 traj)[0]
-        return code, out
+    def _run(self, v: float, delta: float, ground: float = 0.0, n_traj: int = 0
+             ) -> tuple[int, Buffer]:
+        """The return map's entry on a buffer of the locked methods (the caller holds the
+        lock): (outcome code, the buffer, whose out and traj hold the stride)."""
+        own = self._buffer(ground, n_traj)
+        return self._kernels.map(own.buf, v, delta)[0], own
 
     def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
         """Fast path: (outcome code, v', delta'), in one compiled call."""
         if self._map is None:  # made on first use (loaded, or compiled once per install)
             self._map = self._kernels.map
-        return self._map(self._buf, self.v_scale, v, delta, self.phi0, self.rtol, self.atol,
-                         self._traj)
+        return self._map(self._buf.buf, v, delta)
 
     def step(self, v: float, delta: float, ground: float = 0.0) -> Stride:
         """One stride; ``ground``: height (m) of the ground at its closing touchdown above
         the ground it started on (a step or an obstacle)."""
         with self._lock:
-            code, out = self._run(v, delta, self._traj, ground)
-            s = self._stride_from_out(code, out)
+            code, own = self._run(v, delta, ground)
+            s = self._stride_from_out(code, own.out)
         return dataclasses.replace(s, ground=float(ground) if code == OK else math.nan)
 
     def stance_trajectory(self, v: float, delta: float, n_max: int = 20000
@@ -127,10 +131,10 @@ class ReferenceMap:
         """The stride and its stance: rows (t [s], rho, phi, rho', phi', act, l_ce/l_opt) at
         touchdown, then per accepted step four rows at its Gauss-Legendre nodes (the step's
         dense output at ``stance.GAUSS_X``) and one at its end; the last is lift-off."""
-        traj = np.zeros((n_max, 7))
         with self._lock:
-            code, out = self._run(v, delta, traj)
-            stride = self._stride_from_out(code, out)
+            code, own = self._run(v, delta, n_traj=n_max)
+            stride = self._stride_from_out(code, own.out)
+        traj = own.traj
         rows = traj[:, 0]
         n = 1 + int(np.argmax(~(rows[1:] > 0))) if n_max > 1 else 1
         out = traj[:n].copy()
@@ -171,11 +175,11 @@ class ReferenceMap:
         cap = min(strides, stride_cap(self.params, v0, time))
         td = np.zeros((cap + 1, 5))
         with self._lock:
-            _, work, out, p = self._buffer()
+            own = self._buffer()
             code, reason, k, period, t_fail, lifted = self._kernels.simulate(
-                p, v0, (*touchdown_velocity(1.0, delta0), self.phi0),
+                own.p, v0, (*touchdown_velocity(1.0, delta0), self.phi0),
                 (t_max, cap, tol, max_period), (self.rtol, self.atol), td,
-                (out, self._traj, work))
+                (own.out, own.traj, own.work))
         td = td[:k + 1]
         tu = self.time_unit
         rows = np.column_stack([td[:, 0] * tu, td[:, 1] * v0, td[:, 2]])
