@@ -264,3 +264,15 @@ def test_the_written_out_tableau_is_scipys_bit_for_bit():
     n = tableau.N_STAGES
     assert np.allclose(tableau.A[:n, :n].sum(axis=1), tableau.C[:n], atol=1e-14)
     assert abs(tableau.B.sum() - 1.0) < 1e-14
+
+
+def test_the_map_entry_holds_the_gil_and_has_one_signature():
+    """ReferenceMap.__call__ takes no lock: its compiled stride must hold the GIL (compiled
+    without nogil), or two threads would share one buffer at once; and it is compiled for
+    its one signature, so an int or a numpy scalar is converted (the same stride), not
+    compiled for."""
+    rmap = ReferenceMap(SlipParams(), math.radians(22), v_scale=5.0)
+    assert rmap(5, 0) == rmap(np.float64(5.0), np.int64(0)) == rmap(5.0, 0.0)
+    entry = rmap._kernels.map
+    assert not entry.targetoptions.get("nogil", False)
+    assert len(entry.signatures) == 1

@@ -83,7 +83,8 @@ class Kernels:
                 # at every step was a third of a SLIP stride's time
                 nrt = self._functions.memory.allocates
                 d = specialised(f, q, self._key, _nrt=nrt)
-                if role == "map":  # its one signature, made now; a call converts to it
+                if role == "map" and hasattr(d, "disable_compile"):  # not with NUMBA_DISABLE_JIT
+                    # its one signature, made now; a call converts its arguments to it
                     d.compile(MAP_SIGNATURE)
                     d.disable_compile()
                 self._made[role] = d

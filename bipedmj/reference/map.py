@@ -51,7 +51,7 @@ class ReferenceMap:
 
     Thread-safe. A call of the map holds the GIL for the whole compiled stride (the entries
     are compiled without ``nogil``) and takes its results from the kernel's return value,
-    so calls need no lock (a lock's acquire and release were a tenth of a SLIP stride from
+    so calls need no lock (a ``with lock`` cost about 0.3 us, 6 % of a SLIP stride from
     Python). The methods that read the kernel's output array after it returns (``step``,
     ``stance_trajectory``, ``iterate``) run one at a time, under a lock, on a buffer of their
     own, whose parameters are copied from ``p`` at each call.
