@@ -39,18 +39,14 @@ def new_buffer(memory_rows: int, p: np.ndarray, constants: tuple[float, float, f
                n_traj: int = 0) -> Buffer:
     """A buffer for a leg whose memory needs ``memory_rows`` work rows, holding a copy of the
     packed parameters ``p``, the map's ``constants = (vs, phi0, rtol, atol)`` and room for
-    ``n_traj`` trajectory rows."""
-    n_work = (W_ROWS + memory_rows) * W_COLS
-    head = n_work + N_OUT
-    n_t = n_traj * TRAJ_COLS
-    buf = np.zeros(head + N_HEAD + n_t + p.size)
-    buf[head:head + 4] = constants
+    ``n_traj`` trajectory rows; its parts are the views :func:`split` makes of it."""
+    head = (W_ROWS + memory_rows) * W_COLS + N_OUT
+    buf = np.zeros(head + N_HEAD + n_traj * TRAJ_COLS + p.size)
+    buf[head + H_VS], buf[head + H_PHI0], buf[head + H_RTOL], buf[head + H_ATOL] = constants
     buf[head + H_NTRAJ] = n_traj
-    buf[head + N_HEAD + n_t:] = p
-    return Buffer(buf, buf[:n_work].reshape(W_ROWS + memory_rows, W_COLS),
-                  buf[n_work:head], buf[head + N_HEAD:head + N_HEAD + n_t].reshape(n_traj,
-                                                                                  TRAJ_COLS),
-                  buf[head + N_HEAD + n_t:])
+    work, out, traj, p_view, _ = getattr(split, "py_func", split)(memory_rows, buf)
+    p_view[:] = p
+    return Buffer(buf, work, out, traj, p_view)
 
 
 @nb.njit(inline="always")
