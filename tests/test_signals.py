@@ -67,3 +67,43 @@ def test_a_stopped_sweep_leaves_no_worker_and_resumes(tmp_path, sig):
     assert "resuming" in rerun.stderr and "2 of 16 points done" in rerun.stderr
     assert not list(tmp_path.glob("s.nc.partial-*"))
     assert (xr.open_dataset(out)["outcome"].values >= 0).all()
+
+
+#: a reproduction whose kernels all count as not compiled yet, each compile held up for a
+#: minute in its (background) worker: the studies wait for them
+HELD_COMPILE = """
+import sys, time
+import bipedmj.reproduce.warm as w
+w.pending = lambda pairs: list(pairs)
+def held(job):
+    time.sleep(60)
+    return " ".join(job)
+w.compile_kernels = held
+from bipedmj.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
+def test_a_reproduction_stopped_while_compiling_leaves_no_worker(tmp_path, sig):
+    out = tmp_path / "out"
+    proc = subprocess.Popen([sys.executable, "-c", HELD_COMPILE, "reproduce", "--quick",
+                             "--workers", "2", "--out", str(out)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=tmp_path)
+    deadline = time.monotonic() + 60
+    while len(children(proc.pid)) < 2:  # the two compile workers
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no compile workers in time"
+        time.sleep(0.02)
+    time.sleep(0.2)
+    workers = children(proc.pid)
+    assert len(workers) == 2, workers
+    proc.send_signal(sig)
+    rc = proc.wait(timeout=30)
+    assert rc == (143 if sig == signal.SIGTERM else -signal.SIGKILL), proc.communicate()
+    t0 = time.monotonic()
+    while any(alive(w) for w in workers) and time.monotonic() - t0 < 3:
+        time.sleep(0.02)
+    assert not [w for w in workers if alive(w)], "a compile worker outlived its run"
+    assert not (out / "REPRODUCTION.md").exists() and not list(out.glob("data/*.nc"))

@@ -237,9 +237,17 @@ def pack(params: MuscleParams) -> np.ndarray:
     p[P_DELAY] = params.delay
     p[P_REG] = params.fv_regularization
     p[P_AFLOOR] = params.activation_floor
-    p[P_LCE_TD] = isometric_ce_length(params) / params.ce_opt_length
+    p[P_LCE_TD] = _touchdown_ce_length(params)
     p[P_MAXSTEP] = MUSCLE_MAX_STEP
     return p
+
+
+@functools.lru_cache(maxsize=256)
+def _touchdown_ce_length(params: MuscleParams) -> float:
+    """The CE's touchdown length / l_opt (isometric_ce_length), kept per parameter set: a
+    continuation in phi0 makes a map at every stride, and this root search was a third of
+    making one (~45 of 70 us)."""
+    return isometric_ce_length(params) / params.ce_opt_length
 
 
 # ---------------------------------------------------------------------------------------

@@ -16,6 +16,7 @@ import time as _time
 from dataclasses import dataclass
 
 from .. import legs
+from ..engines import REFERENCE
 from ..errors import InputError
 from ..sweep.checkpoint import atomic_write_text
 from ..sweep.dataset import load
@@ -39,6 +40,9 @@ from .report import Findings, Knee, StudyRun, SummaryRow, summary_rows, write
 log = logging.getLogger(__name__)
 
 REPORT = "REPRODUCTION.md"
+#: the studies the muscle's gait is read from (:func:`muscle_gait`): its fixed-point scan
+#: where the plan has one, else its band
+GAIT_STUDIES = ("fp-muscle-band", "muscle-band")
 #: resolution of the quick run's figures (the full run's: the house style's 200 dpi)
 QUICK_DPI = 100
 
@@ -94,6 +98,40 @@ class _Runner:
         self.paths[name] = path
         return ds
 
+    def all(self, specs: dict, warming, side: dict | None = None) -> tuple[dict, dict]:
+        """Every study of ``specs`` (by name), those whose kernels ``warming`` (a
+        :class:`~.warm.Warming`, or None) has ready first, so the studies run beside the
+        compiling rather than after it; ``side``: further jobs by name, each (the names of
+        the studies it reads, its kernel pairs, fn(data)), run as soon as those studies are
+        done and its kernels ready (before any further study). The datasets in
+        the order of ``specs``, and the side jobs' results."""
+        todo, data, side, done = dict(specs), {}, dict(side or {}), {}
+
+        def ready(pairs) -> bool:
+            return warming is None or all(warming.ready(*pair) for pair in pairs)
+
+        while todo or side:
+            job = next((n for n, (needs, pairs, _) in side.items()
+                        if not set(needs) & set(todo) and ready(pairs)), None)
+            if job is not None:
+                done[job] = side.pop(job)[2](data)
+                continue
+            name = next((n for n, spec in todo.items() if ready(_pairs(spec))), None)
+            if name is None:  # nothing to do but wait for the next one's kernels
+                pairs = _pairs(next(iter(todo.values()))) if todo else next(iter(side.values()))[1]
+                for pair in pairs:
+                    warming.wait(*pair)
+                continue
+            data[name] = self(name, todo.pop(name))
+        return {name: data[name] for name in specs}, done
+
+
+def _pairs(spec) -> tuple[tuple[str, str], ...]:
+    """The (leg, engine) kernels a study uses: its engine's, and the reference's (its
+    fixed points and perturbations)."""
+    model = type(spec.params).model
+    return tuple(dict.fromkeys(((model, spec.engine), (model, REFERENCE))))
+
 
 def reproduce(out: str, *, quick: bool = False, workers: int | None = None,
               scheduler: str | None = None, force: bool = False, progress: bool = True,
@@ -122,14 +160,27 @@ def _reproduce_locked(out, report, plan, workers, scheduler, progress) -> Reprod
 def _reproduce(out, report, plan, workers, scheduler, label, progress) -> Reproduction:
     t_start = _time.perf_counter()
     run = _Runner(out, workers=workers, scheduler=scheduler, progress=progress)
-    if label in (None, "local"):  # a remote cluster's workers keep caches of their own
-        _prewarm(run, workers)
-    data = {name: run(name, spec) for name, spec in studies(plan).items()}
+    specs = studies(plan)
+    # a remote cluster's workers keep caches of their own
+    warming = _prewarm(specs, workers) if label in (None, "local") else None
+    # the boundary study reads the Fig. 5 grids and runs on the reference engine
+    side = {"boundaries": ([f"fig5-{m}" for m in MODELS_3] + list(GAIT_STUDIES),
+                           [(m, REFERENCE) for m in MODELS_3],
+                           lambda data: _boundaries(plan, data, run, workers))}
+    try:
+        data, done = run.all(specs, warming, side)
+        if warming is not None:  # every kernel on disk before the studies that follow
+            warming.wait()
+            run.log.insert(0, StudyRun("compiling the kernels (once per install, beside the "
+                                       "studies)", len(warming.jobs), warming.seconds, False))
+    finally:
+        if warming is not None:
+            warming.close()
     history = _tuning(out, plan, run, workers, scheduler, progress)
     limited = _tuning(out, plan, run, workers, scheduler, progress, limited=True)
     perturb = _perturbations(out, plan, data, run)
     control = _control(out, plan, data, run, workers, progress)
-    boundaries = _boundaries(plan, data, run, workers)
+    boundaries = done["boundaries"]
     grf = _grf_study()
     figs = _figures(out, plan, run.paths, workers)
     if history is not None:
@@ -255,16 +306,13 @@ def _curve_row(m: str, ds, plan):
                       _time.perf_counter() - t0, tuple(g.beyond()))
 
 
-def _prewarm(run: _Runner, workers) -> None:
-    """A fresh install's kernels, compiled on all workers at once (:mod:`.warm`)."""
-    from ..engines import ENGINES
+def _prewarm(specs: dict, workers):
+    """A fresh install's kernels, compiling on all workers beside the studies (:mod:`.warm`),
+    in the order the studies first use them; None on a warm install."""
     from .warm import prewarm
 
-    t0 = _time.perf_counter()
-    jobs = prewarm(MODELS_3, ENGINES, workers or os.cpu_count() or 1)
-    if jobs:
-        run.log.append(StudyRun("compiling the kernels (once per install)", len(jobs),
-                                _time.perf_counter() - t0, False))
+    order = dict.fromkeys(pair for spec in specs.values() for pair in _pairs(spec))
+    return prewarm(list(order), workers or os.cpu_count() or 1)
 
 
 def _boundaries(plan, data: dict, run: _Runner, workers) -> dict:
@@ -321,13 +369,13 @@ def muscle_gait(data: dict) -> tuple[float, float] | None:
     fixed-point scan, else from a stable point of its forward runs; None if it has none."""
     from ..analysis.metrics import periodic
 
-    fpd = data.get("fp-muscle-band")
+    fpd = data.get(GAIT_STUDIES[0])
     if fpd is not None:
         orbits = C.stable_orbits(fpd)
         if orbits:
             best = min(orbits, key=lambda o: o.max_abs_multiplier)
             return best.v, best.phi0
-    ds = data["muscle-band"]
+    ds = data[GAIT_STUDIES[1]]
     st = periodic(ds)
     if st.any():
         i, j = (int(k[0]) for k in (st.nonzero()))

@@ -1,21 +1,25 @@
-"""Compile the kernels a reproduction uses before its studies, as many at once as it has
+"""Compile the kernels a reproduction uses beside its studies, as many at once as it has
 workers.
 
-A fresh install compiles each leg's kernels in each engine once (the stderr notices, 20-30 s
+A fresh install compiles each leg's kernels in each engine once (the stderr notices, 10-20 s
 each). The studies would meet them one at a time, each compiled on one core in the parent
 process before its sweep's workers start, so a first reproduction spent most of its time
 compiling on one core. Here every (leg, engine) whose kernels are not on disk yet is
-compiled in a process of its own, into numba's on-disk cache, from which the studies then
-load them in seconds. A warm install starts no process.
+compiled in a process of its own, into numba's on-disk cache, in the order the studies first
+use them; a study runs as soon as its kernels are there (loaded in a fraction of a second),
+while the others still compile, so the two cores are kept busy. A warm install starts no
+process.
 """
 
 from __future__ import annotations
 
 import math
+import os
+import time
 
 from .. import legs
 from ..engines import REFERENCE
-from ..sweep.pool import imap_unordered
+from ..sweep.pool import STOPPED_CHECK, Pool
 
 
 def _is_cached(model: str, engine: str) -> bool:
@@ -29,11 +33,10 @@ def _is_cached(model: str, engine: str) -> bool:
     return is_cached(leg.name, leg.engine)
 
 
-def pending(models, engines) -> list[tuple[str, str]]:
-    """The (leg, engine) pairs whose kernels a run would compile: the legs with a delay line
-    (the slowest to compile) first."""
-    jobs = [(m, e) for m in models for e in engines if not _is_cached(m, e)]
-    return sorted(jobs, key=lambda j: not legs.get(j[0]).reference.memory.dense)
+def pending(pairs) -> list[tuple[str, str]]:
+    """The (leg, engine) pairs of ``pairs`` whose kernels a run would compile, in their
+    order."""
+    return [(m, e) for m, e in pairs if not _is_cached(m, e)]
 
 
 def compile_kernels(job: tuple[str, str]) -> str:
@@ -53,15 +56,64 @@ def compile_kernels(job: tuple[str, str]) -> str:
     return f"{model} {engine}"
 
 
-def prewarm(models, engines, workers: int) -> list[tuple[str, str]]:
-    """Compile the pending kernels of ``models`` x ``engines`` in up to ``workers`` processes
-    at once; returns the pairs compiled (none on a warm install or with one worker: the
-    studies then compile as they go)."""
-    jobs = pending(models, engines)
+def _compile(job: tuple[str, str]) -> str:
+    """compile_kernels on a worker; an error names the kernels."""
+    try:
+        return compile_kernels(job)
+    except Exception as e:
+        e.add_note(f"(compiling the {job[0]} {job[1]} kernels)")
+        raise
+
+
+class Warming:
+    """The pending kernels of a run compiling on background workers while the run goes on:
+    :meth:`ready` says (without waiting) whether a (leg, engine) pair may be used, :meth:`wait`
+    waits for it. Its workers are those of the sweeps' pool (a dead one is retried, then
+    named; they die with this process) and are forked here, in the caller's thread; a pair
+    this run does not compile is always ready. :meth:`close` ends them (a stopped run)."""
+
+    def __init__(self, jobs: list[tuple[str, str]], workers: int) -> None:
+        from ..sweep.executors import die_with_parent
+
+        self.jobs = list(jobs)
+        self._pending = set(self.jobs)
+        self._t0 = time.perf_counter()
+        self.seconds = math.nan  #: from the start until the last kernels were on disk
+        self._pool = Pool(_compile, self.jobs, workers=max(1, min(workers, len(jobs))),
+                          initializer=die_with_parent, initargs=(os.getpid(),),
+                          describe=lambda j: f"compiling the {j[0]} {j[1]} kernels")
+        self._collect(0.0)  # the workers start now
+
+    def _collect(self, timeout: float) -> None:
+        if self._pending:
+            for key, _ in self._pool.step(timeout):
+                self._pending.discard(self.jobs[key])
+            self._pool.check()
+        if not self._pending and not math.isfinite(self.seconds):
+            self.seconds = time.perf_counter() - self._t0
+            self._pool.close()
+
+    def ready(self, model: str, engine: str) -> bool:
+        self._collect(0.0)
+        return (model, engine) not in self._pending
+
+    def wait(self, model: str | None = None, engine: str | None = None) -> None:
+        """Until the pair's kernels are on disk (no pair: all of them)."""
+        def waiting() -> bool:
+            return bool(self._pending) if model is None else (model, engine) in self._pending
+
+        while waiting():
+            self._collect(STOPPED_CHECK)
+
+    def close(self) -> None:
+        self._pool.close()
+
+
+def prewarm(pairs, workers: int) -> Warming | None:
+    """Start compiling the pending kernels of the (leg, engine) ``pairs`` on up to
+    ``workers`` background processes, in their order; None on a warm install or with one
+    worker (the studies then compile as they go)."""
+    jobs = pending(pairs)
     if len(jobs) < 2 or workers < 2:
-        return []
-    # the sweeps' pool: a stopped or failed run kills its workers, a dead one is named
-    for _ in imap_unordered(compile_kernels, jobs, workers=min(workers, len(jobs)),
-                            describe=lambda j: f"compiling the {j[0]} {j[1]} kernels"):
-        pass
-    return jobs
+        return None
+    return Warming(jobs, workers)

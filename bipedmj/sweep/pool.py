@@ -162,60 +162,100 @@ def _after_death(w: _Worker, deaths: collections.Counter, retries: int, describe
     queue.appendleft((key, task))
 
 
+class Pool:
+    """``fn(task)`` for every task on up to ``workers`` forked processes, driven by its owner:
+    each :meth:`step` hands the queued tasks to idle workers, waits up to ``timeout`` for
+    news, and returns the (task index, result) pairs that came in; a worker that died gives
+    its task to a new one up to ``retries`` times (then it is given up and named by
+    :meth:`check`, the other tasks going on). An exception raised by a task is raised by
+    :meth:`step`. Workers are forked only inside :meth:`step`, so from the owner's thread;
+    :meth:`close` ends them all."""
+
+    def __init__(self, fn: Callable[[Any], Any], tasks: Sequence[Any], *, workers: int,
+                 initializer: Callable | None = None, initargs: tuple = (),
+                 retries: int = RETRIES, describe: Callable[[Any], str] = repr) -> None:
+        self._ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+        self._fn, self._init, self._initargs = fn, initializer, initargs
+        self.workers, self.retries, self.describe = workers, retries, describe
+        self.queue = collections.deque(enumerate(tasks))
+        self.deaths: collections.Counter[int] = collections.Counter()
+        self.pool: list[_Worker] = []
+        self.failed: list[str] = []
+        self._warned: set[int] = set()
+
+    @property
+    def done(self) -> bool:
+        """No task queued or running."""
+        return not self.queue and all(w.job is None for w in self.pool)
+
+    def step(self, timeout: float = STOPPED_CHECK) -> list[tuple[int, Any]]:
+        busy = sum(w.job is not None for w in self.pool)
+        while len(self.pool) < min(self.workers, busy + len(self.queue)):
+            self.pool.append(_Worker(self._ctx, self._fn, self._init, self._initargs))
+        for w in self.pool:
+            if w.job is None and self.queue:
+                w.give(*self.queue.popleft())  # a failed hand-over shows as the death below
+        ready = set(wait([w.conn for w in self.pool] + [w.proc.sentinel for w in self.pool],
+                         timeout=timeout))
+        if not ready:
+            if timeout >= STOPPED_CHECK:
+                _warn_stopped(self.pool, self._warned)
+            return []
+        results = []
+        for w in list(self.pool):
+            if w.conn in ready or (w.proc.sentinel in ready and w.conn.poll()):
+                try:
+                    status, key, value = w.conn.recv()
+                except (EOFError, OSError):  # died while sending: counted as a death
+                    pass
+                else:
+                    w.job = None
+                    if status == "error":
+                        raise value
+                    results.append((key, value))
+                    continue
+            if w.proc.sentinel in ready or not w.proc.is_alive():
+                self.pool.remove(w)
+                w.kill()
+                w.reap()
+                if w.job is not None:
+                    _after_death(w, self.deaths, self.retries, self.describe, self.queue,
+                                 self.failed)
+        return results
+
+    def check(self) -> None:
+        """RunError naming the first task given up (its worker died on every try)."""
+        if self.failed:
+            more = f" (and {len(self.failed) - 1} more task(s))" if len(self.failed) > 1 else ""
+            raise RunError(self.failed[0] + more)
+
+    def close(self) -> None:
+        for w in self.pool:  # every one first: a second Ctrl-C can't leave some running
+            w.kill()
+        for w in self.pool:
+            w.reap()
+        self.pool = []
+
+
 def imap_unordered(fn: Callable[[Any], Any], tasks: Sequence[Any], *, workers: int,
                    initializer: Callable | None = None, initargs: tuple = (),
                    retries: int = RETRIES,
                    describe: Callable[[Any], str] = repr) -> Iterator[Any]:
-    """``fn(task)`` for every task on ``workers`` forked processes, results as they finish.
+    """``fn(task)`` for every task on ``workers`` forked processes, results as they finish
+    (a :class:`Pool` driven to its end).
 
     ``describe(task)`` names a task in the error raised when its worker died more than
     ``retries`` times.
     """
-    ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
-    queue = collections.deque(enumerate(tasks))
-    deaths: collections.Counter[int] = collections.Counter()
-    pool: list[_Worker] = []
-    warned_stopped: set[int] = set()
-    failed: list[str] = []
+    pool = Pool(fn, tasks, workers=workers, initializer=initializer, initargs=initargs,
+                retries=retries, describe=describe)
     try:
-        while queue or any(w.job is not None for w in pool):
-            busy = sum(w.job is not None for w in pool)
-            while len(pool) < min(workers, busy + len(queue)):
-                pool.append(_Worker(ctx, fn, initializer, initargs))
-            for w in pool:
-                if w.job is None and queue:
-                    w.give(*queue.popleft())  # a failed hand-over shows as the death below
-            ready = set(wait([w.conn for w in pool] + [w.proc.sentinel for w in pool],
-                             timeout=STOPPED_CHECK))
-            if not ready:
-                _warn_stopped(pool, warned_stopped)
-                continue
-            for w in list(pool):
-                if w.conn in ready or (w.proc.sentinel in ready and w.conn.poll()):
-                    try:
-                        status, key, value = w.conn.recv()
-                    except (EOFError, OSError):  # died while sending: counted as a death
-                        pass
-                    else:
-                        w.job = None
-                        if status == "error":
-                            raise value
-                        yield value
-                        continue
-                if w.proc.sentinel in ready or not w.proc.is_alive():
-                    pool.remove(w)
-                    w.kill()
-                    w.reap()
-                    if w.job is not None:
-                        _after_death(w, deaths, retries, describe, queue, failed)
-        if failed:
-            more = f" (and {len(failed) - 1} more task(s))" if len(failed) > 1 else ""
-            raise RunError(failed[0] + more)
+        while not pool.done:
+            for _, value in pool.step():
+                yield value
+        pool.check()
     finally:
-        for w in pool:  # every one first: a second Ctrl-C can't leave some running
-            w.kill()
-        for w in pool:
-            w.reap()
+        pool.close()
 
 
 def call_all(calls: Sequence[tuple[Callable, tuple, dict, str]], *, workers: int) -> list:
