@@ -47,6 +47,15 @@ def _fake_compile(marker_dir):
     return compile_kernels
 
 
+def test_the_first_two_kernels_compiled_side_by_side_are_of_different_engines():
+    by_use = [(m, e) for e in ENGINES for m in ("slip", "segmented", "muscle")]
+    # the muscle's (a delay line: the slowest) MuJoCo kernels beside the first reference ones
+    assert warm.schedule(by_use) == [("slip", "reference"), ("muscle", "mujoco"),
+                                     ("segmented", "reference"), ("muscle", "reference"),
+                                     ("slip", "mujoco"), ("segmented", "mujoco")]
+    assert warm.schedule(by_use[:3]) == by_use[:3]  # one engine: the studies' order
+
+
 def test_warming_compiles_every_pair_once_retrying_a_killed_worker(tmp_path, monkeypatch):
     monkeypatch.setattr(warm, "compile_kernels", _fake_compile(str(tmp_path)))
     jobs = [("slip", "reference"), ("segmented", "mujoco"), ("muscle", "reference")]

@@ -39,6 +39,20 @@ def pending(pairs) -> list[tuple[str, str]]:
     return [(m, e) for m, e in pairs if not _is_cached(m, e)]
 
 
+def schedule(pairs) -> list[tuple[str, str]]:
+    """The (leg, engine) pairs in the order the studies first use them, but with the other
+    engine's slowest to compile (a leg with a delay line) second: the first two compile side
+    by side, and two kernels of one engine would both compile that engine's shared helpers
+    (the six of a quick run from an empty cache on 2 workers: 72.3 s of CPU, 41.2 s, against
+    78.8 s of CPU, 44.7 s, with the second reference kernels second)."""
+    pairs = list(pairs)
+    others = [p for p in pairs[1:] if p[1] != pairs[0][1]]
+    if not others:
+        return pairs
+    second = max(others, key=lambda p: legs.get(p[0]).reference.memory.dense)
+    return [pairs[0], second] + [p for p in pairs[1:] if p != second]
+
+
 def compile_kernels(job: tuple[str, str]) -> str:
     """Make (load or compile) every entry point of a leg in an engine, by using them once on
     the leg's stable gait: a return map call, a stride, a short forward iteration where the
@@ -110,10 +124,10 @@ class Warming:
 
 
 def prewarm(pairs, workers: int) -> Warming | None:
-    """Start compiling the pending kernels of the (leg, engine) ``pairs`` on up to
-    ``workers`` background processes, in their order; None on a warm install or with one
-    worker (the studies then compile as they go)."""
-    jobs = pending(pairs)
+    """Start compiling the pending kernels of the (leg, engine) ``pairs`` (in the order the
+    studies use them) on up to ``workers`` background processes (:func:`schedule`); None on
+    a warm install or with one worker (the studies then compile as they go)."""
+    jobs = schedule(pending(pairs))
     if len(jobs) < 2 or workers < 2:
         return None
     return Warming(jobs, workers)
