@@ -37,6 +37,21 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
+def _stop_and_check_workers(proc, sig, outlived: str) -> None:
+    """Send ``sig`` to the command, whose two workers are busy with held tasks: it exits
+    with the signal's status, and its workers (which would live on for a minute) are gone
+    within 3 s."""
+    workers = children(proc.pid)
+    assert len(workers) == 2, workers
+    proc.send_signal(sig)
+    rc = proc.wait(timeout=30)
+    assert rc == (143 if sig == signal.SIGTERM else -signal.SIGKILL), proc.communicate()
+    t0 = time.monotonic()
+    while any(alive(w) for w in workers) and time.monotonic() - t0 < 3:
+        time.sleep(0.02)
+    assert not [w for w in workers if alive(w)], outlived
+
+
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
 def test_a_stopped_sweep_leaves_no_worker_and_resumes(tmp_path, sig):
     out = tmp_path / "s.nc"
@@ -49,16 +64,7 @@ def test_a_stopped_sweep_leaves_no_worker_and_resumes(tmp_path, sig):
         assert time.monotonic() < deadline, "no chunk saved in time"
         time.sleep(0.02)
     time.sleep(0.2)  # the workers take up their next (held) chunks
-    workers = children(proc.pid)
-    assert len(workers) == 2, workers
-    proc.send_signal(sig)
-    rc = proc.wait(timeout=30)
-    assert rc == (143 if sig == signal.SIGTERM else -signal.SIGKILL), proc.communicate()
-    # held workers would live on for a minute; they must be gone within 3 s
-    t0 = time.monotonic()
-    while any(alive(w) for w in workers) and time.monotonic() - t0 < 3:
-        time.sleep(0.02)
-    assert not [w for w in workers if alive(w)], "a worker outlived its sweep"
+    _stop_and_check_workers(proc, sig, "a worker outlived its sweep")
     assert not out.exists()
     # the rerun (nothing held) starts from the checkpoint and finishes the sweep
     rerun = subprocess.run([sys.executable, "-m", "bipedmj", "-v", *ARGS, "--out", str(out)],
@@ -97,13 +103,5 @@ def test_a_reproduction_stopped_while_compiling_leaves_no_worker(tmp_path, sig):
         assert time.monotonic() < deadline, "no compile workers in time"
         time.sleep(0.02)
     time.sleep(0.2)
-    workers = children(proc.pid)
-    assert len(workers) == 2, workers
-    proc.send_signal(sig)
-    rc = proc.wait(timeout=30)
-    assert rc == (143 if sig == signal.SIGTERM else -signal.SIGKILL), proc.communicate()
-    t0 = time.monotonic()
-    while any(alive(w) for w in workers) and time.monotonic() - t0 < 3:
-        time.sleep(0.02)
-    assert not [w for w in workers if alive(w)], "a compile worker outlived its run"
+    _stop_and_check_workers(proc, sig, "a compile worker outlived its run")
     assert not (out / "REPRODUCTION.md").exists() and not list(out.glob("data/*.nc"))
