@@ -140,11 +140,18 @@ def cached(py_func, qualname: str, key: str) -> bool:
     return any(k[2][1] == key for k in index if len(k) == 3 and len(k[2]) == 2)
 
 
+#: set in a process whose compiling its parent has announced (reproduce.warm's workers,
+#: whose lines would cut into the studies' progress bars)
+NOTICES = {"quiet": False}
+
+
 def compile_notice(what: str, seconds: float) -> None:
     """One line on stderr before a leg's kernels compile (once per install and leg): the
     first run of a leg would otherwise sit silent for that long."""
     import sys
 
+    if NOTICES["quiet"]:
+        return
     sys.stderr.write(f"bipedmj: compiling the {what} kernels, once per install: ~{seconds:.0f} s\n")
     sys.stderr.flush()
 

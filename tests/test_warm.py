@@ -36,6 +36,9 @@ def _fake_compile(marker_dir):
     """A compile job that leaves a file per pair; the first try of ('segmented', 'mujoco')
     kills its worker (SIGKILL, as the OOM killer would); ('muscle', 'bad') raises."""
     def compile_kernels(job):
+        from bipedmj._numba_cache import compile_notice
+
+        compile_notice(" ".join(job), 1.0)  # silent in a compile worker
         if job == ("muscle", "bad"):
             raise ValueError("a bug")
         path = os.path.join(marker_dir, "-".join(job))
@@ -56,7 +59,8 @@ def test_the_first_two_kernels_compiled_side_by_side_are_of_different_engines():
     assert warm.schedule(by_use[:3]) == by_use[:3]  # one engine: the studies' order
 
 
-def test_warming_compiles_every_pair_once_retrying_a_killed_worker(tmp_path, monkeypatch):
+def test_warming_compiles_every_pair_once_retrying_a_killed_worker(tmp_path, monkeypatch,
+                                                                  capfd):
     monkeypatch.setattr(warm, "compile_kernels", _fake_compile(str(tmp_path)))
     jobs = [("slip", "reference"), ("segmented", "mujoco"), ("muscle", "reference")]
     w = warm.Warming(jobs, workers=2)
@@ -72,6 +76,10 @@ def test_warming_compiles_every_pair_once_retrying_a_killed_worker(tmp_path, mon
         assert w.seconds > 0 and w._pool.pool == []
     finally:
         w.close()
+    # one line announces them all; the workers print none (it would cut into progress bars)
+    err = capfd.readouterr().err
+    assert err.count("bipedmj: compiling") == 1, err
+    assert "slip reference, segmented mujoco, muscle reference kernels beside the studies" in err
 
 
 def test_a_compile_jobs_error_is_raised_naming_the_kernels(tmp_path, monkeypatch):

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import time
 
 from .. import legs
@@ -70,6 +71,16 @@ def compile_kernels(job: tuple[str, str]) -> str:
     return f"{model} {engine}"
 
 
+def _worker_init(parent: int) -> None:  # pragma: no cover - in workers
+    """A compile worker dies with the run and prints no notice of its own (the run has
+    announced them all at once, before any progress bar)."""
+    from .._numba_cache import NOTICES
+    from ..sweep.executors import die_with_parent
+
+    die_with_parent(parent)
+    NOTICES["quiet"] = True
+
+
 def _compile(job: tuple[str, str]) -> str:
     """compile_kernels on a worker; an error names the kernels."""
     try:
@@ -87,15 +98,16 @@ class Warming:
     this run does not compile is always ready. :meth:`close` ends them (a stopped run)."""
 
     def __init__(self, jobs: list[tuple[str, str]], workers: int) -> None:
-        from ..sweep.executors import die_with_parent
-
         self.jobs = list(jobs)
         self._pending = set(self.jobs)
         self._t0 = time.perf_counter()
         self.seconds = math.nan  #: from the start until the last kernels were on disk
         self._pool = Pool(_compile, self.jobs, workers=max(1, min(workers, len(jobs))),
-                          initializer=die_with_parent, initargs=(os.getpid(),),
+                          initializer=_worker_init, initargs=(os.getpid(),),
                           describe=lambda j: f"compiling the {j[0]} {j[1]} kernels")
+        sys.stderr.write(f"bipedmj: compiling the {', '.join(f'{m} {e}' for m, e in jobs)} "
+                         "kernels beside the studies, once per install\n")
+        sys.stderr.flush()
         self._collect(0.0)  # the workers start now
 
     def _collect(self, timeout: float) -> None:
