@@ -105,3 +105,25 @@ def test_a_reproduction_stopped_while_compiling_leaves_no_worker(tmp_path, sig):
     time.sleep(0.2)
     _stop_and_check_workers(proc, sig, "a compile worker outlived its run")
     assert not (out / "REPRODUCTION.md").exists() and not list(out.glob("data/*.nc"))
+
+
+#: two calls of a minute on the sweeps' pool (the reproduction's boundary study's, which
+#: takes no initializer of its own)
+HELD_CALLS = """
+import time
+from bipedmj.sweep.pool import call_all
+call_all([(time.sleep, (60,), {}, "a long call"), (time.sleep, (60,), {}, "another")], workers=2)
+"""
+
+
+def test_a_pool_worker_busy_when_its_parent_is_killed_dies_with_it(tmp_path):
+    # before, such a worker finished its task and then waited for the next one forever
+    proc = subprocess.Popen([sys.executable, "-c", HELD_CALLS], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, cwd=tmp_path)
+    deadline = time.monotonic() + 60
+    while len(children(proc.pid)) < 2:
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "no workers in time"
+        time.sleep(0.02)
+    time.sleep(0.2)
+    _stop_and_check_workers(proc, signal.SIGKILL, "a pool worker outlived its parent")

@@ -17,15 +17,12 @@ import functools
 import logging
 import math
 import os
-import signal
-import sys
-import threading
-import time
 
 import numpy as np
 
 from ..errors import InputError, RunError
 from .point import evaluate_point, run_chunk
+from .pool import die_with_parent  # noqa: F401  (re-exported: the sweeps' workers use it)
 from .spec import SweepSpec
 
 log = logging.getLogger(__name__)
@@ -60,26 +57,6 @@ def check_scheduler(scheduler: str | None) -> None:
 def warm_up(spec: SweepSpec) -> None:
     """Load the cached compiled kernels in this process (inherited by forked workers)."""
     evaluate_point(spec.params, 5.0, 20.0, delta0=0.0, time=0.05, engine=spec.engine)
-
-
-def die_with_parent(parent: int) -> None:
-    """Make this process exit when ``parent`` (its parent's pid) dies, even by SIGKILL."""
-    if sys.platform.startswith("linux"):
-        import ctypes
-
-        libc = ctypes.CDLL(None, use_errno=True)
-        PR_SET_PDEATHSIG = 1
-        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
-        if os.getppid() != parent:  # the parent died before prctl took effect
-            os._exit(1)
-        return
-
-    def watch() -> None:  # pragma: no cover - non-Linux platforms
-        while os.getppid() == parent:
-            time.sleep(1.0)
-        os._exit(1)
-
-    threading.Thread(target=watch, daemon=True, name="bipedmj-parent-watch").start()
 
 
 def _worker_init(spec: SweepSpec, parent: int) -> None:  # pragma: no cover - in workers

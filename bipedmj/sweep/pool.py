@@ -17,9 +17,11 @@ import collections
 import contextlib
 import logging
 import multiprocessing as mp
+import os
 import signal
 import sys
 import threading
+import time
 from collections.abc import Callable, Iterator, Sequence
 from multiprocessing.connection import wait
 from typing import Any
@@ -71,7 +73,32 @@ def deferred_stops():
             signal.raise_signal(pending[0])
 
 
-def _serve(conn, fn, initializer, initargs) -> None:  # pragma: no cover - in workers
+def die_with_parent(parent: int) -> None:
+    """Make this process exit when ``parent`` (its parent's pid) dies, even by SIGKILL."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        PR_SET_PDEATHSIG = 1
+        libc.prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        if os.getppid() != parent:  # the parent died before prctl took effect
+            os._exit(1)
+        return
+
+    def watch() -> None:  # pragma: no cover - non-Linux platforms
+        while os.getppid() == parent:
+            time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, daemon=True, name="bipedmj-parent-watch").start()
+
+
+
+def _serve(conn, fn, initializer, initargs, parent) -> None:  # pragma: no cover - in workers
+    # dies with the parent, SIGKILL included: a worker busy with a task when the parent was
+    # killed would finish it and then wait for its next forever (its pipe's other end is
+    # also held by the workers forked after it)
+    die_with_parent(parent)
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # the parent handles Ctrl-C
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's handler (inherited)
     if initializer is not None:
@@ -95,7 +122,8 @@ def _serve(conn, fn, initializer, initargs) -> None:  # pragma: no cover - in wo
 class _Worker:
     def __init__(self, ctx, fn, initializer, initargs) -> None:
         self.conn, child = ctx.Pipe()
-        self.proc = ctx.Process(target=_serve, args=(child, fn, initializer, initargs),
+        self.proc = ctx.Process(target=_serve, args=(child, fn, initializer, initargs,
+                                                     os.getpid()),
                                 daemon=True, name="bipedmj-worker")
         try:
             with deferred_stops():
