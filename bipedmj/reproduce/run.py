@@ -461,7 +461,7 @@ def _draw(jobs, dpi, workers: int) -> None:
     import sys
     from concurrent.futures import ProcessPoolExecutor
 
-    from ..sweep.executors import die_with_parent
+    from ..sweep.pool import die_with_parent
 
     ctx = mp.get_context("fork" if sys.platform.startswith("linux") else "spawn")
     with ProcessPoolExecutor(workers, mp_context=ctx, initializer=die_with_parent,

@@ -14,7 +14,6 @@ process.
 from __future__ import annotations
 
 import math
-import os
 import sys
 import time
 
@@ -71,13 +70,11 @@ def compile_kernels(job: tuple[str, str]) -> str:
     return f"{model} {engine}"
 
 
-def _worker_init(parent: int) -> None:  # pragma: no cover - in workers
-    """A compile worker dies with the run and prints no notice of its own (the run has
-    announced them all at once, before any progress bar)."""
+def _worker_init() -> None:  # pragma: no cover - in workers
+    """A compile worker prints no notice of its own (the run has announced them all at once,
+    before any progress bar); like every pool worker it dies with the run."""
     from .._numba_cache import NOTICES
-    from ..sweep.executors import die_with_parent
 
-    die_with_parent(parent)
     NOTICES["quiet"] = True
 
 
@@ -103,7 +100,7 @@ class Warming:
         self._t0 = time.perf_counter()
         self.seconds = math.nan  #: from the start until the last kernels were on disk
         self._pool = Pool(_compile, self.jobs, workers=max(1, min(workers, len(jobs))),
-                          initializer=_worker_init, initargs=(os.getpid(),),
+                          initializer=_worker_init,
                           describe=lambda j: f"compiling the {j[0]} {j[1]} kernels")
         sys.stderr.write(f"bipedmj: compiling the {', '.join(f'{m} {e}' for m, e in jobs)} "
                          "kernels beside the studies, once per install\n")

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..errors import InputError, RunError
 from .point import evaluate_point, run_chunk
-from .pool import die_with_parent  # noqa: F401  (re-exported: the sweeps' workers use it)
+from .pool import die_with_parent
 from .spec import SweepSpec
 
 log = logging.getLogger(__name__)
@@ -59,9 +59,8 @@ def warm_up(spec: SweepSpec) -> None:
     evaluate_point(spec.params, 5.0, 20.0, delta0=0.0, time=0.05, engine=spec.engine)
 
 
-def _worker_init(spec: SweepSpec, parent: int) -> None:  # pragma: no cover - in workers
-    die_with_parent(parent)  # (the pool sets the worker's signal handlers)
-    warm_up(spec)
+def _worker_init(spec: SweepSpec) -> None:  # pragma: no cover - in workers
+    warm_up(spec)  # (the pool makes the worker die with this process, sets its signals)
 
 
 def iter_serial(spec: SweepSpec, chunks):
@@ -86,7 +85,7 @@ def iter_pool(spec: SweepSpec, chunks, workers: int):
 
     warm_up(spec)  # forked workers inherit the loaded kernels
     yield from imap_unordered(functools.partial(_run_chunk, spec), chunks, workers=workers,
-                              initializer=_worker_init, initargs=(spec, os.getpid()),
+                              initializer=_worker_init, initargs=(spec,),
                               describe=functools.partial(describe_chunk, spec))
 
 

@@ -93,7 +93,6 @@ def die_with_parent(parent: int) -> None:
     threading.Thread(target=watch, daemon=True, name="bipedmj-parent-watch").start()
 
 
-
 def _serve(conn, fn, initializer, initargs, parent) -> None:  # pragma: no cover - in workers
     # dies with the parent, SIGKILL included: a worker busy with a task when the parent was
     # killed would finish it and then wait for its next forever (its pipe's other end is

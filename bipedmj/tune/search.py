@@ -106,7 +106,6 @@ def _local_imap(workers: int):
     is seen at once and its candidate retried (bipedmj.sweep.pool)."""
     from functools import partial
 
-    from ..sweep.executors import die_with_parent
     from ..sweep.pool import imap_unordered
 
     if workers == 1:
@@ -117,7 +116,6 @@ def _local_imap(workers: int):
 
     def imap(fn, items, base):
         yield from imap_unordered(partial(fn, base=base), list(items), workers=workers,
-                                  initializer=die_with_parent, initargs=(os.getpid(),),
                                   describe=lambda x: f"the candidate {list(x)}")
     return imap, None
 
