@@ -343,7 +343,10 @@ def test_a_full_disk_ends_in_one_line_and_the_rerun_completes(tmp_path, one_go, 
         if where == "final write":  # 3 of 4 chunks saved; room for the last, not the file
             run_sweep(SPEC, str(out), workers=1, chunk_size=4, progress=False,
                       stop_after_chunks=3)
-            filler = _fill(disk, leave=24 * 1024)
+            # the pages of one more chunk and one page more: the file (6 kB, two pages)
+            # needs more than that page
+            chunk = max(os.path.getsize(f) for f in glob.glob(f"{out}.partial-*/chunk-*.npz"))
+            filler = _fill(disk, leave=4096 * (math.ceil(chunk / 4096) + 1))
         else:
             filler = _fill(disk, leave=0)
         r = _rerun(out)

@@ -137,6 +137,26 @@ def test_fixed_points_recorded(tmp_path):
     assert np.isnan(pt.fp_v.values[len(fps):]).all()
 
 
+def test_the_file_holds_the_dataset_exactly(tmp_path):
+    """The netCDF-3 file (sweep.dataset.NETCDF_ENGINE) loses nothing the run computed: every
+    variable of a fixed-point sweep, with its dtype, and every attribute, equal to the
+    dataset in memory (integer attributes are stored as int32: equal values)."""
+    from bipedmj.sweep.run import run_and_assemble
+
+    spec = _spec(v0=(5.0,), phi0_deg=(0.0, 22.0, 35.0), time=5.0, fixed_points=True)
+    out = str(tmp_path / "fp.nc")
+    ds = run_and_assemble(spec, out, workers=1, progress=False)
+    back = load(out)
+    assert set(back.variables) == set(ds.variables)
+    for k in ds.variables:
+        assert back[k].dtype == ds[k].dtype, k
+        np.testing.assert_array_equal(back[k].values, ds[k].values, err_msg=k)
+        assert back[k].attrs.keys() == ds[k].attrs.keys(), k
+    assert back.attrs.keys() == ds.attrs.keys()
+    for k, v in ds.attrs.items():
+        np.testing.assert_array_equal(back.attrs[k], v, err_msg=k)
+
+
 def test_interrupted_sweep_resumes_to_the_same_dataset(tmp_path):
     spec = _spec()
     ref = str(tmp_path / "ref.nc")

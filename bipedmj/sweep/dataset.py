@@ -1,8 +1,10 @@
 """A finished sweep as an xarray Dataset: assembly from chunks, the netCDF file, loading.
 
-The file is plain netCDF-4 (h5netcdf engine, or netCDF4 where h5py is missing): opening it
-needs only xarray. Dims ``v0``, ``phi0_deg`` (and ``mass``); the outcome and reason codes
-are named in the attributes (``outcome_names``, ``reason_names``).
+The file is netCDF-3 (64-bit offset, written by xarray's scipy engine): opening it needs
+only xarray and scipy, and writing or reading it takes a twentieth of the time netCDF-4
+through h5netcdf took (:data:`NETCDF_ENGINE`). Dims ``v0``, ``phi0_deg`` (and ``mass``);
+the outcome and reason codes are named in the attributes (``outcome_names``,
+``reason_names``).
 """
 
 from __future__ import annotations
@@ -31,17 +33,12 @@ from .point import (
 )
 from .spec import SweepSpec
 
-
-def netcdf_engine() -> str:
-    """The netCDF writer: h5netcdf when its h5py backend is installed, else netCDF4, else
-    scipy (netCDF-3). All write files that plain ``xarray.open_dataset`` reads."""
-    import importlib.util
-
-    if importlib.util.find_spec("h5py") is not None:
-        return "h5netcdf"
-    if importlib.util.find_spec("netCDF4") is not None:
-        return "netcdf4"
-    return "scipy"
+#: the writer: netCDF-3 through scipy. A study's file written with h5netcdf (netCDF-4,
+#: compressed) took 0.18-0.48 s, a twentieth of that with scipy (0.008-0.019 s; reading:
+#: 0.088 against 0.0046 s); a quick reproduction writes and reads about forty, which was a
+#: tenth of its CPU time. The variables (int8, int32, float64) and attributes round-trip
+#: exactly, integer attributes as int32; the files are at most ~0.4 MB uncompressed.
+NETCDF_ENGINE = "scipy"
 
 
 def _flat(spec: SweepSpec, chunks: list[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
@@ -127,26 +124,20 @@ def _attributes(spec: SweepSpec, command: str | None) -> dict:
 def write(ds, out: str, *, then=None) -> str:
     """Write the dataset under a temporary name, flush it to the disk, then rename it to
     ``out`` (atomic). The file is serialised in memory first, so the only writes to the disk
-    are plain ones: HDF5 writing a file of its own on a full disk can crash the process;
-    here a full disk is a RunError and leaves no temporary file.
+    are plain ones, and a full disk is a RunError that leaves no temporary file (HDF5, writing
+    a file of its own, could crash the process there).
 
     ``then``: a context manager the rename runs in, with whatever must go with it (the
     sweep removes its checkpoint there, with Ctrl-C held); the writing before it can be
     interrupted, leaving nothing.
     """
     tmp = f"{out}.tmp{os.getpid()}"
-    engine = netcdf_engine()
-    encoding = ({k: {"zlib": True, "complevel": 4} for k in ds.data_vars}
-                if engine in ("h5netcdf", "netcdf4") else None)
     try:
-        if engine == "netcdf4":  # the netCDF4 library can't serialise to memory
-            ds.to_netcdf(tmp, engine=engine, encoding=encoding)
-        else:
-            data = memoryview(ds.to_netcdf(engine=engine, encoding=encoding))
-            with open(tmp, "wb") as fh:
-                fh.write(data)
-                fh.flush()
-                os.fsync(fh.fileno())
+        data = memoryview(ds.to_netcdf(engine=NETCDF_ENGINE))
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
         with then if then is not None else contextlib.nullcontext():
             os.replace(tmp, out)
     except OSError as e:
