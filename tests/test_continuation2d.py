@@ -39,3 +39,26 @@ def test_the_stable_band_ends_at_a_flip_and_a_fold(branch):
         assert min(abs(lam - target)) < 1e-6
     fastest = max(stable, key=lambda p: p.v)
     assert abs(fastest.phi0 - flip.phi0) < math.radians(0.1) and fastest.v < flip.v + 1e-3
+
+
+def test_a_speed_window_cuts_the_branch_at_its_first_step_outside(branch):
+    """Bounded in speed (the reproduction's branches: 1.8-15 m/s), the branch is the
+    unbounded one's points up to the first outside the window on either side of its
+    start, bit for bit (the same steps in the same order), with the bifurcations located
+    between them."""
+    pts, bifs = branch
+    cap = 6.5  # m/s: between the start's 6.05 m/s and the fastest point of the branch
+    assert max(p.v for p in pts) > cap
+    start = next(k for k, p in enumerate(pts) if p.phi0 == math.radians(7.5))
+    lo = start
+    while lo > 0 and pts[lo - 1].v <= cap:
+        lo -= 1
+    hi = start
+    while hi < len(pts) - 1 and pts[hi + 1].v <= cap:
+        hi += 1
+    cut, cut_bifs = continue_2d(MuscleParams(), math.radians(7.5), 6.045209,
+                                math.radians(5.244289), lo=math.radians(4.0),
+                                hi=math.radians(16.0), speeds=(0.0, cap))
+    assert cut == pts[lo:hi + 1] and len(cut) < len(pts)
+    # the flip (6.28 m/s) and the upper fold (5.01 m/s) inside, the lower fold (7.50) not
+    assert cut_bifs == [b for b in bifs if b.v <= cap] and len(cut_bifs) == len(bifs) - 1

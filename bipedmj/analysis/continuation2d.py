@@ -187,15 +187,17 @@ def bounds_stable(points: list[Point2D], b: Bifurcation2D) -> bool:
     return any(p.stable for p in near[:2])
 
 
-def _follow(curve: _Curve, start, sign: float, lo: float, hi: float, step: float,
-            max_step: float, max_points: int):
-    """The branch from ``start`` = (z, t, J, DF) one way: its points and bifurcations."""
+def _follow(curve: _Curve, start, sign: float, window: tuple[float, float, float, float],
+            step: float, max_step: float, max_points: int):
+    """The branch from ``start`` = (z, t, J, DF) one way, within ``window`` = (phi0 lo, hi
+    (rad), ln v lo, hi): its points and bifurcations."""
     pts, bifs, h = [start], [], step
+    lo, hi, lv_lo, lv_hi = window
     while len(pts) < max_points:
         z, t, J, DF = pts[-1]
         try:
             zn, DFn, Jn = _correct(curve, z + h * t, t, DF)
-            if not lo <= zn[0] <= hi:
+            if not (lo <= zn[0] <= hi and lv_lo <= zn[1] <= lv_hi):
                 break
             found = _changes(curve, z, J, DF, zn, Jn)
         except _Failed:  # the step (or locating a bifurcation on it) again, shorter
@@ -210,13 +212,14 @@ def _follow(curve: _Curve, start, sign: float, lo: float, hi: float, step: float
 
 
 def continue_2d(params: ModelParams, phi0: float, v: float, delta: float, *, lo: float,
-                hi: float, step: float = 5e-3, max_step: float = 2e-2, max_points: int = 400,
-                engine: str = "reference") -> tuple[list[Point2D], list[Bifurcation2D]]:
+                hi: float, speeds: tuple[float, float] = (0.0, math.inf), step: float = 5e-3,
+                max_step: float = 2e-2, max_points: int = 400, engine: str = "reference"
+                ) -> tuple[list[Point2D], list[Bifurcation2D]]:
     """The branch of fixed points through the one next to (v, delta) at phi0 (rad),
-    continued both ways within lo <= phi0 <= hi, and its folds, flips and Neimark-Sacker
-    points located on it. A step whose corrector, or the location of a bifurcation on it,
-    fails is taken again at half the length; the branch ends where the step is shorter
-    than MIN_STEP."""
+    continued both ways within lo <= phi0 <= hi and ``speeds`` (m/s; the branch ends at the
+    first step outside), and its folds, flips and Neimark-Sacker points located on it. A
+    step whose corrector, or the location of a bifurcation on it, fails is taken again at
+    half the length; the branch ends where the step is shorter than MIN_STEP."""
     check_gait(v, phi0, min(max(delta, 0.0), 0.5 * math.pi))
     fp = nearest_fixed_point(params, phi0, v, delta, engine=engine)
     if fp is None:
@@ -229,8 +232,10 @@ def continue_2d(params: ModelParams, phi0: float, v: float, delta: float, *, lo:
     except _Failed as e:
         raise InputError(f"the map fails next to the fixed point at phi0 = "
                          f"{math.degrees(phi0):g} deg ({e}): no branch") from None
+    window = (lo, hi, math.log(speeds[0]) if speeds[0] > 0 else -math.inf,
+              math.log(speeds[1]))
     (down, bdown), (up, bup) = (
-        _follow(curve, (z0, _tangent(DF0, None, sign), J0, DF0), sign, lo, hi, step, max_step,
-                max_points) for sign in (-1.0, 1.0))
+        _follow(curve, (z0, _tangent(DF0, None, sign), J0, DF0), sign, window, step,
+                max_step, max_points) for sign in (-1.0, 1.0))
     points = [_point(z, J) for z, _, J, _ in down[::-1] + up[1:]]
     return points, bdown[::-1] + bup

@@ -23,12 +23,14 @@ SPEED_MAX_XTOL = 1e-5
 
 def branch_end(label: str, params, v: float, phi0_deg: float,
                window: tuple[float, float] | None = None,
+               speeds: tuple[float, float] = (0.0, math.inf),
                classify: bool = True) -> C.BranchEnd | None:
     """The fastest stable orbit of the set's branch through the fixed point next to (v,
-    phi0), continued over the leg angles ``window`` (deg; default phi0 -+ 8 deg): at the
-    fastest bifurcation that bounds its stable part, or at its speed maximum inside it if
-    that is faster. None without a fixed point there or a stable part on the branch.
-    ``classify``: the class of a flip ending it (a forward run past it)."""
+    phi0), continued over the leg angles ``window`` (deg; default phi0 -+ 8 deg) and the
+    ``speeds`` (m/s): at the fastest bifurcation that bounds its stable part, or at its
+    speed maximum inside it if that is faster. None without a fixed point there or a
+    stable part on the branch. ``classify``: the class of a flip ending it (a forward run
+    past it)."""
     from ..analysis.continuation2d import bounds_stable, continue_2d
     from ..analysis.fixed_points import nearest_fixed_point
 
@@ -38,7 +40,7 @@ def branch_end(label: str, params, v: float, phi0_deg: float,
         return None
     lo, hi = (max(0.0, phi - math.radians(8.0)), phi + math.radians(8.0)) if window is None \
         else (math.radians(window[0]), math.radians(window[1]))
-    pts, bifs = continue_2d(params, phi, fp.v, fp.delta, lo=lo, hi=hi)
+    pts, bifs = continue_2d(params, phi, fp.v, fp.delta, lo=lo, hi=hi, speeds=speeds)
     stable = [p for p in pts if p.stable]
     ends = [b for b in bifs if bounds_stable(pts, b)]
     if not ends or not stable:
@@ -114,10 +116,12 @@ def branch_call(label: str, params, v: float, phi0_deg: float, **kw) -> tuple:
 
 def activation_calls(factors, gait: tuple[float, float]) -> list[tuple]:
     """Claim 3c's branches: each (STIM0, a) set of ``factors`` continued over ACT_WINDOW
-    from the fixed point next to the default's gait (v m/s, phi0 deg)."""
+    and the scans' speeds (plan.ORBIT_SPEEDS) from the fixed point next to the default's
+    gait (v m/s, phi0 deg)."""
     from .. import legs
-    from .plan import act_values
+    from .plan import ORBIT_SPEEDS, act_values
 
     base = legs.get("muscle").params()
     return [branch_call(f"STIM0 x{f:g}, a x{g:g}", base.with_values(**act_values(f, g)), *gait,
-                        window=ACT_WINDOW, classify=False) for f, g in factors]
+                        window=ACT_WINDOW, speeds=ORBIT_SPEEDS, classify=False)
+            for f, g in factors]

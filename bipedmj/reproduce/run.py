@@ -29,7 +29,7 @@ from .plan import (
     GEYER_PRESETS,
     MODELS_3,
     NU_VALUES,
-    ORBIT_V0,
+    ORBIT_SPEEDS,
     act_values,
     engine_pairs,
     make_plan,
@@ -327,9 +327,11 @@ def _boundaries(plan, data: dict, run: _Runner, workers) -> dict:
     curves = [(_curve_row, (m, data[f"fig5-{m}"], plan), {}, f"the {m} boundary curves")
               for m in MODELS_3 if legs.get(m).conservative]
     mg = muscle_gait(data) or legs.get("muscle").gait[:2]  # else the leg's own stable gait
-    branches = [branch_call("default", legs.get("muscle").params(), *mg),
+    # the muscle's branches over the speeds its scans search (past 15 m/s they ran on to
+    # 130-220 m/s, a third to a half of their strides)
+    branches = [branch_call("default", legs.get("muscle").params(), *mg, speeds=ORBIT_SPEEDS),
                 branch_call(f"preset {VMAX_PRESET}", legs.params_for("muscle", VMAX_PRESET),
-                            *VMAX_ORBIT)]
+                            *VMAX_ORBIT, speeds=ORBIT_SPEEDS)]
     calls = curves + branches + activation_calls(plan.act_continued, mg)
     # every curve and branch on a worker of its own (a dead one is retried, then named)
     done = call_all(calls, workers=workers or os.cpu_count() or 1)
@@ -506,8 +508,8 @@ def judge(plan, data: dict, history=None, perturb=None, limited=None, control=No
                               limit=ends["default"].fastest if "default" in ends else None),
         band=C.judge_band(data["muscle-band"], data.get("muscle-band-exact-fv"),
                           data.get("fp-muscle-band"), C.default_ce_state(muscle),
-                          (0.3 * ORBIT_V0, 2.5 * ORBIT_V0)),
-        activation=C.judge_activation(runs, (0.3 * ORBIT_V0, 2.5 * ORBIT_V0),
+                          ORBIT_SPEEDS),
+        activation=C.judge_activation(runs, ORBIT_SPEEDS,
                                       (boundaries or {}).get("activation")),
         tuning=C.judge_tuning(history, ends.get(f"preset {VMAX_PRESET}")),
         limited_tuning=C.judge_limited_tuning(limited, plan.tune_limits),
