@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from .engines import ENGINES  # noqa: F401  (re-exported: the names of the engines)
 from .errors import InputError
-from .params import ModelParams, check_params
+from .params import ModelParams
 from .section import ReturnMap
 
 #: the options each engine's map takes (besides params, phi0, v_scale): the reference
@@ -35,7 +35,9 @@ def make_map(params: ModelParams, phi0: float, *, engine: str = "reference",
     engine (``settings``, ``terrain``, ``floor``: see engine.map.MujocoMap). An option the
     engine does not take is a TypeError, never ignored.
     """
-    check_params(params)
+    from . import legs
+
+    legs.of(params)  # TypeError for anything but a leg's parameters
     if rtol is not None:
         engine_options = {"rtol": rtol, **engine_options}
     check_engine_options(engine, engine_options)

@@ -190,14 +190,6 @@ class ModelParams:
 MODELS: dict[str, type[ModelParams]] = {}
 
 
-def check_params(params: Any) -> None:
-    """TypeError unless ``params`` is a model's parameter set (a :class:`ModelParams`)."""
-    if not isinstance(params, ModelParams):
-        hint = f"; use params_for({params!r})" if isinstance(params, str) else ""
-        raise TypeError(f"params must be a model's parameters (a ModelParams such as "
-                        f"SlipParams() or params_for('slip')), got {params!r}{hint}")
-
-
 def check_gait(v0: float, phi0: float, delta0: float = 0.0) -> None:
     """Validate a touchdown condition: speed (m/s), leg angle and velocity direction (rad)."""
     for name, value in (("v0", v0), ("phi0", phi0), ("delta0", delta0)):

@@ -14,7 +14,7 @@ import numpy as np
 from ..convergence import CONVERGED, CONVERGENCE_TOL, CYCLE, MAX_PERIOD, is_zero_stride, verdict
 from ..errors import InputError
 from ..maps import make_map
-from ..params import TIME_SPAN, ModelParams, check_gait, check_params, is_real, is_whole
+from ..params import TIME_SPAN, ModelParams, check_gait, is_real, is_whole
 from ..section import Outcome, Reason, ReturnMap, SimulationResult
 
 
@@ -28,7 +28,9 @@ def simulate(params: ModelParams, v0: float, phi0: float, *, delta0: float = 0.0
     whose apex is the touchdown height) is the paper's "given initial speed v0" with no
     vertical component.
     """
-    check_params(params)
+    from .. import legs
+
+    legs.of(params)  # TypeError for anything but a leg's parameters
     check_gait(v0, phi0, delta0)
     check_run(time=time, strides=strides, tol=tol, max_period=max_period)
     max_strides = strides if strides is not None else 1_000_000

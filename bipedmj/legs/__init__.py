@@ -132,7 +132,10 @@ def get(name: str) -> Leg:
 def of(params) -> Leg:
     """The leg whose parameter class ``params`` is an instance of (TypeError for anything
     but a leg's parameters)."""
-    _params.check_params(params)
+    if not isinstance(params, _params.ModelParams):
+        hint = f"; use params_for({params!r})" if isinstance(params, str) else ""
+        raise TypeError(f"params must be a model's parameters (a ModelParams such as "
+                        f"SlipParams() or params_for('slip')), got {params!r}{hint}")
     leg = get(type(params).model)
     if not isinstance(params, leg.params):
         raise TypeError(f"{type(params).__name__} says model {type(params).model!r}, whose "

@@ -15,7 +15,7 @@ import numpy as np
 from .. import __version__, legs
 from ..errors import InputError
 from ..maps import ENGINES
-from ..params import TIME_SPAN, ModelParams, check_gait, check_params, is_whole
+from ..params import TIME_SPAN, ModelParams, check_gait, is_whole
 
 #: the largest grid a sweep accepts (points over all axes): its assembled dataset, about
 #: 150 bytes a point without fixed points, stays well inside a laptop's memory, and a study
@@ -128,7 +128,7 @@ class SweepSpec:
     grf: bool = False
 
     def __post_init__(self) -> None:
-        check_params(self.params)
+        legs.of(self.params)  # TypeError for anything but a leg's parameters
         object.__setattr__(self, "v0", tuple(float(x) for x in self.v0))
         object.__setattr__(self, "phi0_deg", tuple(float(x) for x in self.phi0_deg))
         if self.mass is not None:
