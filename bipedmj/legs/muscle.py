@@ -246,7 +246,7 @@ def pack(params: MuscleParams) -> np.ndarray:
 def _touchdown_ce_length(params: MuscleParams) -> float:
     """The CE's touchdown length / l_opt (isometric_ce_length), kept per parameter set: a
     continuation in phi0 makes a map at every stride, and this root search was a third of
-    making one (~45 of 70 us)."""
+    making one (26 of 70 us)."""
     return isometric_ce_length(params) / params.ce_opt_length
 
 
