@@ -1,7 +1,9 @@
 """The spring-damper leg with a hip torque (bipedmj/legs/damped.py, after Shen & Seipel 2012)
 against facts: it is the SLIP without damper and torque, its stance keeps the energy
 balance of its forces, both engines agree, a periodic orbit exists whose multipliers forward
-iteration confirms, and the command line reports what the Python API computes.
+iteration confirms, the command line reports what the Python API computes, and its other
+commands (a sweep with fixed points, Fig. 5, robustness to steps, a video) run it in both
+engines, which agree.
 
 Every tolerance is stated with the error measured when it was set.
 """
@@ -324,3 +326,123 @@ def test_cli_fixed_points(capsys, params, orbit):
     assert p["v"] == pytest.approx(orbit.v, rel=1e-12)
     assert p["delta_deg"] == pytest.approx(orbit.delta_deg, rel=1e-12)
     assert p["multipliers"] == pytest.approx([z.real for z in orbit.multipliers], rel=1e-12)
+
+
+# ---------------------------------------------------------------------------------------
+# 6. the other commands, in both engines: a sweep with its fixed points, its Fig. 5, the
+#    robustness to steps (the MuJoCo engine's terrain is a real step of its floor) and a video
+
+#: a sweep next to the orbit: (4.966, 22 deg) converges, (5.166, 22 deg) runs the span out
+SWEEP = ["--v0", "4.966:5.166:2", "--phi0", "22:22:1", "--delta0", "7.167", "--time", "60"]
+
+
+@pytest.fixture(scope="module")
+def sweeps(tmp_path_factory):
+    from bipedmj.sweep.dataset import load
+
+    d = tmp_path_factory.mktemp("damped-sweeps")
+    out = {}
+    for engine in ("reference", "mujoco"):
+        path = d / f"{engine}.nc"
+        assert main(["sweep", "damped", *SWEEP, "--engine", engine, "--fixed-points",
+                     "--workers", "1", "--no-progress", "-q", "--out", str(path)]) == 0
+        out[engine] = (str(path), load(str(path)))
+    return out
+
+
+def test_cli_sweep_finds_the_orbit_forward_and_by_its_fixed_points(sweeps, orbit):
+    ds = sweeps["reference"][1]
+    assert [Outcome(int(o)).name for o in ds["outcome"].values.ravel()] == ["PERIODIC",
+                                                                           "RUNNING"]
+    # --fixed-points at (4.966, 22 deg) runs the search of `orbit`: the same numbers (1e-12)
+    fv = ds["fp_v"].values[0, 0]
+    stable = ds["fp_stable"].values[0, 0] == 1
+    assert stable.sum() == 1
+    assert fv[stable][0] == pytest.approx(orbit.v, rel=1e-12)
+    assert ds["fp_delta_deg"].values[0, 0][stable][0] == pytest.approx(orbit.delta_deg,
+                                                                        rel=1e-12)
+    # the forward run stopped where successive touchdowns differ by < 1e-8 (CONVERGENCE_TOL);
+    # with the slow multiplier 0.976 that leaves it up to 1e-8 / (1 - 0.976) = 4.3e-7 from
+    # the fixed point (a geometric series), to 1e-6 with the eigenvectors' skew (measured
+    # 9.7e-8 relative in v, 2.0e-8 rad in delta)
+    lam = max(abs(z) for z in orbit.multipliers)
+    assert 1e-8 / (1 - lam) < 1e-6
+    assert abs(ds["v_td"].values[0, 0] - orbit.v) / orbit.v <= 1e-6
+    assert abs(math.radians(ds["delta_td_deg"].values[0, 0]) - orbit.delta) <= 1e-6
+    # the run that did not converge in 60 s is the same orbit found from its last touchdown
+    assert ds["orbit_v"].values[1, 0] == pytest.approx(orbit.v, rel=1e-10)
+
+
+def test_cli_sweeps_of_the_engines_agree(sweeps):
+    ref, eng = sweeps["reference"][1], sweeps["mujoco"][1]
+    for name in ("outcome", "strides", "n_fp", "fp_stable"):
+        np.testing.assert_array_equal(eng[name].values, ref[name].values)
+    # over the whole run: the touchdown times to the one-stride bound (1e-9 s) times the
+    # strides (measured 1.4e-7 s over 288), v to 1e-8 relative and delta to 1e-6 deg as over
+    # the ten strides of test_cli_simulate (measured 3.8e-9, 5.0e-8 deg): the orbit's
+    # multipliers (< 1) keep the differences from growing
+    n = ref["strides"].values
+    assert np.all(np.abs(eng["sim_time"].values - ref["sim_time"].values) <= 1e-9 * n)
+    assert np.max(np.abs(eng["v_last"].values / ref["v_last"].values - 1)) <= 1e-8
+    assert np.max(np.abs(eng["delta_last_deg"].values - ref["delta_last_deg"].values)) <= 1e-6
+    # the fixed points: v to 1e-8 relative and delta to 1e-6 deg (measured 1.8e-9, 2.1e-8
+    # deg; each engine's Newton solves its own map to 1e-12), the multipliers, central
+    # differences of each map, to 1e-7 (measured 2.5e-9)
+    ok = ref["fp_stable"].values >= 0
+    assert np.max(np.abs(eng["fp_v"].values[ok] / ref["fp_v"].values[ok] - 1)) <= 1e-8
+    assert np.max(np.abs(eng["fp_delta_deg"].values[ok] - ref["fp_delta_deg"].values[ok])) \
+        <= 1e-6
+    assert np.nanmax(np.abs(eng["fp_mult_re"].values - ref["fp_mult_re"].values)) <= 1e-7
+
+
+def test_cli_figure_fig5_draws_each_sweep_where_it_converged(sweeps, tmp_path):
+    from matplotlib.collections import QuadMesh
+
+    from bipedmj.figures import make_figure
+
+    for engine in ("reference", "mujoco"):
+        path, ds = sweeps[engine]
+        assert main(["figure", "fig5", "--data", path, "--out", str(tmp_path / "f.png")]) == 0
+        fig = make_figure("fig5", [path], str(tmp_path / "g.png"), keep=True)
+        axes = [a for a in fig.axes if a.get_title()]
+        assert len(axes) == 2  # delta and v at touchdown
+        st = (ds["outcome"].values == int(Outcome.PERIODIC)).T  # the mesh is (phi0, v0)
+        assert st.sum() == 1
+        for ax, var in zip(axes, ("delta_td_deg", "v_td"), strict=True):
+            meshes = [c for c in ax.collections if isinstance(c, QuadMesh)]
+            drawn = meshes[1].get_array().reshape(st.shape)
+            assert np.array_equal(np.ma.getmaskarray(drawn), ~st)  # drawn where it converged
+            np.testing.assert_array_equal(drawn[st], ds[var].values.T[st])
+            assert f"1 of {st.size} points stable" in ax.get_title()
+
+
+def test_cli_robustness_the_engines_survive_the_same_steps(capsys, orbit):
+    """The reference changes the ground's height in its map; the MuJoCo engine moves a real
+    floor. Both find the same largest step down and up (scanned by 1 cm, bisected to 1 mm;
+    measured equal) over a 10 s span, from the same orbit."""
+    docs = {e: _cli(capsys, "robustness", "damped", "--v0", "5", "--phi0", "22", "--time",
+                    "10", "--engine", e, "--json", "-q") for e in ("reference", "mujoco")}
+    ref, eng = docs["reference"], docs["mujoco"]
+    assert ref["orbit"]["v"] == pytest.approx(orbit.v, rel=1e-12)
+    assert eng["orbit"]["v"] == pytest.approx(orbit.v, rel=1e-8)
+    assert ref["max_step_down_m"] > 0.01 and ref["max_step_up_m"] > 0.01
+    for key in ("max_step_down_m", "max_step_up_m"):
+        assert abs(eng[key] - ref[key]) <= 1e-3, (key, eng[key], ref[key])
+
+
+def test_cli_render_one_stride_is_as_long_as_the_stride(tmp_path, capsys, orbit):
+    import imageio_ffmpeg
+
+    from bipedmj.trajectory import sample_reference
+
+    out, fps, slowmo = tmp_path / "damped.mp4", 50.0, 2.0
+    assert main(["render", "damped", "--v0", f"{orbit.v!r}", "--phi0", "22", "--delta0",
+                 f"{orbit.delta_deg!r}", "--strides", "1", "--fps", "50", "--slowmo", "2",
+                 "--width", "96", "--height", "64", "--out", str(out), "-q"]) == 0
+    # one frame per 1 / (fps * slowmo) s of the reference stride from the orbit's touchdown
+    expect = sample_reference(DampedParams(), orbit.v, PHI0, delta0=orbit.delta,
+                              dt=1 / (fps * slowmo), strides=1)
+    gen = imageio_ffmpeg.read_frames(str(out))
+    assert next(gen)["size"] == (96, 64)
+    assert sum(1 for _ in gen) == len(expect)
+    assert [p.name for p in tmp_path.iterdir()] == [out.name]
