@@ -38,6 +38,13 @@ FD_RTOL = 1e-12
 JUMP_RESIDUAL = 1e-7
 #: half-width (rad) of the bracket in which a coarse root is refined on the fine map
 REFINE_BRACKET = 1e-7
+#: the speeds a 2-D map's search covers by default, as factors of its v0
+V_RANGE_FACTORS = (0.3, 2.5)
+
+
+def default_v_range(v0: float) -> tuple[float, float]:
+    """The speeds (m/s) a 2-D map's search covers around ``v0`` unless told otherwise."""
+    return V_RANGE_FACTORS[0] * v0, V_RANGE_FACTORS[1] * v0
 
 
 @dataclass(frozen=True)
@@ -183,7 +190,7 @@ def _search(params, v0, phi0, engine, n_delta, v_range, n_v, bar, engine_options
             ) -> FixedPointSearch:
     check_gait(v0, phi0)
     check_grid(n_v, n_delta)
-    lo, hi = v_range if v_range is not None else (0.3 * v0, 2.5 * v0)
+    lo, hi = v_range if v_range is not None else default_v_range(v0)
     if not 0 < lo < hi:
         raise InputError(f"v_range must satisfy 0 < lo < hi, got {v_range!r}")
     if engine == "reference":  # the options (rtol, atol) tune the coarse map

@@ -41,7 +41,7 @@ def _v_range(text: str | None, model: str) -> tuple[float, float] | None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..analysis.fixed_points import search
+    from ..analysis.fixed_points import default_v_range, search
     from ..params import check_gait
 
     params = params_from(args.model, args.sets, args.preset)
@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
     doc = {
         "model": args.model, "engine": args.engine, "v0": args.v0, "phi0_deg": args.phi0,
         "params": params.cli_dict(),
-        "v_range": list(v_range or (0.3 * args.v0, 2.5 * args.v0)) if two_d else None,
+        "v_range": list(v_range or default_v_range(args.v0)) if two_d else None,
         "fixed_points": [{"v": fp.v, "delta_deg": fp.delta_deg, "multipliers": multipliers_json(fp),
                           "stable": fp.stable, "refined": fp.refined} for fp in fps],
         "search": {"failed_brackets": rec.failed_brackets, "unrefined": rec.unrefined,

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import legs
+from ..analysis.fixed_points import default_v_range
 from ..engines import ENGINES, REFERENCE
 from ..legs import preset_values
 from ..params import TIME_SPAN, ModelParams
@@ -37,7 +38,7 @@ ORBIT_FP_GRID = (24, 61)
 #: speed of the default muscle's orbit scans (m/s): the search covers 0.3-2.5 times this
 ORBIT_V0 = 6.0
 #: the speeds (m/s) the orbit scans search, and claim 3c's continued branches cover
-ORBIT_SPEEDS = (0.3 * ORBIT_V0, 2.5 * ORBIT_V0)
+ORBIT_SPEEDS = default_v_range(ORBIT_V0)
 #: fv_regularization at which the CE works on the exact force-velocity inverse on every
 #: stride seen (q stays below 0.99 of the asymptote): the regularisation check
 EXACT_FV = 0.99

@@ -124,8 +124,7 @@ def _attributes(spec: SweepSpec, command: str | None) -> dict:
 def write(ds, out: str, *, then=None) -> str:
     """Write the dataset under a temporary name, flush it to the disk, then rename it to
     ``out`` (atomic). The file is serialised in memory first, so the only writes to the disk
-    are plain ones, and a full disk is a RunError that leaves no temporary file (HDF5, writing
-    a file of its own, could crash the process there).
+    are plain ones, and a full disk is a RunError that leaves no temporary file.
 
     ``then``: a context manager the rename runs in, with whatever must go with it (the
     sweep removes its checkpoint there, with Ctrl-C held); the writing before it can be
