@@ -28,8 +28,12 @@ library lacks the methods it overrides, helpers compile as plain ``njit`` withou
 
 from __future__ import annotations
 
+import threading
+import types as pytypes
+
 import numba as nb
 from numba.core import compiler, typed_passes
+from numba.core.caching import NullCache
 from numba.core.codegen import JITCodeLibrary
 from numba.core.compiler_machinery import LoweringPass, register_pass
 from numba.core.registry import CPUDispatcher
@@ -129,6 +133,60 @@ def inner(func=None, **options):
         d = nb.njit(**JIT_OPTIONS, **options)(f)
         if isinstance(d, CPUDispatcher):  # not with NUMBA_DISABLE_JIT (a plain function)
             d.__class__ = InnerDispatcher
+        return d
+
+    return decorate(func) if func is not None else decorate
+
+
+_COPIES = threading.Lock()
+
+
+class SharedDispatcher(CPUDispatcher):
+    """A function called both from Python and from the kernels (:func:`shared`): Python's calls
+    compile it as ``numba.njit`` does; compiled callers call a copy made with :func:`inner`."""
+
+    def linked(self) -> InnerDispatcher:
+        """The copy compiled callers call (made on first use, cached on disk where this is)."""
+        copy = self.__dict__.get("_linked")
+        if copy is None:
+            with _COPIES:
+                copy = self.__dict__.get("_linked")
+                if copy is None:
+                    copy = self._linked = _copy(self)
+        return copy
+
+    def get_call_template(self, args, kws):  # a compiled caller's typing of a call
+        return self.linked().get_call_template(args, kws)
+
+    def get_overload(self, sig):  # a compiled caller's lowering of a call
+        return self.linked().get_overload(sig)
+
+
+def _copy(d: CPUDispatcher) -> InnerDispatcher:
+    f = d.py_func
+    g = pytypes.FunctionType(f.__code__, f.__globals__, f.__name__, f.__defaults__,
+                             f.__closure__)
+    g.__module__, g.__doc__ = f.__module__, f.__doc__
+    g.__qualname__ = f"{f.__qualname__}.linked"  # its own name on disk
+    options = {k: v for k, v in d.targetoptions.items() if k != "nopython"}
+    copy = inner(**options)(g)
+    if not isinstance(d._cache, NullCache) and isinstance(copy, CPUDispatcher):
+        copy.enable_caching()
+    return copy
+
+
+def shared(func=None, **options):
+    """``numba.njit(**options)`` of a function both Python and the kernels call: the kernels
+    link a copy compiled as an :func:`inner` helper (no entry wrappers, no machine code of
+    its own), Python calls the function compiled as numba does. Linked into a kernel, a
+    function compiled for Python calls optimises and makes machine code of its own module
+    as well: seven such functions (force laws, lift-off events, the convergence test) were
+    1.2 s of the 8.8 s a first ``bipedmj simulate slip`` compiles."""
+
+    def decorate(f):
+        d = nb.njit(**options)(f)
+        if isinstance(d, CPUDispatcher) and LINK_ONLY:
+            d.__class__ = SharedDispatcher
         return d
 
     return decorate(func) if func is not None else decorate

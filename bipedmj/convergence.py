@@ -12,9 +12,8 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
-
 from . import _numba_cache  # noqa: F401  (before any kernel is decorated)
+from ._inner import shared
 
 #: convergence tolerance of forward iteration: max(|dv|/v, |d delta| [rad]) between strides
 CONVERGENCE_TOL = 1e-8
@@ -36,19 +35,19 @@ ZERO_STRIDE = 1e-12
 CONTINUE, CONVERGED, CYCLE = 0, 1, 2
 
 
-@nb.njit(cache=True)
+@shared(cache=True)
 def distance(v1: float, d1: float, v2: float, d2: float) -> float:
     """Distance of two touchdown states: max(|v1 - v2| / v1, |d1 - d2|)."""
     return max(abs(v1 - v2) / max(v1, 1e-300), abs(d1 - d2))
 
 
-@nb.njit(cache=True)
+@shared(cache=True)
 def is_zero_stride(duration: float, time_unit: float) -> bool:
     """True for a stride of no duration (``duration`` and ``time_unit`` = r0/v0 in one unit)."""
     return duration <= ZERO_STRIDE * time_unit
 
 
-@nb.njit(cache=True)
+@shared(cache=True)
 def verdict(td, n: int, tol: float, max_period: int, prev_step: float):
     """Judge the run after touchdown ``n`` (rows td[0..n] = (t, v, delta)).
 
@@ -78,7 +77,7 @@ def verdict(td, n: int, tol: float, max_period: int, prev_step: float):
     return CONTINUE, 0, step
 
 
-@nb.njit(cache=True)
+@shared(cache=True)
 def speed_direction(vx: float, vy: float):
     """(speed, direction below the horizontal) of a velocity with vy < 0 pointing down."""
     return math.hypot(vx, vy), math.atan2(-vy, vx)

@@ -4,7 +4,7 @@ breaks one fails here rather than in review:
 * nothing outside bipedmj/legs/ asks which leg it has: no comparison with a leg's name, no
   isinstance on a leg's parameter class (the registry's Leg records say everything);
 * no function longer than 60 lines;
-* no compiled function (numba njit / cfunc, or the kernels' ``@inner``) with more than 8
+* no compiled function (numba njit / cfunc, or the kernels' ``@inner`` and ``@shared``) with more than 8
   positional arguments (group them into tuples or records instead).
 """
 
@@ -77,7 +77,7 @@ def test_no_function_is_longer_than_60_lines():
 def _compiled(node: ast.FunctionDef) -> bool:
     for d in node.decorator_list:
         text = ast.unparse(d)
-        if "njit" in text or "cfunc" in text or text.startswith(("nb.jit", "numba.jit", "inner")):
+        if "njit" in text or "cfunc" in text or text.startswith(("nb.jit", "numba.jit", "inner", "shared")):
             return True
     return False
 
@@ -91,11 +91,12 @@ def test_no_compiled_helper_takes_more_than_8_positional_arguments():
 
 
 def _inner_helpers():
-    """(path, function definition) of every function the package compiles with @inner."""
+    """(path, function definition) of every function the package compiles with @inner, or
+    with @shared (whose copy the kernels call is an @inner helper)."""
     for path, tree in _sources():
         for fn in ast.walk(tree):
             if isinstance(fn, ast.FunctionDef) and any(
-                    ast.unparse(d).startswith("inner") for d in fn.decorator_list):
+                    ast.unparse(d).startswith(("inner", "shared")) for d in fn.decorator_list):
                 yield path, fn
 
 

@@ -121,3 +121,76 @@ def test_a_helper_raises_its_constant_exceptions_through_its_caller():
         _inverse_plus_one(-1.0)
     with pytest.raises(ZeroDivisionError):
         _inverse_plus_one(0.0)
+
+
+@_inner.shared(error_model="numpy")
+def _hypot(a, b):
+    return math.sqrt(a * a + b * b)
+
+
+@nb.njit
+def _twice_hypot(a, b):
+    return 2.0 * _hypot(a, b)
+
+
+def test_a_shared_function_runs_from_python_and_links_a_helper_copy_into_its_callers():
+    """@shared: Python's call compiles the function with its entry wrappers and machine code
+    (as numba.njit does); a compiled caller links the function's @inner copy instead, whose
+    library has no machine code of its own. 5-12-13: the values are exact."""
+    assert _twice_hypot(5.0, 12.0) == 26.0
+    copy = _hypot.linked()
+    (cres,) = copy.overloads.values()
+    assert type(cres.library) is _inner._LinkOnlyLibrary
+    assert not _hypot.overloads, "the caller compiled the copy, not the Python-callable function"
+    assert _hypot(5.0, 12.0) == 13.0
+    (own,) = _hypot.overloads.values()
+    assert type(own.library) is not _inner._LinkOnlyLibrary
+    assert copy.py_func.__qualname__ == _hypot.py_func.__qualname__ + ".linked"
+
+
+_SHARED = '''
+import math
+import numba as nb
+from bipedmj._inner import shared
+
+@shared(cache=True)
+def hyp(a, b):
+    return math.sqrt(a * a + b * b)
+
+@nb.njit(cache=True)
+def first(a, b):
+    return hyp(a, b)
+
+@nb.njit(cache=True)
+def second(a, b):
+    return 10.0 * hyp(a, b)
+'''
+
+_RUN_SHARED = '''
+import sys
+sys.path.insert(0, sys.argv[1])
+import linked
+f = getattr(linked, sys.argv[2])
+value = f(5.0, 12.0)
+copy = linked.hyp.linked()
+print(value, linked.hyp(5.0, 12.0), sum(copy.stats.cache_hits.values()),
+      sum(copy.stats.cache_misses.values()))
+'''
+
+
+def test_a_shared_functions_copy_is_cached_apart_from_the_function(tmp_path):
+    """The copy compiled callers link is cached on disk under a name of its own: a second
+    process links it from there, and the Python-callable function (cached as machine code
+    under the function's own name) is not mistaken for it."""
+    (tmp_path / "linked.py").write_text(textwrap.dedent(_SHARED))
+
+    def run(name):
+        p = subprocess.run([sys.executable, "-c", _RUN_SHARED, str(tmp_path), name],
+                           capture_output=True, text=True, check=True, timeout=120)
+        value, own, hits, misses = p.stdout.split()
+        return float(value), float(own), int(hits), int(misses)
+
+    assert run("first") == (13.0, 13.0, 0, 1)  # the copy compiled, and cached
+    assert run("second") == (130.0, 13.0, 1, 0)  # loaded from disk, linked
+    names = sorted(f.name.split("-")[0] for f in (tmp_path / "__pycache__").glob("*.nbi"))
+    assert names == ["linked.first", "linked.hyp", "linked.hyp.linked", "linked.second"]

@@ -9,10 +9,10 @@ argument is at or before the last accepted step.
 
 from __future__ import annotations
 
-import numba as nb
+from .._inner import shared
 
 
-@nb.njit(cache=True)
+@shared(cache=True)
 def row_at(ht, n, tq):
     """Index of the last of the ascending times ht[:n] at or before tq (0 if none is):
     bisection, so a read of a long delay line costs log n."""
@@ -28,7 +28,7 @@ def row_at(ht, n, tq):
     return lo
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def history_value(ht, hf, hdf, n, tq):
     """Cubic Hermite interpolation of the stored force history at time tq (ht[0] <= tq)."""
     lo = row_at(ht, n, tq)

@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
+from .._inner import shared
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def spring_force_continued(r: float, r0: float, k: float, nu: float) -> float:
     """k r0 sign(c) |c|^nu with c = 1 - r/r0: the spring law continued smoothly into tension.
 
@@ -27,14 +27,14 @@ def spring_force_continued(r: float, r0: float, k: float, nu: float) -> float:
     return k * r0 * math.copysign(abs(c) ** nu, c)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def spring_force(r: float, r0: float, k: float, nu: float) -> float:
     """SLIP leg force F = k r0 (1 - r/r0)^nu (eqs. 3-4); zero in extension (unilateral)."""
     f = spring_force_continued(r, r0, k, nu)
     return f if f > 0.0 else 0.0
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def spring_energy(r: float, r0: float, k: float, nu: float) -> float:
     """Elastic energy stored in the SLIP leg (J): integral of spring_force over compression."""
     c = 1.0 - r / r0
@@ -43,7 +43,7 @@ def spring_energy(r: float, r0: float, k: float, nu: float) -> float:
     return k * r0 * r0 * c ** (nu + 1.0) / (nu + 1.0)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def knee_angle(r: float, s: float) -> float:
     """Knee angle psi (rad) of two segments of length s spanning r: cos psi = 1 - r^2/(2 s^2)."""
     c = 1.0 - r * r / (2.0 * s * s)
@@ -54,7 +54,7 @@ def knee_angle(r: float, s: float) -> float:
     return math.acos(c)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def knee_lever(r: float, s: float) -> float:
     """dr/dpsi = s cos(psi/2) (m/rad): converts a knee torque into an axial leg force."""
     half = r / (2.0 * s)
@@ -63,13 +63,13 @@ def knee_lever(r: float, s: float) -> float:
     return s * math.sqrt(1.0 - half * half)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def segmented_force_continued(r: float, s: float, c: float, psi0: float) -> float:
     """Eq. (6) continued smoothly past the rest angle (see spring_force_continued)."""
     return c * (psi0 - knee_angle(r, s)) / knee_lever(r, s)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def segmented_force(r: float, s: float, c: float, psi0: float) -> float:
     """Passive two-segment leg, eq. (6): F = c (psi0 - psi) / (s cos(psi/2)); zero in extension."""
     if r >= 2.0 * s:
@@ -78,7 +78,7 @@ def segmented_force(r: float, s: float, c: float, psi0: float) -> float:
     return f if f > 0.0 else 0.0
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def segmented_energy(r: float, s: float, c: float, psi0: float) -> float:
     """Energy in the knee spring (J): c (psi0 - psi)^2 / 2 for a flexed knee."""
     psi = knee_angle(r, s)

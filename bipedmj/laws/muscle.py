@@ -28,19 +28,19 @@ from __future__ import annotations
 
 import math
 
-import numba as nb
+from .._inner import shared
 
 #: 7.56 in the eccentric branch of Geyer et al.'s force-velocity relation
 ECC_SHAPE = 7.56
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def mtc_length(psi: float, l_ref: float, d: float, psi_ref: float) -> float:
     """MTC length (m) at knee angle psi: l_mtc = l_ref - d (psi - psi_ref). A knee extensor."""
     return l_ref - d * (psi - psi_ref)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def se_force(l_se: float, l_slack: float, eps_ref: float) -> float:
     """Normalised SE force f_se = (eps/eps_ref)^2 for a stretched SE, zero when slack (eq. 8)."""
     eps = (l_se - l_slack) / l_slack
@@ -50,14 +50,14 @@ def se_force(l_se: float, l_slack: float, eps_ref: float) -> float:
     return x * x
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def force_length(l_ce: float, l_opt: float, w: float, c: float) -> float:
     """CE force-length relation f_l = exp(c |(l_ce - l_opt)/(w l_opt)|^3), maximal 1 at l_opt."""
     x = abs((l_ce - l_opt) / (w * l_opt))
     return math.exp(c * x * x * x)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def force_velocity(v: float, vmax: float, K: float, N: float) -> float:
     """CE force-velocity relation f_v(v), v > 0 lengthening (paper's Fig. 4)."""
     if v <= 0.0:
@@ -67,13 +67,13 @@ def force_velocity(v: float, vmax: float, K: float, N: float) -> float:
     return N + (N - 1.0) * (v - vmax) / (ECC_SHAPE * K * v + vmax)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def fv_asymptote(K: float, N: float) -> float:
     """lim f_v for v -> +inf: N + (N - 1)/(7.56 K)."""
     return N + (N - 1.0) / (ECC_SHAPE * K)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def _fv_inverse_exact(q: float, vmax: float, K: float, N: float) -> float:
     if q <= 1.0:
         return vmax * (q - 1.0) / (1.0 + K * q)
@@ -86,7 +86,7 @@ def _fv_inverse_exact(q: float, vmax: float, K: float, N: float) -> float:
 FV_CONCENTRIC, FV_ECCENTRIC, FV_LINEAR, FLOORED = 0, 1, 2, 3
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def fv_branch(q: float, K: float, N: float, reg: float) -> int:
     """The branch of the CE velocity at force ratio q (module doc)."""
     if q <= 1.0:
@@ -96,7 +96,7 @@ def fv_branch(q: float, K: float, N: float, reg: float) -> int:
     return FV_LINEAR
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def ce_velocity_on(branch: int, q: float, vmax: float, K: float, N: float,
                    reg: float) -> float:
     """CE velocity (m/s) at force ratio q by the formula of one branch, continued
@@ -112,7 +112,7 @@ def ce_velocity_on(branch: int, q: float, vmax: float, K: float, N: float,
     return _fv_inverse_exact(q_lin, vmax, K, N) + slope * (q - q_lin)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def ce_velocity(q: float, vmax: float, K: float, N: float, reg: float) -> float:
     """CE velocity (m/s) at which f_v = q (q = f_se / (act f_l) >= 0), regularised (module doc)."""
     if q <= 0.0:
@@ -120,7 +120,7 @@ def ce_velocity(q: float, vmax: float, K: float, N: float, reg: float) -> float:
     return ce_velocity_on(fv_branch(q, K, N, reg), q, vmax, K, N, reg)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def ce_velocity_of_state(l_mtc: float, l_ce: float, act: float, se: tuple, ce: tuple) -> float:
     """CE velocity from force equilibrium f_ce = f_se (eq. 12) at the given MTC state: MTC
     length l_mtc, CE length l_ce (m), activation act; the SE's constants ``se = (l_slack,
@@ -134,7 +134,7 @@ def ce_velocity_of_state(l_mtc: float, l_ce: float, act: float, se: tuple, ce: t
     return ce_velocity(f_se / denom, vmax, K, N, reg)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def ce_mode(f_se: float, act_fl: float, K: float, N: float, reg: float,
             act_floor: float) -> int:
     """The mode (branch + FLOORED) of the CE velocity at SE force f_se and act f_l."""
@@ -143,7 +143,7 @@ def ce_mode(f_se: float, act_fl: float, K: float, N: float, reg: float,
     return fv_branch(f_se / act_fl, K, N, reg)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def ce_velocity_frozen(mode: int, f_se: float, act_fl: float, vmax: float, K: float,
                        N: float, reg: float, act_floor: float) -> float:
     """CE velocity (m/s) in a frozen mode (:func:`ce_mode`): equal to the natural one
@@ -153,7 +153,7 @@ def ce_velocity_frozen(mode: int, f_se: float, act_fl: float, vmax: float, K: fl
     return ce_velocity_on(mode, f_se / act_fl, vmax, K, N, reg)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def stimulation(f_delayed: float, stim0: float, gain: float) -> float:
     """Positive force feedback, eq. (11): stim = stim0 + a f_mtc(t - delay), clipped to [0, 1]."""
     s = stim0 + gain * f_delayed

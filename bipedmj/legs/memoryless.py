@@ -10,10 +10,9 @@ leg's stance kernel holds none of the muscle's delay line, breakpoints or mode s
 
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 
-from .._inner import inner
+from .._inner import inner, shared
 from .._static import Static
 from ..reference.layout import W_Y0
 from ..slots import P_R0
@@ -127,7 +126,7 @@ def no_land(p, t, h):
     return h
 
 
-@nb.njit(cache=True)
+@shared(cache=True)
 def no_touchdown(p, r, rdot, s, ext):
     pass
 

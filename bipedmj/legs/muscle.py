@@ -25,7 +25,7 @@ from typing import ClassVar
 import numba as nb
 import numpy as np
 
-from .._inner import inner
+from .._inner import inner, shared
 from .._static import Static
 from ..laws.delay import history_value, row_at
 from ..laws.legs import knee_angle, knee_lever
@@ -315,7 +315,7 @@ def _dense_value(row, off, x):
     return acc + row[off]
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def delayed_force(p, ht, hc, nh, tq):
     """The normalised MTC force at dimensionless time tq from the delay line: the DOP853
     dense output (7th order) of the SE elongation stored for every accepted step (times of
@@ -356,7 +356,7 @@ def _compact(ht, hc, nh, t_keep):
     return nh - lo
 
 
-@nb.njit(cache=True)
+@shared(cache=True)
 def _append(line, t, h, y, F7, t_keep):
     """Store an accepted step (start t, length h, start state y, dense output F7) in the
     delay line, the rows before t_keep dropped if it is full (-1 in the count: full within
@@ -437,7 +437,7 @@ def rhs(p, vs, md, t, y, dy, line):
     return F
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def liftoff_value(p, r, l_ce):
     """Lift-off event function at leg length r (m) and CE length l_ce (m): the SE strain
     (the MTC force vanishes when it goes slack), or the knee reaching its locked, straight
@@ -575,7 +575,7 @@ def _clip_echo(p, dn, x_end):
     return _crossing(p, dn, np.int64(3), 0.0, x_end)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def axial_force(p, r, l_ce):
     """Axial force (N) at leg length r and CE length l_ce (m): the SE force (eq. 8) through
     the lever arm d at the knee (eq. 7), as an axial force by eq. (6)."""
@@ -700,7 +700,7 @@ def history_append(ext, t, f, df, keep_from):
     return True
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def engine_touchdown(p, r, rdot, s, ext):
     """The CE at its touchdown length, activated at stim0; the delay line's first entry."""
     s[0] = p[P_STIM0]

@@ -12,9 +12,9 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-import numba as nb
 import numpy as np
 
+from .._inner import shared
 from ..laws.legs import knee_angle, segmented_energy, segmented_force, segmented_force_continued
 from ..params import ModelParams, angle_in, parameter, positive
 from ..reference.layout import Y_RHO
@@ -63,18 +63,18 @@ def pack(params: SegmentedParams) -> np.ndarray:
     return p
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def stance_force(p, r):
     """The leg force (N) at length r, eq. (6) continued smoothly past the rest angle."""
     return segmented_force_continued(r, p[P_S], p[P_C], p[P_PSI0])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def rhs(p, vs, md, t, y, dy, line):
     return stance_force(p, y[Y_RHO] * p[P_R0])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def liftoff(p, y):
     """Lift-off: the knee back at its rest angle, the leg at its touchdown length."""
     return 1.0 - y[Y_RHO]
@@ -95,12 +95,12 @@ REFERENCE = reference_leg("segmented", n_states=4, touchdown=no_states, rhs=rhs,
                           report=no_report, memory=MEMORYLESS)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def engine_force(p, r, rdot, s):
     return stance_force(p, r)
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def place(p, r, phi):
     """The MJCF's joints: the shank's angle and the knee angle of a leg of length r."""
     psi = knee_angle(r, p[P_S])

@@ -12,9 +12,9 @@ import math
 from dataclasses import dataclass
 from typing import ClassVar
 
-import numba as nb
 import numpy as np
 
+from .._inner import shared
 from ..laws.legs import spring_energy, spring_force, spring_force_continued
 from ..params import ModelParams, parameter, positive
 from ..reference.layout import Y_RHO
@@ -58,19 +58,19 @@ def pack(params: SlipParams) -> np.ndarray:
     return p
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def stance_force(p, r):
     """The leg force (N) at length r, continued smoothly into tension (the integrators
     locate lift-off exactly, and no state beyond it is accepted)."""
     return spring_force_continued(r, p[P_R0], p[P_K], p[P_NU])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def rhs(p, vs, md, t, y, dy, line):
     return stance_force(p, y[Y_RHO] * p[P_R0])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def liftoff(p, y):
     """Lift-off: the spring back at its rest length (unloaded)."""
     return 1.0 - y[Y_RHO]
@@ -101,18 +101,18 @@ GRADE = 0.05
 GRADE_MIN = 1e-9
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def engine_force(p, r, rdot, s):
     return spring_force_continued(r, p[P_R0], p[P_K], p[P_NU])
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def place(p, r, phi):
     """The MJCF's joints: the leg angle and the slider's length."""
     return phi, r
 
 
-@nb.njit(cache=True, error_model="numpy")
+@shared(cache=True, error_model="numpy")
 def graded_step(p, r, rdot, t, s, theta):
     """Step bound of a leg whose force law is not smooth at rest length (GRADE)."""
     nu = p[P_NU]
