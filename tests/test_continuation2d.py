@@ -62,3 +62,34 @@ def test_a_speed_window_cuts_the_branch_at_its_first_step_outside(branch):
     assert cut == pts[lo:hi + 1] and len(cut) < len(pts)
     # the flip (6.28 m/s) and the upper fold (5.01 m/s) inside, the lower fold (7.50) not
     assert cut_bifs == [b for b in bifs if b.v <= cap] and len(cut_bifs) == len(bifs) - 1
+
+
+#: (phi0 deg, v m/s, delta deg) ranges of touchdown states around each leg's orbit, the last
+#: three angles drawn up to 40 deg, beyond its band
+_AIM_RANGES = {"slip": ((20.0, 24.0), (4.5, 6.0), (4.0, 10.0)),
+               "muscle": ((4.0, 24.0), (3.0, 7.0), (2.0, 12.0))}
+
+
+@pytest.mark.parametrize("model", ["slip", "muscle"])
+def test_a_map_aimed_in_place_strides_as_a_new_map_bit_for_bit(model):
+    """The continuation moves one reference map to each (phi0, v) (ReferenceMap.aim)
+    instead of making a map per stride. Its buffer still holds the strides before (the
+    muscle's delay line, the stance's work): every stride, and the locked methods' one
+    (``step``, on a buffer of their own), must be a new map's exactly, failures included.
+    Compared by repr, which is exact for floats and equal for NaNs."""
+    import bipedmj
+
+    params = bipedmj.params_for(model)
+    (a, b), (v_lo, v_hi), (d_lo, d_hi) = _AIM_RANGES[model]
+    rng = np.random.default_rng(7)
+    aimed = make_map(params, math.radians(7.5), v_scale=5.0, rtol=1e-12)
+    codes = []
+    for k in range(12):
+        phi0 = math.radians(rng.uniform(a, b if k < 9 else 40.0))
+        v, delta = rng.uniform(v_lo, v_hi), math.radians(rng.uniform(d_lo, d_hi))
+        new = make_map(params, phi0, v_scale=v, rtol=1e-12)
+        result = aimed.aim(phi0, v)(v, delta)
+        assert repr(result) == repr(new(v, delta))
+        assert repr(aimed.step(v, delta)) == repr(new.step(v, delta))
+        codes.append(result[0])
+    assert codes.count(0) >= 3 and len(codes) - codes.count(0) >= 2, codes  # both kinds

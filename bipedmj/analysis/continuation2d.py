@@ -67,11 +67,17 @@ class _Curve:
         self.params, self.engine = params, engine
         self.opts = {"rtol": FD_RTOL} if engine == "reference" else {}
         self.strides = 0
+        self._aimed = None  # a map that moves to each (phi0, v) in place, where it can
 
     def _map(self, u, v):
         if not 0.0 <= u < 0.5 * math.pi:
             raise _Failed("phi0 left [0, 90 deg)")
-        return make_map(self.params, u, engine=self.engine, v_scale=v, **self.opts)
+        if self._aimed is not None:
+            return self._aimed.aim(u, v)
+        m = make_map(self.params, u, engine=self.engine, v_scale=v, **self.opts)
+        if hasattr(m, "aim"):
+            self._aimed = m
+        return m
 
     def F(self, z: np.ndarray) -> np.ndarray:
         u, lv, d = z

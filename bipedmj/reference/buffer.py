@@ -42,11 +42,18 @@ def new_buffer(memory_rows: int, p: np.ndarray, constants: tuple[float, float, f
     ``n_traj`` trajectory rows; its parts are the views :func:`split` makes of it."""
     head = (W_ROWS + memory_rows) * W_COLS + N_OUT
     buf = np.zeros(head + N_HEAD + n_traj * TRAJ_COLS + p.size)
-    buf[head + H_VS], buf[head + H_PHI0], buf[head + H_RTOL], buf[head + H_ATOL] = constants
+    set_constants(memory_rows, buf, constants)
     buf[head + H_NTRAJ] = n_traj
     work, out, traj, p_view, _ = getattr(split, "py_func", split)(memory_rows, buf)
     p_view[:] = p
     return Buffer(buf, work, out, traj, p_view)
+
+
+def set_constants(memory_rows: int, buf: np.ndarray,
+                  constants: tuple[float, float, float, float]) -> None:
+    """Write the map's constants (vs, phi0, rtol, atol) into a :func:`new_buffer`."""
+    head = (W_ROWS + memory_rows) * W_COLS + N_OUT
+    buf[head + H_VS], buf[head + H_PHI0], buf[head + H_RTOL], buf[head + H_ATOL] = constants
 
 
 @nb.njit(inline="always")

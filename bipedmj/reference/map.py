@@ -25,7 +25,7 @@ from ..section import (
     touchdown_velocity,
 )
 from ..slots import P_GROUND, P_R0
-from .buffer import Buffer, new_buffer
+from .buffer import Buffer, new_buffer, set_constants
 from .kernels import kernels
 from .layout import (
     O_APEX,
@@ -85,6 +85,20 @@ class ReferenceMap:
     def _new_buffer(self, p: np.ndarray, n_traj: int = 0) -> Buffer:
         return new_buffer(self.leg.reference.memory.work_rows, p,
                           (self.v_scale, self.phi0, self.rtol, self.atol), n_traj)
+
+    def aim(self, phi0: float, v_scale: float) -> ReferenceMap:
+        """This map moved, in place, to leg angle phi0 (rad) and speed scale v_scale (m/s);
+        returns it. A continuation whose every stride has its own (phi0, v) pays no new map
+        for each (a new muscle map's Python and fresh buffer added a fifth to its stride);
+        the strides are a new map's, bit for bit (tests/test_continuation2d.py). Not while
+        another thread calls the map."""
+        check_gait(v_scale, phi0)
+        self.phi0, self.v_scale = float(phi0), float(v_scale)
+        constants = (self.v_scale, self.phi0, self.rtol, self.atol)
+        for b in (self._buf, self._own):
+            if b is not None:
+                set_constants(self.leg.reference.memory.work_rows, b.buf, constants)
+        return self
 
     @property
     def time_unit(self) -> float:
