@@ -36,10 +36,12 @@ seen, n, most = set(), 0, 0
 for name, mod in list(sys.modules.items()):
     if name.startswith("bipedmj"):
         for v in vars(mod).values():
-            if isinstance(v, CPUDispatcher) and id(v) not in seen:
-                seen.add(id(v))
-                n += len(v.overloads)
-                most = max(most, len(v.overloads))
+            # a @shared function and the copy of it the kernels link (bipedmj._inner)
+            for d in (v, getattr(v, "__dict__", {}).get("_linked")):
+                if isinstance(d, CPUDispatcher) and id(d) not in seen:
+                    seen.add(id(d))
+                    n += len(d.overloads)
+                    most = max(most, len(d.overloads))
 print(n, most, file=sys.stderr)
 """
 

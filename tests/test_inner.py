@@ -8,7 +8,6 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
-import textwrap
 
 import numba as nb
 import numpy as np
@@ -55,12 +54,13 @@ def test_a_caller_links_its_helpers_which_have_no_machine_code_of_their_own():
     assert entry.library._codegen._engine.is_symbol_defined(entry.fndesc.mangled_name)
 
 
+#: a module of a cached helper (``@inner`` or ``@shared``) and two cached callers of it
 _MODULE = '''
 import math
 import numba as nb
-from bipedmj._inner import inner
+from bipedmj._inner import {decorator}
 
-@inner(cache=True)
+@{decorator}(cache=True)
 def hyp(a, b):
     return math.sqrt(a * a + b * b)
 
@@ -94,7 +94,7 @@ def test_a_helper_cached_on_disk_as_ir_links_into_a_caller_compiled_in_another_p
     """The first process compiles ``first`` and its helper (cached as IR); the second
     compiles ``second``, loading the helper from disk instead of compiling it. 5-12-13: the
     values are exact."""
-    (tmp_path / "linked.py").write_text(textwrap.dedent(_MODULE))
+    (tmp_path / "linked.py").write_text(_MODULE.format(decorator="inner"))
     assert _run(tmp_path, "first") == (13.0, 0, 1)  # the helper compiled, and cached
     assert _run(tmp_path, "second") == (130.0, 1, 0)  # loaded from disk, linked
 
@@ -148,24 +148,6 @@ def test_a_shared_function_runs_from_python_and_links_a_helper_copy_into_its_cal
     assert copy.py_func.__qualname__ == _hypot.py_func.__qualname__ + ".linked"
 
 
-_SHARED = '''
-import math
-import numba as nb
-from bipedmj._inner import shared
-
-@shared(cache=True)
-def hyp(a, b):
-    return math.sqrt(a * a + b * b)
-
-@nb.njit(cache=True)
-def first(a, b):
-    return hyp(a, b)
-
-@nb.njit(cache=True)
-def second(a, b):
-    return 10.0 * hyp(a, b)
-'''
-
 _RUN_SHARED = '''
 import sys
 sys.path.insert(0, sys.argv[1])
@@ -182,7 +164,7 @@ def test_a_shared_functions_copy_is_cached_apart_from_the_function(tmp_path):
     """The copy compiled callers link is cached on disk under a name of its own: a second
     process links it from there, and the Python-callable function (cached as machine code
     under the function's own name) is not mistaken for it."""
-    (tmp_path / "linked.py").write_text(textwrap.dedent(_SHARED))
+    (tmp_path / "linked.py").write_text(_MODULE.format(decorator="shared"))
 
     def run(name):
         p = subprocess.run([sys.executable, "-c", _RUN_SHARED, str(tmp_path), name],
