@@ -3,8 +3,9 @@ revision cloned from this repository and installed into a new virtual environmen
 README's main command does (`pip install .`), then `bipedmj reproduce --quick` from an empty
 numba cache (the installed package's cache deleted before each run), the revisions in turn
 in every repeat. Prints each run's wall and CPU time and the machine's load, then the
-medians and their ratio (a ratio is what this shared machine's changing speed does not move);
-not a test.
+medians and their ratio; not a test. Read the ratio with the baseline's own time: the two
+revisions use the cores differently, so a slower hour moves the ratio too (README,
+Benchmarks).
 
 Target: 60 s (126 s before the legs became modules, revision 53bc8f8's kind of code).
 Usage: python benchmarks/bench_quick.py [--legacy 53bc8f8] [--repeat 2]

@@ -170,7 +170,7 @@ def _copy(d: CPUDispatcher) -> InnerDispatcher:
     g.__qualname__ = f"{f.__qualname__}.linked"  # its own name on disk
     options = {k: v for k, v in d.targetoptions.items() if k != "nopython"}
     copy = inner(**options)(g)
-    if not isinstance(d._cache, NullCache) and isinstance(copy, CPUDispatcher):
+    if not isinstance(d._cache, NullCache):
         copy.enable_caching()
     return copy
 
@@ -179,9 +179,9 @@ def shared(func=None, **options):
     """``numba.njit(**options)`` of a function both Python and the kernels call: the kernels
     link a copy compiled as an :func:`inner` helper (no entry wrappers, no machine code of
     its own), Python calls the function compiled as numba does. Linked into a kernel, a
-    function compiled for Python calls optimises and makes machine code of its own module
-    as well: seven such functions (force laws, lift-off events, the convergence test) were
-    1.2 s of the 8.8 s a first ``bipedmj simulate slip`` compiles."""
+    function compiled for Python calls would optimise and make machine code of its own module
+    as well, which no kernel uses: with the force laws, lift-off events and convergence test
+    shared, a first ``bipedmj simulate slip`` took 10.6 s against 11.0 s (bench_compile)."""
 
     def decorate(f):
         d = nb.njit(**options)(f)
