@@ -37,8 +37,11 @@ def _install(rev: str, into: pathlib.Path) -> pathlib.Path:
     subprocess.run(["git", "-C", str(tree), "checkout", "-q", rev], check=True)
     subprocess.run([sys.executable, "-m", "venv", str(tree / ".venv")], check=True)
     t = time.perf_counter()
-    subprocess.run([str(tree / ".venv" / "bin" / "pip"), "install", "-q", "."], cwd=tree,
-                   check=True, stdout=subprocess.DEVNULL)
+    # pip's output (index warnings included) only where the install fails
+    done = subprocess.run([str(tree / ".venv" / "bin" / "pip"), "install", "-q", "."],
+                          cwd=tree, capture_output=True, text=True)
+    if done.returncode:
+        sys.exit(f"{rev}: pip install failed ({done.returncode}):\n{done.stdout}{done.stderr}")
     print(f"{rev}: pip install {time.perf_counter() - t:.1f} s", flush=True)
     return tree
 
@@ -78,7 +81,7 @@ def main() -> None:
                 print(f"round {i + 1} {rev:>8}: {wall:6.1f} s wall {cpu:6.1f} s CPU "
                       f"(load {load:.2f})", flush=True)
         base = statistics.median(w for w, _ in times[a.legacy])
-        print(f"medians of {a.repeat}, 2 cores:")
+        print(f"medians of {a.repeat}, {os.cpu_count()} cores:")
         for rev in trees:
             wall = statistics.median(w for w, _ in times[rev])
             cpu = statistics.median(c for _, c in times[rev])
