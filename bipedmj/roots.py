@@ -40,6 +40,13 @@ def illinois(fn, ctx, bracket, guess, stop):
         if not (xa < xc < xb):
             xc = 0.5 * (xa + xb)
         gc = fn.value(ctx, xc)
+        if abs(gc) <= g_tol:
+            # on the root (to g_tol): it is both ends. Kept as xa instead (g = 0 is not
+            # > 0), the far end xb would stay wherever the bracket last left it, up to the
+            # whole step away: a muscle stride whose mode switch met an exact 0 of q - 1
+            # was cut at half its step (tests/test_smooth.py)
+            xb, gb = xc, gc
+            break
         if (gc > 0.0) == (ga > 0.0):
             xa, ga = xc, gc
             if side == 1:
