@@ -36,7 +36,7 @@ if TYPE_CHECKING:
 
 
 def reference_leg(name: str, *, n_states: int, touchdown, rhs, liftoff, report,
-                  memory: Static, tangential=None) -> Static:
+                  memory: Static, tangential=None, rough=None) -> Static:
     """A leg's compiled functions for the reference stance, as the record the kernels are
     specialised on (:mod:`bipedmj._static`); ``p`` is the packed vector, ``y`` the stance
     state (rho, phi, rho', phi', then the leg's own states, dimensionless, time unit
@@ -52,16 +52,21 @@ def reference_leg(name: str, *, n_states: int, touchdown, rhs, liftoff, report,
       record report them (the muscle: activation, CE length l_ce/l_opt; else 0, 0);
     * ``memory``: its memory and modes (:func:`bipedmj.legs.memoryless.memory`);
     * ``tangential(p, vs, y) -> T``: optional, a force (N) on the mass across the leg,
-      positive forwards (in the direction of increasing phi: a hip torque tau gives tau / r).
+      positive forwards (in the direction of increasing phi: a hip torque tau gives tau / r);
+    * ``rough(p) -> bool``: optional, is the force law not smooth where the leg unloads (a
+      power law (1 - rho)^nu, nu != 1)? Then a step found to cross lift-off is re-taken to
+      end just past it: the stages beyond a non-smooth lift-off spoil the step's solution
+      before it, and its error estimate can miss that (a SLIP stride at nu = 1.0053 and
+      rtol 1e-10 was 4.6e-7 m/s off, 200x its neighbours'; tests/test_smooth.py).
     """
     from .._static import Static  # numba: not imported by the registry's listing
 
     if not 4 <= n_states <= 6:
         raise ValueError(f"leg {name}: n_states must lie in 4..6, got {n_states}")
-    from .memoryless import no_tangential
+    from .memoryless import no_tangential, smooth
 
     return Static(f"{name}.reference", inline=True, n_states=n_states, touchdown=touchdown, rhs=rhs,
-                  liftoff=liftoff, report=report, memory=memory,
+                  liftoff=liftoff, report=report, memory=memory, rough=rough or smooth,
                   tangential=tangential or no_tangential, torque=tangential is not None,
                   lift=Static(f"{name}.liftoff", inline=True, value=liftoff))
 

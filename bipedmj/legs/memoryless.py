@@ -91,6 +91,12 @@ def no_tangential(p, vs, y):
 
 
 @inner(cache=True)
+def smooth(p):
+    """A force law smooth where the leg unloads: a step across lift-off is kept."""
+    return False
+
+
+@inner(cache=True)
 def no_engine_tangential(p, r, rdot, s):
     """The engine's tangential-force hook of a leg without a hip torque."""
     return 0.0

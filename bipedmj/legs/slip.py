@@ -86,8 +86,15 @@ def force(params, r: float, state: float = 0.0, rdot: float = 0.0) -> float:
     return float(spring_force(r, params.leg_length, params.stiffness, params.exponent))
 
 
+@shared(cache=True, error_model="numpy")
+def rough(p):
+    """(1 - rho)^nu is not smooth at rest length unless nu = 1 (its continuation into
+    tension, sign(c) |c|^nu, has an infinite or jumping derivative there)."""
+    return p[P_NU] != 1.0
+
+
 REFERENCE = reference_leg("slip", n_states=4, touchdown=no_states, rhs=rhs, liftoff=liftoff,
-                          report=no_report, memory=MEMORYLESS)
+                          report=no_report, memory=MEMORYLESS, rough=rough)
 
 
 #: a SLIP leg with a non-integer exponent nu (eq. 4): f = (1 - rho)^nu is not smooth where

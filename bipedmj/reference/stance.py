@@ -337,6 +337,11 @@ def _accept(sy, md, line, dn, brk, clk, w, ev):
     return line, nbp, t, ev
 
 
+#: a leg whose force is not smooth at lift-off (ReferenceLeg.rough) re-takes a step that
+#: crosses lift-off before this fraction of it, to end 1e-7 of its length past the root
+RETAKE_AT = 1.0 - 1e-6
+
+
 @nb.njit(inline="always")
 def _limit(out, steps, t, t_max):
     """A stance that took too many steps or too long: its outcome code, or -1."""
@@ -349,25 +354,23 @@ def _limit(out, steps, t, t_max):
 
 @inner(error_model="numpy")
 def stance(leg, p, vs, y0, tol, out, traj, work):
-    """One stance from touchdown state y0 to lift-off or failure: (outcome, t_liftoff); the
-    lift-off state in out[O_RHO_LO:...], a failure's reason in out[O_REASON]; ``tol = (rtol,
-    atol)``; ``traj`` (k x 7) the accepted steps and their Gauss nodes (empty: none)."""
+    """One stance from touchdown y0 to lift-off or failure: (outcome, t_liftoff); the lift-off
+    state in out[O_RHO_LO:...], a failure's reason in out[O_REASON]; ``tol = (rtol, atol)``;
+    ``traj`` (k x 7) the accepted steps and their Gauss nodes (empty: none)."""
     sy, n = (leg, p, vs), leg.n_states
     w = (work[W_K:W_K + 16], work[W_YNEW], work[W_TMP], work[W_F0])
     F7, y, f0 = work[W_F7:W_F7 + DENSE_ROWS], work[W_Y], work[W_F0]
     line, (bp, h_max, t_on, tau, nbp), md, (F, g, dfm_prev), itraj = _start(sy, y0, out, traj,
                                                                             work)
-    t, h_prev, err_prev, steps, flips, rejected, free_prev = 0.0, 0.0, 0.0, 0, 0, False, False
-    h = min(0.2 * root8(tol[0]), h_max)  # ~0.011 at rtol 1e-10: a few % of a stance
+    t, h_prev, err_prev, h = 0.0, 0.0, 0.0, min(0.2 * root8(tol[0]), h_max)  # ~0.011 at 1e-10
+    steps, flips, rejected, free_prev, retaken = 0, 0, False, False, False
     while True:
         code = _limit(out, steps, t, MAX_STANCE_TIME / (p[P_R0] / vs))
         if code >= 0:
             return code, t
         steps += 1
-        if next_break(bp, nbp) - t <= 1e-12 * max(1.0, t):
-            # the clock is at a breakpoint (a cut step ended a rounding error short of it)
-            t = max(t, next_break(bp, nbp))
-            nbp = pop_break(bp, nbp)
+        if next_break(bp, nbp) - t <= 1e-12 * max(1.0, t):  # at a breakpoint (a cut step
+            t, nbp = max(t, next_break(bp, nbp)), pop_break(bp, nbp)  # ended a rounding short)
             F, g, dfm_prev = _refresh(sy, md, line, t, y, f0, t_on)
         land = t + min(h, h_max) >= next_break(bp, nbp)  # the step reaches a breakpoint
         h = next_break(bp, nbp) - t if land else min(h, h_max)
@@ -376,11 +379,13 @@ def stance(leg, p, vs, y0, tol, out, traj, work):
         fz = (md, window(line[0], line[1], line[2], t - t_on, t >= t_on))  # t_on: the delay
         err, F_new = step(sy, fz, t, y, f0, h, w, tol)
         if not err <= 1.0:  # also catches NaN
-            h *= 0.2 if not err == err else max(0.2, 0.9 / root8(err))
-            rejected = True
+            h, rejected = h * (0.2 if not err == err else max(0.2, 0.9 / root8(err))), True
             continue
         gnew, dfm, x_lo, x_sw, md_new = _events(sy, fz, t, y, h, w, F7, (g, dfm_prev))
         dn = (y, F7, n, w[2])
+        if x_lo < RETAKE_AT and x_lo < x_sw and not retaken and leg.rough(p):
+            h, retaken = h * x_lo * (1.0 + 1e-7), True  # once: to end just past lift-off
+            continue
         if x_sw <= x_lo and x_sw <= 1.0:
             md = md_new
             if x_sw * h <= 1e-12 * max(1.0, t) and flips < 4:  # started on the boundary:
@@ -398,7 +403,7 @@ def stance(leg, p, vs, y0, tol, out, traj, work):
             line, nbp, t, (F, g, dfm_prev) = _accept(sy, md, line, dn, (bp, nbp),
                                                      (t, h, land, tau, t_on), w,
                                                      (F_new, gnew, dfm))
-        flips = 0
+        flips, retaken = 0, False
         itraj = _record(leg, p, traj, itraj, t, y)
         code, reason = _after_step(out, y, F, nbp)
         if code != OK:
