@@ -224,7 +224,7 @@ def test_a_failed_refinement_is_recorded_not_hidden():
 
     for offset, refined in ((2e-8, True), (8e-8, False)):
         rec = F.FixedPointSearch()
-        (fp,) = F._fixed_points_1d(_Toy(), _Toy(offset), 5.0, 31, rec)
+        (fp,), _ = F._fixed_points_1d(_Toy(), _Toy(offset), 5.0, 31, rec)
         assert fp.refined is refined and rec.unrefined == (0 if refined else 1)
         assert fp.multipliers[0].real == pytest.approx(0.5, abs=1e-9)
         expect = 0.3 + 2 * offset if refined else 0.3
@@ -238,7 +238,7 @@ def test_a_bracket_interrupted_by_a_failed_stride_is_counted():
 
     rec = F.FixedPointSearch()
     toy = _Toy(hole=(0.29, 0.31))
-    assert F._fixed_points_1d(toy, toy, 5.0, 31, rec) == []
+    assert F._fixed_points_1d(toy, toy, 5.0, 31, rec)[0] == []
     assert rec.failed_brackets == 1
 
 

@@ -29,6 +29,23 @@ def test_fixed_points_json_contract(capsys):
     assert stable[0]["v"] == pytest.approx(5.0, rel=1e-8)
 
 
+def test_fixed_points_say_what_they_searched(capsys):
+    # the coverage in JSON is the search's own record (181 directions on the energy level,
+    # 1-D), and a search where every stride fails says so rather than printing no result
+    code, out, _ = run(capsys, "fixed-points", "slip", "--v0", "5", "--phi0", "22", "--json")
+    cov = json.loads(out)["coverage"]
+    assert code == 0 and cov["n_delta"] == 181 and cov["n_v"] == 1 and not cov["all_failed"]
+    assert cov["strides"] >= 181 and cov["delta_step_deg"] == pytest.approx(89.5 / 180)
+    code, out, _ = run(capsys, "fixed-points", "slip", "--v0", "1e308", "--phi0", "22")
+    assert code == 0 and "no fixed point found" in out and "every stride failed" in out
+    code, out, _ = run(capsys, "fixed-points", "damped", "--v0", "5", "--phi0", "20", "-q",
+                       "--set", "damping=0", "--set", "hip_torque=0", "--json")
+    doc = json.loads(out)
+    # without damping or torque the leg is a SLIP: a fixed point at every speed, one family
+    assert doc["fixed_points"] == [] and len(doc["families"]) == 1
+    assert min(abs(complex(*z) - 1) for z in doc["families"][0]["multipliers"]) < 1e-6
+
+
 def test_simulate_json_contract(capsys):
     code, out, _ = run(capsys, "simulate", "segmented", "--v0", "5", "--phi0", "22", "--json",
                        "--set", "knee_rest_angle_deg=170")

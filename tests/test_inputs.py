@@ -178,8 +178,8 @@ def test_fixed_points_pass_their_options_or_refuse_them():
         fixed_points(SLIP, 5.0, PHI0, bogus=1)
     with pytest.raises(InputError, match="n_delta must be a whole number >= 3, got 2"):
         fixed_points(SLIP, 5.0, PHI0, n_delta=2)
-    with pytest.raises(InputError, match="n_v must be a whole number >= 1, got 0"):
-        fixed_points(legs.get("muscle").params(), 5.0, PHI0, n_v=0)
+    with pytest.raises(InputError, match="n_v must be a whole number >= 2, got 1"):
+        fixed_points(legs.get("muscle").params(), 5.0, PHI0, n_v=1)
 
 
 def test_a_sweep_refuses_an_empty_fixed_point_grid():

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import legs
-from ..analysis.fixed_points import default_v_range
+from ..analysis.fixed_points import GRID_2D, default_v_range
 from ..engines import ENGINES, REFERENCE
 from ..legs import preset_values
 from ..params import TIME_SPAN, ModelParams
@@ -33,8 +33,9 @@ NU_MATCH_COMPRESSION = 0.1
 ROBUST_GAITS = {"slip": (5.0, 22.0), "segmented": (5.0, 22.0)}
 #: claim 3e: the default muscle's branch of orbits is continued in phi0 over 0 to this (deg)
 CONTROL_PHI_MAX = 16.0
-#: fixed-point search grid of the orbit scans: (speeds, directions)
-ORBIT_FP_GRID = (24, 61)
+#: fixed-point search grid of the orbit scans: (rows per default window, directions), the
+#: search's default (the rows only seed the traced curves: analysis.trace)
+ORBIT_FP_GRID = GRID_2D
 #: speed of the default muscle's orbit scans (m/s): the search covers 0.3-2.5 times this
 ORBIT_V0 = 6.0
 #: the speeds (m/s) the orbit scans search, and claim 3c's continued branches cover

@@ -82,6 +82,11 @@ FP_SEARCH_VARS: dict[str, tuple[str, float, str, str]] = {
     "fp_unrefined": ("i2", 0, "1", "roots kept unrefined (refinement on the fine map failed)"),
     "fp_abandoned_seeds": ("i2", 0, "1", "2-D Newton seeds abandoned"),
     "fp_rejected_roots": ("i2", 0, "1", "roots dropped as jumps of the map"),
+    "fp_families": ("i2", 0, "1", "families of fixed points found (curves with a multiplier "
+                    "1, not listed as fixed points)"),
+    "fp_strides": ("i4", 0, "1", "strides the search took (its coverage)"),
+    "fp_failed_strides": ("i4", 0, "1", "of them failed: equal to fp_strides, nothing could "
+                          "be searched"),
 }
 MULT_VARS = ("fp_mult_re", "fp_mult_im")
 
@@ -231,7 +236,11 @@ def _fixed_point_arrays(searches: list[FixedPointSearch]) -> dict[str, np.ndarra
               "fp_failed_brackets": [r.failed_brackets for r in searches],
               "fp_unrefined": [r.unrefined for r in searches],
               "fp_abandoned_seeds": [r.abandoned_seeds for r in searches],
-              "fp_rejected_roots": [r.rejected_roots for r in searches]}
+              "fp_rejected_roots": [r.rejected_roots for r in searches],
+              "fp_families": [len(r.families) for r in searches],
+              "fp_strides": [r.coverage.strides if r.coverage else 0 for r in searches],
+              "fp_failed_strides": [r.coverage.failed_strides if r.coverage else 0
+                                    for r in searches]}
     for k, values in counts.items():
         fp[k] = np.array(values, dtype=FP_SEARCH_VARS[k][0])
     return fp

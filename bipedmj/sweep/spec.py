@@ -146,8 +146,9 @@ class SweepSpec:
             grid = tuple(self.fp_grid)
             if len(grid) != 2 or not all(
                     is_whole(n) and n >= least
-                    for n, least in zip(grid, (1, 3))):
-                raise InputError(f"fp_grid must be two integers, n_v >= 1 and n_delta >= 3, "
+                    for n, least in zip(grid, (2, 3))):
+                raise InputError(f"fp_grid must be two integers, n_v >= 2 (rows per default "
+                                 f"window) and n_delta >= 3, "
                                  f"got {self.fp_grid!r}")
             object.__setattr__(self, "fp_grid", tuple(int(n) for n in grid))
         for v in self.v0:
