@@ -121,6 +121,17 @@ class ModelParams:
     def with_values(self, **values: float) -> ModelParams:
         return dataclasses.replace(self, **values)
 
+    def derived_values(self) -> dict[str, float]:
+        """The values the derived parameters (NaN: derived from the others) take in this
+        set, by field name; {} for a leg without any."""
+        return {}
+
+    def pinned(self) -> ModelParams:
+        """This set with every derived parameter fixed at the value it takes here: the same
+        leg, whose anatomy no longer follows a change of another parameter (a controller
+        of the muscle's stimulation cannot move its tendon's attachment)."""
+        return self.with_values(**self.derived_values()) if self.derived_values() else self
+
     def as_dict(self) -> dict[str, float]:
         return {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
 

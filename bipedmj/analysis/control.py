@@ -62,10 +62,13 @@ class ControlledMap:
         self.controller = controller
         self.v_scale = controller.v0 if v_scale is None else v_scale
 
+    def params_at(self, v: float, delta: float) -> ModelParams:
+        """The leg of the stride from touchdown (v, delta): the nominal set with the
+        controller's value of its parameter, its anatomy held (:func:`actuated`)."""
+        return actuated(self.params, self.controller.param, self.controller.u(v, delta))
+
     def _map(self, v: float, delta: float):
-        u = self.controller.u(v, delta)
-        p = self.params.with_values(**{self.controller.param: u})
-        return fine_map(p, self.phi0, self.engine, self.v_scale)
+        return fine_map(self.params_at(v, delta), self.phi0, self.engine, self.v_scale)
 
     def step(self, v: float, delta: float, **terrain) -> Stride:
         """One controlled stride (``terrain``: the engine's step options, e.g. the
@@ -74,6 +77,15 @@ class ControlledMap:
 
     def __call__(self, v: float, delta: float) -> tuple[int, float, float]:
         return self._map(v, delta)(v, delta)
+
+
+def actuated(params: ModelParams, param: str, u: float) -> ModelParams:
+    """The nominal leg with ``param`` = u and every derived parameter held at its nominal
+    value (ModelParams.pinned): a controller of the muscle's STIM0 keeps psi_ref, so the
+    MTC's touchdown length stays and the CE's touchdown length follows u (its rest state at
+    act = u on that length), instead of the CE staying at ce_touchdown_length and the
+    tendon's attachment moving."""
+    return params.pinned().with_values(**{param: u})
 
 
 def fine_map(params, phi0, engine, v):
@@ -96,7 +108,7 @@ def linearisation(params: ModelParams, phi0: float, v: float, delta: float, *,
     du = U_STEP * max(abs(u0), 1e-3)
     out = []
     for s in (+1, -1):
-        m = fine_map(params.with_values(**{param: u0 + s * du}), phi0, engine, v)
+        m = fine_map(actuated(params, param, u0 + s * du), phi0, engine, v)
         code, v1, d1 = m(v, delta)
         if code != OK:
             raise InputError(f"the map fails next to the orbit when {param} is moved by "

@@ -62,21 +62,23 @@ def document(args, params, res) -> dict:
 PROFILE_SAMPLES = 101
 
 
-def grf_records(params, res, phi0, engine: str = "reference"
+def grf_records(params, res, phi0, engine: str = "reference", params_at=None
                 ) -> tuple[list[dict], dict | None]:
     """One GRF summary per stance that lifted off (N, BW, s from its touchdown), and the
     last one's profile: on the reference's stance solution, or at the MuJoCo engine's
-    steps."""
+    steps. ``params_at(v, delta)``: the leg of the stride from that touchdown (a
+    controller's), else ``params`` for every stride."""
     from ..analysis.grf import engine_stance_grf, stance_grf
 
     rows, profile = [], None
     n_lifted = sum(1 for ev in res.events if math.isfinite(float(ev[1])))
     for k, (t, v, d) in enumerate(res.touchdowns[:n_lifted]):
         last = k == n_lifted - 1
+        leg = params if params_at is None else params_at(float(v), float(d))
         if engine == "reference":
-            g = stance_grf(params, float(v), float(d), phi0, n=PROFILE_SAMPLES if last else 201)
+            g = stance_grf(leg, float(v), float(d), phi0, n=PROFILE_SAMPLES if last else 201)
         else:
-            g = engine_stance_grf(params, float(v), float(d), phi0)
+            g = engine_stance_grf(leg, float(v), float(d), phi0)
         jx, jz = g.impulse()
         rows.append({"t_touchdown": float(t), "stance_time": g.stance_time,
                      "touchdown_bw": g.touchdown_bw, "peak_bw": g.peak_bw,
@@ -90,7 +92,7 @@ def grf_records(params, res, phi0, engine: str = "reference"
 
 def _controlled(args, params, phi0, delta0, time):
     """The run under the stride-to-stride controller about the fixed point next to the start,
-    and the controller's record."""
+    the controller's record (with u at every touchdown) and the closed-loop map."""
     from ..analysis.control import ControlledMap, design
     from ..analysis.fixed_points import nearest_fixed_point
     from ..analysis.iterate import simulate_map
@@ -101,11 +103,12 @@ def _controlled(args, params, phi0, delta0, time):
                          f"{math.degrees(delta0):g} deg at phi0 = {args.phi0:g} deg to control "
                          "about")
     c = design(params, phi0, fp.v, fp.delta, method=args.controller, engine=args.engine)
-    res = simulate_map(ControlledMap(params, phi0, c, engine=args.engine), args.v0, delta0,
-                       time=time, strides=args.strides or 1_000_000)
+    cmap = ControlledMap(params, phi0, c, engine=args.engine)
+    res = simulate_map(cmap, args.v0, delta0, time=time, strides=args.strides or 1_000_000)
     return res, {"method": args.controller, "param": c.param, "u0": c.u0,
                  "orbit": {"v": fp.v, "delta_deg": fp.delta_deg}, "gain": list(c.gain),
-                 "bounds": list(c.bounds)}
+                 "bounds": list(c.bounds),
+                 "u": [c.u(float(v), float(d)) for _, v, d in res.touchdowns]}, cmap
 
 
 def run(args: argparse.Namespace) -> int:
@@ -118,12 +121,14 @@ def run(args: argparse.Namespace) -> int:
     if args.time is not None and not args.time > 0:
         raise UsageError(f"--time must be > 0 s, got {args.time:g}")
     time = TIME_SPAN if args.time is None else args.time
+    cmap = None
     if args.controller is not None:
-        res, ctl = _controlled(args, params, phi0, delta0, time)
+        res, ctl, cmap = _controlled(args, params, phi0, delta0, time)
     else:
         res, ctl = simulate(params, args.v0, phi0, delta0=delta0, time=time,
                             strides=args.strides, engine=args.engine), None
-    grf = grf_records(params, res, phi0, args.engine) if args.grf else None
+    grf = grf_records(params, res, phi0, args.engine,
+                      params_at=cmap.params_at if cmap else None) if args.grf else None
     if args.json:
         doc = document(args, params, res)
         if ctl is not None:

@@ -169,6 +169,10 @@ class MuscleParams(ModelParams):
             1.0 + self.se_ref_strain * math.sqrt(f))
         return self.touchdown_knee_angle + (l_mtc - self.mtc_ref_length) / self.lever_arm
 
+    def derived_values(self) -> dict[str, float]:
+        return {} if math.isfinite(self.knee_ref_angle) else {
+            "knee_ref_angle": self.reference_knee_angle}
+
     @property
     def touchdown_mtc_length(self) -> float:
         return self.mtc_ref_length - self.lever_arm * (self.touchdown_knee_angle
