@@ -129,12 +129,14 @@ def _study(outcome, dist, target_v, edges=None):
          "n_targets": ("phi0_deg", np.array([0, 1])),
          "orbit_v": ("orbit", np.array([6.2, 9.0])),
          "orbit_phi0_deg": ("orbit", np.array([6.5, 6.1])),
+         "orbit_delta_deg": ("orbit", np.array([4.0, 2.0])),
          "orbit_radius_open": ("orbit", np.array([0.98, 1.5])),
          "orbit_radius_closed": ("orbit", np.array([0.97, 0.998])),
          "orbit_touchdown_bw": ("orbit", np.array([3.6, 3.6])),
          "orbit_peak_bw": ("orbit", np.array([4.6, 4.7]))},
         coords={"v0": v0, "phi0_deg": phi},
-        attrs={"stable_radius": 0.999, "gait_v": 6.0, "gait_phi0_deg": 7.5,
+        attrs={"model": "muscle", "params_json": json.dumps(P.cli_dict()),
+               "stable_radius": 0.999, "gait_v": 6.0, "gait_phi0_deg": 7.5,
                "step_open_down": 0.01, "step_open_up": 0.01, "step_closed_down": 0.04,
                "step_closed_up": 0.015})
     if edges is not None:
@@ -191,3 +193,42 @@ def test_simulate_controller_option(capsys):
     assert json.loads(capsys.readouterr().out)["outcome"] in ("STUMBLED", "BACKDROPPED")
     assert main(["simulate", "slip", "--v0", "5", "--phi0", "22", "--controller", "lqr"]) == 2
     assert "stim0" in capsys.readouterr().err
+
+
+#: a slower orbit of the branch the controller holds (open loop flip-unstable, radius 1.21):
+#: its stance (36 ms) outlasts the feedback delay (29.23 ms); a seed for the orbit's search
+SLOWER = (math.radians(5.791449), 7.0988, math.radians(3.2642))
+
+
+def _stance_activation(phi0, v, d):
+    fp = nearest_fixed_point(P, phi0, v, d)
+    assert fp is not None
+    stride, rows = make_map(P, phi0, v_scale=fp.v, rtol=1e-12).stance_trajectory(fp.v, fp.delta)
+    return stride.t_stance, rows[:, 0], rows[:, 5]
+
+
+def test_the_reflex_acts_on_a_credited_orbit_only_if_its_stance_outlasts_the_delay(fast):
+    # the fact behind 3e's sentence on the reflex: with the stance shorter than the delay the
+    # feedback term G f(t - tau) never enters, so the activation relaxes from STIM0 toward
+    # STIM0 and stays there to rounding; with a longer stance it rises after t = tau
+    t_fast, t, act = _stance_activation(*FAST)
+    assert t_fast < P.delay
+    assert np.abs(act - P.stim0).max() < 1e-12
+    t_slow, t, act = _stance_activation(*SLOWER)
+    assert t_slow > P.delay
+    assert np.abs(act[t < P.delay] - P.stim0).max() < 1e-12
+    assert act[-1] > P.stim0 + 1e-3  # the force feedback has raised it by lift-off
+
+
+def test_judge_control_says_where_the_reflex_acts():
+    from bipedmj.reproduce.report import _reflex
+
+    c = _study([[-1, 1], [-1, 2]], [[np.nan, 0.0], [np.nan, 0.005]], [[np.nan, 6.2], [np.nan, 9.0]])
+    # the 9 m/s orbit is the one credited (faster than the open loop's 6.2): its stance is
+    # one stride of the dataset's set from the orbit's touchdown state, 29.33 ms, just past
+    # the 29.23 ms delay, so the reflex acts on it (late in stance)
+    (v, stance), = c.credited
+    want = make_map(P, math.radians(6.1), v_scale=9.0).step(9.0, math.radians(2.0)).t_stance
+    assert v == 9.0 and stance == want and c.delay == P.delay
+    assert stance > c.delay and c.reflex_speeds[0] == 9.0 and math.isnan(c.reflex_speeds[1])
+    assert "Every stance outlasts it" in _reflex(c)

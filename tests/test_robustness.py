@@ -67,3 +67,39 @@ def test_cli_json_and_a_gait_without_an_orbit(capsys):
     assert doc["orbit"]["v"] == pytest.approx(5.0) and doc["max_step_up_m"] > 0
     assert main(["robustness", "slip", "--v0", "3", "--phi0", "22"]) == 2
     assert "no stable period-1 orbit" in capsys.readouterr().err
+
+
+def test_a_result_at_the_scans_limit_is_printed_and_flagged_as_a_bound(capsys):
+    # over 1 s the SLIP at 5 m/s, 22 deg survives every step down the scan tries, up to its
+    # 50 cm limit (a fall of 0.5 m adds energy the spring takes in one stance): that is a
+    # lower bound, printed as one and flagged in JSON; the step up (the flight apex, 1.7 cm)
+    # is measured and not flagged
+    from bipedmj.analysis.robustness import MAX_HEIGHT
+
+    argv = ["robustness", "slip", "--v0", "5", "--phi0", "22", "--time", "1"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "largest step down survived: ≥ 50.0 cm (the scan's limit)" in out
+    assert "(the scan's limit)" not in out.split("largest step up survived:")[1]
+    assert main(argv + ["--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert doc["max_step_down_m"] == MAX_HEIGHT and doc["max_step_down_at_limit"] is True
+    assert doc["max_step_up_at_limit"] is False and doc["scan_limit_m"] == MAX_HEIGHT
+
+
+def test_a_sweep_flags_its_robustness_results_at_the_scans_limit(tmp_path, monkeypatch):
+    # the dataset carries the same flag per grid point. Over 3 s (the point converges:
+    # PERIODIC) the step down survived is 26.6 cm; with the scan stopped at 20 cm it is
+    # reported as 20 cm and flagged 1, the step up (1.7 cm, measured) 0
+    from bipedmj.analysis import robustness as R
+    from bipedmj.sweep import SweepSpec, run_sweep
+    from bipedmj.sweep.dataset import load
+
+    monkeypatch.setattr(R, "MAX_HEIGHT", 0.2)
+    spec = SweepSpec(params=SlipParams(), v0=(5.0,), phi0_deg=(22.0,), time=3.0, robustness=True)
+    run_sweep(spec, str(tmp_path / "r.nc"), workers=1, progress=False)
+    ds = load(str(tmp_path / "r.nc"))
+    assert float(ds["max_step_down"].values.ravel()[0]) == 0.2
+    assert int(ds["max_step_down_at_limit"].values.ravel()[0]) == 1
+    assert 0 < float(ds["max_step_up"].values.ravel()[0]) < 0.05
+    assert int(ds["max_step_up_at_limit"].values.ravel()[0]) == 0

@@ -51,6 +51,26 @@ class Robustness:
     max_step_up: float            #: m (>= 0): the highest step up survived
     probes: tuple[tuple[float, str], ...] = field(default=())  #: (h, outcome name)
 
+    @property
+    def down_at_limit(self) -> bool:
+        """The step down survived the scan's last height: a lower bound, not a measurement."""
+        return at_limit(self.max_step_down)
+
+    @property
+    def up_at_limit(self) -> bool:
+        return at_limit(self.max_step_up)
+
+
+def at_limit(h: float) -> bool:
+    """Is a largest |h| survived (m) the scan's limit MAX_HEIGHT (so only a bound)?"""
+    return bool(abs(h) >= MAX_HEIGHT - 1e-9)
+
+
+def height_text(h: float, unit: str = "cm") -> str:
+    """A largest |h| survived for print: "33.1 cm", or "≥ 50.0 cm (the scan's limit)"."""
+    x = abs(h) * (100.0 if unit == "cm" else 1000.0)
+    return f"≥ {x:.1f} {unit} (the scan's limit)" if at_limit(h) else f"{x:.1f} {unit}"
+
 
 def stable_orbit(params: ModelParams, v0: float, phi0: float, engine: str = "reference"
                  ) -> FixedPoint:

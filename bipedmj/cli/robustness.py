@@ -28,7 +28,7 @@ def register(sub) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ..analysis.robustness import robustness
+    from ..analysis.robustness import MAX_HEIGHT, height_text, robustness
 
     params = params_from(args.model, args.sets, args.preset)
     r = robustness(params, args.v0, math.radians(args.phi0), kind=args.kind,
@@ -38,6 +38,9 @@ def run(args: argparse.Namespace) -> int:
            "orbit": {"v": r.orbit.v, "delta_deg": r.orbit.delta_deg,
                      "multipliers": multipliers_json(r.orbit)},
            "max_step_down_m": r.max_step_down, "max_step_up_m": r.max_step_up,
+           # a result at the scan's limit (MAX_HEIGHT) is a lower bound, not a measurement
+           "max_step_down_at_limit": r.down_at_limit, "max_step_up_at_limit": r.up_at_limit,
+           "scan_limit_m": MAX_HEIGHT,
            "probes": [{"h_m": h, "outcome": name} for h, name in r.probes]}
     if args.json:
         print(dump_json(doc))
@@ -45,6 +48,6 @@ def run(args: argparse.Namespace) -> int:
     print(f"{args.model} ({args.engine}) on its orbit at v0 = {args.v0:g} m/s, phi0 = "
           f"{args.phi0:g} deg (v = {r.orbit.v:.4g} m/s, delta = {r.orbit.delta_deg:.4g} deg), "
           f"{args.kind}:")
-    print(f"  largest step down survived: {100 * r.max_step_down:.1f} cm")
-    print(f"  largest step up survived:   {100 * r.max_step_up:.1f} cm")
+    print(f"  largest step down survived: {height_text(r.max_step_down)}")
+    print(f"  largest step up survived:   {height_text(r.max_step_up)}")
     return 0

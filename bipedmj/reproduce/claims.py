@@ -10,6 +10,7 @@ claim's criterion, change its function and the constant it names.
 from __future__ import annotations
 
 import dataclasses
+import json
 import math
 from dataclasses import dataclass
 
@@ -646,6 +647,24 @@ class ControlClaim:
     steps_closed: tuple[float, float]  #: ... under the controller
     ok: bool
     verdict: str
+    #: the feedback delay (s) and the stance times (s; min, max) of the orbits the controller
+    #: credits (stable with it and faster than the open loop's fastest stable one): shorter
+    #: than the delay, the reflex never acts on them, the stimulation stays at STIM0
+    delay: float = math.nan
+    credited: tuple[tuple[float, float], ...] = ()  #: (v m/s, stance s) of each, by speed
+
+    @property
+    def credited_stance(self) -> tuple[float, float]:
+        t = [s for _, s in self.credited]
+        return (min(t), max(t)) if t else (math.nan, math.nan)
+
+    @property
+    def reflex_speeds(self) -> tuple[float, float]:
+        """(the fastest credited orbit whose stance outlasts the delay: the reflex acts in
+        its stance; the slowest whose stance is shorter: it never acts), m/s; NaN: none."""
+        acts = [v for v, s in self.credited if s > self.delay]
+        never = [v for v, s in self.credited if s <= self.delay]
+        return (max(acts) if acts else math.nan, min(never) if never else math.nan)
 
 
 def judge_control(ds, open_ds, limits: tuple[float, float] = (0.5, 4.0)
@@ -683,6 +702,8 @@ def judge_control(ds, open_ds, limits: tuple[float, float] = (0.5, 4.0)
     f_open = float(v[io]) if io is not None else math.nan
     ok = bool(fastest_run > f_open + VMAX_SLACK)
     a = ds.attrs
+    # the orbits that move the limit: stable with the controller, faster than the open loop's
+    credited = _credited_stance(ds, sc[:ro.size] & (v[:ro.size] > f_open))
     return ControlClaim(
         int(out.size), int((ds["n_targets"].values > 0).sum()), int(open_runs.sum()),
         int(closed.sum()), f_open, float(phi[io]) if io is not None else math.nan,
@@ -693,7 +714,25 @@ def judge_control(ds, open_ds, limits: tuple[float, float] = (0.5, 4.0)
         int(((td <= limits[0]) & (pk <= limits[1])).sum()),
         (float(a["gait_v"]), float(a["gait_phi0_deg"])),
         (float(a["step_open_down"]), float(a["step_open_up"])),
-        (float(a["step_closed_down"]), float(a["step_closed_up"])), ok, reading(ok))
+        (float(a["step_closed_down"]), float(a["step_closed_up"])), ok, reading(ok),
+        *credited)
+
+
+def _credited_stance(ds, credited: np.ndarray) -> tuple[float, tuple[tuple[float, float], ...]]:
+    """(delay s, ((v, stance time s), ...) by speed) of the branch orbits marked
+    ``credited``, each stance from one stride of the dataset's own parameter set."""
+    from ..maps import make_map
+
+    params = legs.get(str(ds.attrs["model"])).params.from_cli(
+        {k: str(x) for k, x in json.loads(ds.attrs["params_json"]).items()})
+    times = []
+    for i in np.flatnonzero(credited):
+        v = float(ds["orbit_v"].values[i])
+        phi0 = math.radians(float(ds["orbit_phi0_deg"].values[i]))
+        s = make_map(params, phi0, v_scale=v).step(
+            v, math.radians(float(ds["orbit_delta_deg"].values[i])))
+        times.append((v, float(s.t_stance)))
+    return float(getattr(params, "delay", math.nan)), tuple(sorted(times))
 
 
 @dataclass(frozen=True)

@@ -663,9 +663,10 @@ def _control(w, c) -> None:
       f"({c.columns} leg angles controlled) |")
     w(f"| fastest orbit a grid run reaches (m/s) | - | {fmt(c.fastest_run, '.4g')} |")
     w(f"| largest step down / up survived at the gait ({fmt(c.gait[0], '.4g')} m/s, "
-      f"{c.gait[1]:g} deg; mm) | {1e3 * c.steps_open[0]:.1f} / {1e3 * c.steps_open[1]:.1f} | "
-      f"{1e3 * c.steps_closed[0]:.1f} / {1e3 * c.steps_closed[1]:.1f} |")
+      f"{c.gait[1]:g} deg; mm) | {_mm(c.steps_open[0])} / {_mm(c.steps_open[1])} | "
+      f"{_mm(c.steps_closed[0])} / {_mm(c.steps_closed[1])} |")
     w("")
+    w(_reflex(c))
     w(f"Within the physiological limits (<= {c.limits[0]:g} BW at touchdown, <= "
       f"{c.limits[1]:g} BW peak): {c.n_within_limits} of the branch's orbits; every orbit "
       f"lands with at least {c.min_touchdown_bw:.2f} BW and peaks at at least "
@@ -677,6 +678,28 @@ def _control(w, c) -> None:
         f"the fastest controlled orbit reached, {fmt(c.fastest_run, '.4g')} m/s, is not "
         f"faster than the open loop's {fmt(c.fastest_open, '.4g')} m/s by that")
       + "; unconstrained, with the default's landing force.\n")
+
+
+def _reflex(c) -> str:
+    """Where the reflex acts on the orbits 3e credits: their stance against the delay."""
+    if not c.credited:
+        return ("No orbit of the branch faster than the open loop's limit is stable with the "
+                "controller.\n")
+    lo, hi = (1e3 * t for t in c.credited_stance)
+    acts, never = c.reflex_speeds
+    head = (f"Where the reflex acts: on the {len(c.credited)} orbits the controller holds "
+            f"beyond the open loop's limit ({fmt(c.credited[0][0], '.4g')}-"
+            f"{fmt(c.credited[-1][0], '.4g')} m/s) the stance lasts {lo:.1f}-{hi:.1f} ms, "
+            f"against the feedback delay of {1e3 * c.delay:.2f} ms. ")
+    if math.isnan(never):
+        return head + "Every stance outlasts it: the reflex acts late in each.\n"
+    tail = ("**On those from {} m/s, the fastest included, the stance is shorter than the "
+            "delay: the reflex never acts**, the stimulation stays at the controller's STIM0 "
+            "through the stance, and what holds them is the stride-to-stride choice of STIM0, "
+            "not the muscle's force feedback").format(fmt(never, '.4g'))
+    if not math.isnan(acts):
+        tail += f"; on the slower ones (up to {fmt(acts, '.4g')} m/s) it acts late in stance"
+    return head + tail + ".\n"
 
 
 def _boundaries(w, bd, figs) -> None:
@@ -740,8 +763,21 @@ def _boundaries(w, bd, figs) -> None:
             w(f"![{title}]({figs[key]})\n")
 
 
+def _mm(h: float) -> str:
+    from ..analysis.robustness import at_limit
+
+    return f">= {1e3 * h:.1f} (the scan's limit)" if at_limit(h) else f"{1e3 * h:.1f}"
+
+
+def _cm(h: float) -> str:
+    """A table cell in cm: '>= 50.0 (limit)' where the scan reached its limit (a bound)."""
+    from ..analysis.robustness import at_limit
+
+    return f">= {100 * h:.1f} (the scan's limit)" if at_limit(h) else f"{100 * h:.1f}"
+
+
 def _robustness(w, r, figs, plan) -> None:
-    from ..analysis.robustness import MAX_HEIGHT
+    from ..analysis.robustness import MAX_HEIGHT, height_text
 
     w("## Robustness (the paper's future work)\n")
     w("\"Apart from the stability of the periodic motion the robustness of the models "
@@ -758,8 +794,7 @@ def _robustness(w, r, figs, plan) -> None:
     for x in r.rows:
         g = r.gaits.get(x.model, Gait(math.nan, math.nan))
         w(f"| {x.model} | {g.v0:.4g} m/s, {g.phi0:.4g} deg | {x.engine} | {x.kind} | "
-          f"{x.orbit_v:.4g}, {x.orbit_delta:.4g} | {100 * x.step_down:.1f} | "
-          f"{100 * x.step_up:.1f} |")
+          f"{x.orbit_v:.4g}, {x.orbit_delta:.4g} | {_cm(x.step_down)} | {_cm(x.step_up)} |")
     w("")
     if r.engines_agree is not None:
         w("Both engines agree to the 1 mm resolution on every step and obstacle. "
@@ -769,14 +804,14 @@ def _robustness(w, r, figs, plan) -> None:
     if slip and seg:
         w(f"Does the geometric non-linearity that enlarges the stable area also enlarge the "
           f"step a runner survives? At 5 m/s, 22 deg the two-segment leg survives a step down "
-          f"of {100 * seg.step_down:.1f} cm and up of {100 * seg.step_up:.1f} cm, the "
-          f"spring-mass leg {100 * slip.step_down:.1f} and {100 * slip.step_up:.1f} cm. A step "
+          f"of {height_text(seg.step_down)} and up of {height_text(seg.step_up)}, the "
+          f"spring-mass leg {height_text(slip.step_down)} and {height_text(slip.step_up)}. A step "
           "up is bounded by the flight "
           "apex above touchdown height (the leg is held at phi0), so it follows the orbit's "
           "touchdown direction delta: the segmented leg's orbit lands steeper.")
     if mus:
         w(f"Does the muscle's ability to add energy help on a step up? Its orbit survives "
-          f"{100 * mus.step_up:.1f} cm up and {100 * mus.step_down:.1f} cm down.")
+          f"{height_text(mus.step_up)} up and {height_text(mus.step_down)} down.")
     w("")
     if "robustness" in figs:
         w(f"![robustness over the grid]({figs['robustness']})\n")

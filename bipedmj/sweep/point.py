@@ -54,6 +54,11 @@ EXTRA_VARS: dict[str, tuple[str, float, str, str]] = {
     "max_step_down": ("f8", math.nan, "m", "largest step down survived from the stable orbit "
                       "(analysis.robustness, kind step, the sweep's time span)"),
     "max_step_up": ("f8", math.nan, "m", "largest step up survived from the stable orbit"),
+    "max_step_down_at_limit": ("i1", -1, "1", "1: max_step_down is the scan's limit "
+                               "(analysis.robustness.MAX_HEIGHT), a lower bound; 0: measured; "
+                               "-1: none"),
+    "max_step_up_at_limit": ("i1", -1, "1", "1: max_step_up is the scan's limit, a lower "
+                             "bound; 0: measured; -1: none"),
     "basin_deg": ("f8", math.nan, "deg", "conservative legs: directions delta on the orbit's "
                   "energy level from which forward iteration reaches it (46 starts in "
                   "0-89.5 deg)"),
@@ -151,7 +156,7 @@ def _around_orbit(spec: SweepSpec, params: ModelParams, v0: float, phi0_deg: flo
 
     from ..analysis.basins import basin_1d
     from ..analysis.fixed_points import is_conservative
-    from ..analysis.robustness import largest_step
+    from ..analysis.robustness import at_limit, largest_step
 
     phi0 = math.radians(phi0_deg)
     orbit = SimpleNamespace(v=row["v_td"], delta=math.radians(row["delta_td_deg"]))
@@ -160,6 +165,7 @@ def _around_orbit(spec: SweepSpec, params: ModelParams, v0: float, phi0_deg: flo
         for key, sign in (("max_step_down", -1), ("max_step_up", +1)):
             out[key] = largest_step(params, phi0, orbit, sign, kind="step", engine=spec.engine,
                                     time=spec.time, probes=[])
+            out[key + "_at_limit"] = int(at_limit(out[key]))
     if spec.basins and is_conservative(params):
         out["basin_deg"] = basin_1d(params, phi0, orbit, n_delta=46, engine=spec.engine,
                                     time=spec.time)[2]
@@ -175,7 +181,9 @@ def point_variables(spec: SweepSpec) -> dict[str, tuple[str, float, str, str]]:
     """The per-point scalar variables a sweep of ``spec`` records (name -> spec)."""
     names = dict(POINT_VARS)
     if spec.robustness:
-        names.update({k: EXTRA_VARS[k] for k in ("max_step_down", "max_step_up")})
+        names.update({k: EXTRA_VARS[k] for k in ("max_step_down", "max_step_up",
+                                                 "max_step_down_at_limit",
+                                                 "max_step_up_at_limit")})
     if spec.basins:
         names["basin_deg"] = EXTRA_VARS["basin_deg"]
     if spec.grf:
