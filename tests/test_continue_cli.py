@@ -193,3 +193,21 @@ def test_continue_muscle_in_phi0_json(capsys):
     stable = [p["phi0"] for p in doc["branch"] if p["stable"]]
     assert kinds["flip"] <= min(stable) and max(stable) <= kinds["fold"]
     assert all(len(p["multipliers"]) == 2 for p in doc["branch"])
+
+
+@pytest.mark.parametrize("model, start, rng", [("slip", "5,22", "20.5:24"),
+                                               ("muscle", "6.045,7.5", "5:14")])
+def test_text_summary_quotes_the_located_ends(capsys, model, start, rng):
+    # the stable stretch's ends and the fastest stable orbit are the located flip and fold
+    # (the JSON's bifurcations, printed to 6 digits), not the branch points sampled next to
+    # them (before: "stable 6.43313-13.0218 deg, fastest 6.275849 m/s" for the muscle)
+    argv = ("continue", model, "--from", start, "--param", "phi0", "--range", rng)
+    code, out, _ = run(capsys, *argv, "--json")
+    bifs = {b["type"]: b for b in json.loads(out)["bifurcations"]}
+    code, out, _ = run(capsys, *argv)
+    (line,) = [ln for ln in out.splitlines() if ln.startswith("stable:")]
+    assert (f"{bifs['flip']['param_value']:.6g} (located flip) to "
+            f"{bifs['fold']['param_value']:.6g} (located fold)") in line
+    if model == "muscle":  # the fastest stable orbit of the band is its flip's
+        (fast,) = [ln for ln in out.splitlines() if ln.startswith("fastest stable orbit")]
+        assert f"{bifs['flip']['v']:.6f} m/s" in fast and "located flip" in fast

@@ -20,11 +20,14 @@ from .common import (
 
 HELP = "follow a branch of fixed points in phi0 or a leg parameter; folds, flips, branch points"
 DESCRIPTION = HELP + (
-    ". Conservative legs (slip, segmented) only: from the stable fixed point at --from V0,PHI0 "
-    "(the first one if none is stable), the branch is followed by pseudo-arclength "
-    "continuation on the reference map within --range LO:HI (phi0: degrees, default PHI0 "
-    "+-15 deg inside [0.5, 60]; a leg parameter: its unit in `bipedmj params MODEL`, default "
-    "+-50 % of its value).")
+    ". From the stable fixed point at --from V0,PHI0 (the first one if none is stable), the "
+    "branch is followed by pseudo-arclength continuation on the map of --engine within "
+    "--range LO:HI (phi0: degrees, default PHI0 +-15 deg inside [0.5, 60]; a leg parameter: "
+    "its unit in `bipedmj params MODEL`, default +-50 % of its value). Conservative legs "
+    "(slip, segmented, a 1-D map) take --param phi0 or any leg parameter; legs with a 2-D "
+    "map (muscle, damped) take --param phi0, continued in (phi0, ln v, delta) with folds, "
+    "flips and Neimark-Sacker points located. The stable stretches are quoted between the "
+    "located bifurcations that end them, not between sampled branch points.")
 
 #: default phi0 range: PHI0 -+ this (deg), inside [PHI0_MIN, PHI0_MAX]
 PHI0_SPAN, PHI0_MIN, PHI0_MAX = 15.0, 0.5, 60.0
@@ -125,20 +128,6 @@ def _pick(points):
     if not points:
         return None
     return next((fp for fp in points if fp.stable), points[0])
-
-
-def _stretches(points) -> list[tuple[float, float]]:
-    """The (first, last) parameter values of each run of stable points along the branch."""
-    out, run = [], None
-    for p in points:
-        if p.stable:
-            run = (run[0], p.param) if run else (p.param, p.param)
-        elif run:
-            out.append(run)
-            run = None
-    if run:
-        out.append(run)
-    return out
 
 
 def _bounds(args: argparse.Namespace, field: str, params, phi0_deg: float
@@ -285,13 +274,66 @@ def _run_2d(args: argparse.Namespace) -> int:
               f"{math.degrees(b.delta):10.6f} deg  |lambda| "
               f"{', '.join(f'{abs(z):.6f}' for z in b.multipliers)}  residual {b.residual:.2g}"
               f"  {kind}".rstrip())
-    stable = [p for p in pts if p.stable]
-    if stable:
-        fast = max(stable, key=lambda p: p.v)
-        print(f"stable: phi0 {math.degrees(min(p.phi0 for p in stable)):.6g} to "
-              f"{math.degrees(max(p.phi0 for p in stable)):.6g} deg; fastest stable orbit "
-              f"{fast.v:.6f} m/s at {math.degrees(fast.phi0):.6g} deg")
+    _print_stable_2d(pts, bifs)
     return 0
+
+
+def _print_stable_2d(pts, bifs) -> None:
+    """The stable stretches in phi0 between their located ends, and the fastest stable
+    orbit, a located end included (the flip that ends a band is its fastest orbit)."""
+    ends = [(math.degrees(b.phi0), b.type, b.v) for b in bifs]
+    stretches = _located_stretches([math.degrees(p.phi0) for p in pts],
+                                   [p.stable for p in pts], ends,
+                                   [math.degrees(p.delta) for p in pts],
+                                   [math.degrees(b.delta) for b in bifs])
+    if not stretches:
+        print("stable: nowhere on the branch")
+        return
+    for lo, hi in stretches:
+        print(f"stable: phi0 {_end(lo)} to {_end(hi)} deg")
+    cands = [(p.v, math.degrees(p.phi0), "a branch point") for p in pts if p.stable]
+    cands += [(e[2], e[0], f"the located {e[1]}") for lo, hi in stretches for e in (lo, hi)
+              if e[1] != "branch point"]
+    v, phi, what = max(cands)
+    print(f"fastest stable orbit: {v:.6f} m/s at phi0 {phi:.6g} deg ({what})")
+
+
+def _end(e) -> str:
+    return f"{e[0]:.6g} ({'the branch point' if e[1] == 'branch point' else 'located ' + e[1]})"
+
+
+def _located_stretches(values, stable, ends, deltas, end_deltas):
+    """The stable runs along a branch (parameter ``values`` in order, ``stable`` flags,
+    ``deltas`` the points' directions, deg), each end replaced by the located bifurcation
+    (value, type, v; at direction ``end_deltas``) next to the step from it to the unstable
+    neighbour beyond it, if one lies there (within that step's length of its middle, in
+    (parameter, delta): a fold lies beyond both points in the parameter); else the branch
+    point itself (value, "branch point", None): the branch's or the range's end, or a change
+    not located."""
+    pts = list(zip(values, deltas))
+    marks = [(e, (e[0], d)) for e, d in zip(ends, end_deltas)]
+    out, i, n = [], 0, len(values)
+    while i < n:
+        if not stable[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < n and stable[j + 1]:
+            j += 1
+        out.append((_locate(pts, marks, i, i - 1), _locate(pts, marks, j, j + 1)))
+        i = j + 1
+    return out
+
+
+def _locate(pts, marks, k, beyond):
+    if 0 <= beyond < len(pts):
+        (a0, a1), (b0, b1) = pts[k], pts[beyond]
+        mid, step = ((a0 + b0) / 2, (a1 + b1) / 2), math.hypot(a0 - b0, a1 - b1)
+        near = [(math.hypot(x - mid[0], y - mid[1]), e) for e, (x, y) in marks]
+        near = [(d, e) for d, e in near if d <= step]
+        if near:
+            return min(near, key=lambda t: t[0])[1]
+    return (pts[k][0], "branch point", None)
 
 
 def _print_text(args, branch, v0, phi0_deg, fp, to_cli, field, classes) -> None:
@@ -319,10 +361,13 @@ def _print_text(args, branch, v0, phi0_deg, fp, to_cli, field, classes) -> None:
     ds = [p.delta_deg for p in pts]
     print(f"branch: {len(pts)} points, {args.param} {min(ps):.6g} to {max(ps):.6g}{u}, delta "
           f"{min(ds):.6g} to {max(ds):.6g} deg; ends: {branch.ends[0]}; {branch.ends[1]}")
-    stretches = _stretches(pts)
+    ends = [(to_cli(b.param_value), b.type, None) for b in bifs]
+    stretches = _located_stretches([to_cli(p.param) for p in pts], [p.stable for p in pts], ends,
+                                   [p.delta_deg for p in pts],
+                                   [math.degrees(b.delta) for b in bifs])
     if stretches:
         for a, b in stretches:
-            lo, hi = sorted((to_cli(a), to_cli(b)))
-            print(f"stable: {args.param} {lo:.6g} to {hi:.6g}{u} (branch points)")
+            lo, hi = sorted((a, b))
+            print(f"stable: {args.param} {_end(lo)} to {_end(hi)}{u}")
     else:
         print("stable: nowhere on the branch")
