@@ -378,3 +378,26 @@ def test_one_map_shared_by_two_threads_gives_every_stride_of_a_serial_run(engine
     if engine == "mujoco":
         assert shared.warnings == 0
         assert "MUJOCO_LOG.TXT" not in os.listdir(".")
+
+
+def test_maps_built_from_one_compiled_model_share_nothing():
+    # the engine compiles each (parameter set, terrain, floor) once per process and gives
+    # every map its own copy: a map's model changed (its timestep is set before every step)
+    # leaves the next map's untouched, their strides are bit-identical to a first map's, and
+    # another parameter set gets its own model
+    import dataclasses
+
+    from bipedmj import MuscleParams
+
+    p = MuscleParams()
+    a = MujocoMap(p, math.radians(7.5), v_scale=6.0)
+    first = a(6.045209, math.radians(5.244289))
+    a.model.opt.timestep = 0.123
+    a.model.body_mass[1] = 1.0
+    b = MujocoMap(p, math.radians(7.5), v_scale=6.0)
+    assert b.model.opt.timestep != 0.123 and b.model.body_mass[1] == p.mass
+    assert b(6.045209, math.radians(5.244289)) == first
+    heavier = build_model(dataclasses.replace(p, mass=p.mass + 1.0))
+    assert heavier.body_mass[1] == p.mass + 1.0
+    pinned = build_model(p.pinned())  # the same leg, psi_ref given: the same model
+    assert np.array_equal(pinned.body_mass, b.model.body_mass)

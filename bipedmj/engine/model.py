@@ -85,11 +85,39 @@ def load_spec(params: ModelParams) -> mujoco.MjSpec:
     return spec
 
 
+#: compiled models kept per process (parameter set, terrain, floor): a sweep builds a map
+#: per grid point, and compiling the scene (7.7 ms) cost as much as the point's strides
+MODEL_CACHE = 64
+
+
 def build_model(params: ModelParams, *, terrain: Sequence[Box] = (), floor: float = 0.0
                 ) -> mujoco.MjModel:
     """The engine's model of ``params``: the paper's point mass on a massless leg (module
     doc), touching down on the floor (its surface at height ``floor``, m, where the foot
-    stands) and on the ``terrain`` boxes."""
+    stands) and on the ``terrain`` boxes. A model of its own (a copy, mj_copyModel: 0.4 ms)
+    of one compiled once per process for these arguments."""
+    import copy
+
+    key = (type(params), tuple(float(x).hex() for x in params.as_dict().values()),
+           tuple((b.x0, b.x1, b.top) for b in terrain), float(floor))
+    return copy.copy(_compiled(key, params, tuple(terrain), float(floor)))
+
+
+def _compiled(key, params, terrain, floor) -> mujoco.MjModel:
+    # NaN fields (derived parameters) would defeat a cache keyed on the dataclass itself:
+    # the key holds their bit patterns
+    hit = _CACHE.get(key)
+    if hit is None:
+        hit = _CACHE[key] = _compile(params, terrain=terrain, floor=floor)
+        while len(_CACHE) > MODEL_CACHE:
+            _CACHE.pop(next(iter(_CACHE)))
+    return hit
+
+
+_CACHE: dict = {}
+
+
+def _compile(params: ModelParams, *, terrain: Sequence[Box], floor: float) -> mujoco.MjModel:
     if not math.isfinite(floor):
         raise InputError(f"the floor height must be finite, got {floor!r}")
     if len(terrain) + 1 > MAX_GROUND:
