@@ -48,10 +48,10 @@ def main() -> None:
     args = ap.parse_args()
     import importlib
 
+    from legacy import legacy_package
+
     import bipedmj
     import bipedmj.sweep
-
-    from legacy import legacy_package
 
     legacy = legacy_package(args.rev)
     importlib.import_module(legacy.__name__ + ".sweep")
