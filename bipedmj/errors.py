@@ -13,6 +13,9 @@
 
 Numerical failures of a simulation (a fall, a backward motion, an integrator give-up) are
 neither: they are classified outcomes (:class:`bipedmj.section.Outcome`) with a reason.
+A numerical method of an analysis that does not converge from a valid start (a Newton
+landing on a boundary curve) raises :class:`NumericalFailure`: a study records it as a
+failed item of its report and carries on.
 """
 
 from __future__ import annotations
@@ -36,3 +39,7 @@ class RunError(RuntimeError):
 
 class GridPointError(RuntimeError):
     """An unexpected exception at one grid point of a sweep (a bug, not an outcome)."""
+
+
+class NumericalFailure(RuntimeError):
+    """A numerical method that did not converge from a valid start: recorded, not bad input."""

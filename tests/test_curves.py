@@ -13,6 +13,7 @@ import pytest
 from bipedmj import legs
 from bipedmj.analysis.continuation import continue_fixed_points
 from bipedmj.analysis.curves import (
+    CurvePoint,
     band_curves,
     check_grid,
     curve_at_speed,
@@ -36,8 +37,9 @@ def curves(request):
 def test_each_curve_point_is_a_fixed_point_with_its_multiplier(curves):
     """At every 20th point, on a map at a tighter tolerance (rtol 1e-12) than the curve's:
     P(delta) = delta to 1e-9 rad; the multiplier's Richardson extrapolation (the curve's) is
-    +-1 to 1e-7, and the plain central difference to its truncation error, O(h^2) (measured
-    up to 1.0e-4 where the map's third derivative is large): 5e-4."""
+    +-1 to 1e-7, and the plain central difference differs from +-1 by its truncation error,
+    O(h^2), as the two steps estimate it ((coarse - plain) / 3; up to 1.1e-3 where the
+    map's third derivative is large, next to delta -> 0): within twice that, plus 1e-7."""
     P, cs = curves
     for kind, target in (("flip", -1.0), ("fold", 1.0)):
         for q in cs[kind].points[::20]:
@@ -46,7 +48,7 @@ def test_each_curve_point_is_a_fixed_point_with_its_multiplier(curves):
             assert code == 0 and abs(d1 - q.delta) <= 1e-9
             plain = jacobian(rmap, q.v, q.delta)[1, 1]
             coarse = jacobian(rmap, q.v, q.delta, 2 * FD_STEP)[1, 1]
-            assert abs(plain - target) <= 5e-4
+            assert abs(plain - target) <= 2 * abs(coarse - plain) / 3 + 1e-7
             assert abs((4 * plain - coarse) / 3 - target) <= 1e-7
 
 
@@ -124,3 +126,59 @@ def test_the_mujoco_engines_edges_lie_on_the_reference_curves(curves):
         ref = curve_at_speed(P, kind, 6.0, min(c.points, key=lambda q: abs(q.v - 6.0)))
         eng = curve_at_speed(P, kind, 6.0, ref, engine="mujoco")
         assert math.degrees(abs(eng.phi0 - ref.phi0)) <= 1e-6
+
+
+@pytest.mark.parametrize("model, seed", [("slip", 2), ("slip", 4), ("segmented", 2)])
+def test_the_full_plans_engine_edges_land_from_perturbed_seeds(model, seed):
+    # the full reproduction's boundary study (reproduce.run._curve_row with the full plan:
+    # every engine speed 4-10 m/s) seeded from the committed Fig. 5 grid with each touchdown
+    # direction moved by a relative 1e-10, the size of a fresh run's difference (2e-11 deg).
+    # With the landing's tolerance at the map's noise floor the SLIP's seeds 2 and 4 failed
+    # at 4 and 10 m/s; now every speed lands and the engine's edges agree with the
+    # reference's to 1e-6 deg (measured 5e-10 to 9e-8 deg), and none is a failed item
+    from bipedmj.reproduce.plan import make_plan
+    from bipedmj.reproduce.run import _curve_row
+    from bipedmj.sweep.dataset import load
+
+    ds = load(os.path.join(DATA, f"fig5-{model}.nc"))
+    rng = np.random.default_rng(seed)
+    d = ds["delta_td_deg"].values
+    ds["delta_td_deg"].values[:] = np.where(d > 0, d * (1 + 1e-10 * rng.standard_normal(d.shape)), d)
+    plan = make_plan(False)
+    row = _curve_row(model, ds, plan)
+    assert row.engine_failures == ()
+    spans = [v for v in plan.boundary_engine_speeds
+             if v <= (10.0 if model == "slip" else 6.0)]  # the segmented curves: 4-6 m/s
+    assert [v for v, _, _ in row.mujoco] == spans
+    assert all(a < 1e-6 and b < 1e-6 for _, a, b in row.mujoco)
+
+
+def test_a_landing_that_cannot_converge_is_a_numerical_failure_recorded_as_a_failed_item(
+        monkeypatch):
+    # a Newton landing from a start far off the curve (delta 60 deg from a flip near 7 deg)
+    # is no bad input: NumericalFailure, not InputError (exit 2); inside the reproduction it
+    # becomes a failed item of the boundary section and the study carries on
+    import types
+
+    from bipedmj.errors import NumericalFailure
+    from bipedmj.reproduce import report
+    from bipedmj.reproduce import run as R
+
+    P = legs.get("slip").params()
+    far = CurvePoint(5.0, math.radians(21.0), math.radians(60.0), math.nan)
+    with pytest.raises(NumericalFailure, match="no flip point at 5 m/s"):
+        curve_at_speed(P, "flip", 5.0, far)
+
+    def fail(*a, **k):
+        raise NumericalFailure("no flip point at 4 m/s next to the given one (test)")
+
+    import bipedmj.analysis.curves as curves_mod
+
+    monkeypatch.setattr(curves_mod, "curve_at_speed", fail)
+    cs = {"flip": types.SimpleNamespace(points=(far,)), "fold": types.SimpleNamespace(points=(far,))}
+    v, a, b, why = R._engine_edges(P, cs, 4.0)
+    assert v == 4.0 and math.isnan(a) and math.isnan(b) and "no flip point at 4 m/s" in why
+    lines = []
+    row = types.SimpleNamespace(model="slip", mujoco=(), engine_failures=((4.0, why),))
+    report._engine_edges(lines.append, types.SimpleNamespace(rows=[row]))
+    assert lines == [f"**Failed item:** the slip leg's engine comparison at 4 m/s: {why}.\n"]

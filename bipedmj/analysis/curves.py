@@ -35,6 +35,14 @@ V_UNIT = 10.0
 DG_STEP = 1e-6
 #: a corrected point is on the curve when |G| is at most this (rad; lambda: dimensionless)
 CURVE_TOL = 1e-10
+#: ... or, once Newton's iteration stalls, at most this: G's noise floor (its multiplier a
+#: Richardson difference of strides at rtol 1e-12) was measured at up to 4.7e-10 on the
+#: SLIP's and the segmented leg's curves at 4-10 m/s, so CURVE_TOL alone failed on luck
+#: (a seed moved by 1e-11 stalled a landing at 1.1e-10); 4x the floor
+NOISE_TOL = 2e-9
+#: Newton iterations of a correction or a landing, and halvings of a step that fails or
+#: grows the residual more than tenfold (a seed far from the curve)
+NEWTON_ITER, BACKTRACK = 12, 4
 TARGETS = {"fold": 1.0, "flip": -1.0}
 
 
@@ -109,50 +117,82 @@ def _tangent(D: np.ndarray, previous: np.ndarray | None, sign: float) -> np.ndar
     return t if t[0] * sign > 0 else -t
 
 
-def _correct(G: _G, z: np.ndarray, t: np.ndarray, max_iter: int = 8
+def _correct(G: _G, z: np.ndarray, t: np.ndarray, max_iter: int = NEWTON_ITER
              ) -> tuple[np.ndarray, np.ndarray, float, int]:
-    """Newton on G = 0 and t . (z - z_pred) = 0 from z_pred = z."""
-    z0 = z.copy()
-    D = None
-    for it in range(1, max_iter + 1):
-        g, D = G.derivative(z)
-        if float(np.max(np.abs(g))) <= CURVE_TOL and it > 1:
-            return z, D, float(np.max(np.abs(g))), it
-        A = np.vstack([D, t])
-        try:
-            dz = np.linalg.solve(A, -np.append(g, float(t @ (z - z0))))
-        except np.linalg.LinAlgError:
-            raise _Failed("singular extended Jacobian") from None
-        z = z + dz
-    g = G(z)
-    if float(np.max(np.abs(g))) <= CURVE_TOL:
-        return z, G.derivative(z)[1], float(np.max(np.abs(g))), max_iter
-    raise _Failed("the corrector did not converge")
+    """Newton on G = 0 and t . (z - z_pred) = 0 from z_pred = z: (z, DG at z, max |G|,
+    iterations)."""
+    return _newton(G, z, t, float(t @ z), max_iter, least=1)
 
 
-def _land(G: _G, z: np.ndarray, k: int, value: float, max_iter: int = 8) -> np.ndarray:
+def _land(G: _G, z: np.ndarray, k: int, value: float, max_iter: int = NEWTON_ITER) -> np.ndarray:
     """The curve's point with z[k] = value (a window's edge), by Newton from z."""
     z = z.copy()
     z[k] = value
     row = np.zeros(3)
     row[k] = 1.0
-    for _ in range(max_iter):
-        g, D = G.derivative(z)
-        if float(np.max(np.abs(g))) <= CURVE_TOL:
-            return z
-        z = z + np.linalg.solve(np.vstack([D, row]), -np.append(g, 0.0))
-    raise _Failed("the landing on the window's edge did not converge")
+    try:
+        return _newton(G, z, row, value, max_iter, least=0)[0]
+    except _Failed as e:
+        raise _Failed(f"the landing on the window's edge did not converge: {e}") from None
+
+
+def _newton(G: _G, z: np.ndarray, row: np.ndarray, value: float, max_iter: int, least: int
+            ) -> tuple[np.ndarray, np.ndarray, float, int]:
+    """Newton on (G(z), row . z - value) = 0 from z, at least ``least`` steps: done at
+    |G| <= CURVE_TOL, else the best iterate once |G| is at its noise floor (<= NOISE_TOL);
+    a step that fails or grows |G| tenfold is halved (BACKTRACK times)."""
+    g, D = G.derivative(z)
+    best = (math.inf, z, D, 0)
+    for it in range(max_iter + 1):
+        r = float(np.max(np.abs(g)))
+        if r < best[0]:
+            best = (r, z, D, it)
+        if r <= CURVE_TOL and it >= least:
+            return z, D, r, it
+        if it == max_iter:
+            break
+        try:
+            dz = np.linalg.solve(np.vstack([D, row]), -np.append(g, float(row @ z) - value))
+        except np.linalg.LinAlgError:
+            raise _Failed("singular extended Jacobian") from None
+        z, g, D = _damped(G, z, dz, r)
+    if best[0] <= NOISE_TOL and best[3] >= least:
+        return best[1], best[2], best[0], best[3]
+    raise _Failed(f"the corrector did not converge (max |G| {best[0]:.1e})")
+
+
+def _damped(G: _G, z: np.ndarray, dz: np.ndarray, r: float):
+    """z + s dz for the first s in 1, 1/2, ... whose G exists and is at most 10 r (or at
+    the noise floor), with G and DG there."""
+    why = "a step of the corrector failed"
+    for _ in range(BACKTRACK + 1):
+        try:
+            g, D = G.derivative(z + dz)
+        except _Failed as e:
+            why = str(e)
+        else:
+            if float(np.max(np.abs(g))) <= max(10.0 * r, NOISE_TOL):
+                return z + dz, g, D
+            why = "the residual grew on every shortened step"
+        dz = 0.5 * dz
+    raise _Failed(why)
 
 
 def curve_at_speed(params: ModelParams, kind: str, v: float, near: CurvePoint, *,
                    engine: str = "reference") -> CurvePoint:
     """The fold or flip curve's point at speed v (m/s), by Newton from the curve point
-    ``near``."""
+    ``near`` (damped; done at the map's noise floor). NumericalFailure if it does not
+    converge (a start too far from the curve, or the curve not reaching v there)."""
+    from ..errors import NumericalFailure
+
     G = _G(params, kind, engine)
+    if not (math.isfinite(v) and v > 0):
+        raise InputError(f"the speed must be a finite number > 0 m/s, got {v!r}")
     try:
         z = _land(G, np.array([near.v / V_UNIT, near.phi0, near.delta]), 0, v / V_UNIT)
     except (_Failed, np.linalg.LinAlgError) as e:
-        raise InputError(f"no {kind} point at {v:g} m/s next to the given one ({e})") from None
+        raise NumericalFailure(f"no {kind} point at {v:g} m/s next to the given one ({e})"
+                               ) from None
     return CurvePoint(float(z[0] * V_UNIT), float(z[1]), float(z[2]), float(np.max(np.abs(G(z)))))
 
 

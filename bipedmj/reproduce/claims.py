@@ -754,6 +754,8 @@ class CurveRow:
     #: the misplaced cells more than one grid step from a curve: (v0, phi0 deg, outcome,
     #: distance in grid steps)
     far: tuple[tuple[float, float, str, float], ...] = ()
+    #: the engine comparisons that failed numerically: (v m/s, why), reported as failed items
+    engine_failures: tuple[tuple[float, str], ...] = ()
 
 
 @dataclass(frozen=True)

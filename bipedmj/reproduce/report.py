@@ -680,6 +680,23 @@ def _control(w, c) -> None:
       + "; unconstrained, with the default's landing force.\n")
 
 
+def _engine_edges(w, bd) -> None:
+    """The MuJoCo engine's band edges against the reference's curves, and each comparison
+    that failed numerically as a failed item."""
+    eng = [(r.model, x) for r in bd.rows for x in r.mujoco]
+    if eng:
+        w("The MuJoCo engine's band edges (by Newton on its own map from the reference's) against the "
+          "reference's curves:\n")
+        w("| leg | v0 (m/s) | abs(d phi0) flip (deg) | abs(d phi0) fold (deg) |")
+        w("|---|---|---|---|")
+        for m, (v, dflip, dfold) in eng:
+            w(f"| {m} | {v:g} | {fmt(dflip, '.1e')} | {fmt(dfold, '.1e')} |")
+        w("")
+    for r in bd.rows:
+        for v, why in r.engine_failures:
+            w(f"**Failed item:** the {r.model} leg's engine comparison at {v:g} m/s: {why}.\n")
+
+
 def _reflex(c) -> str:
     """Where the reflex acts on the orbits 3e credits: their stance against the delay."""
     if not c.credited:
@@ -736,15 +753,7 @@ def _boundaries(w, bd, figs) -> None:
         cells = "; ".join(f"{v:.4g}, {p:.4g}: {o}" for v, p, o, _ in r.far)
         w(f"- {r.model} ({len(r.far)}): {cells or 'none'}")
     w("")
-    eng = [(r.model, x) for r in bd.rows for x in r.mujoco]
-    if eng:
-        w("The MuJoCo engine's band edges (by Newton on its own map from the reference's) against the "
-          "reference's curves:\n")
-        w("| leg | v0 (m/s) | abs(d phi0) flip (deg) | abs(d phi0) fold (deg) |")
-        w("|---|---|---|---|")
-        for m, (v, dflip, dfold) in eng:
-            w(f"| {m} | {v:g} | {fmt(dflip, '.1e')} | {fmt(dfold, '.1e')} |")
-        w("")
+    _engine_edges(w, bd)
     if bd.branches:
         w("The muscle's stable orbits lie on a branch (its map is 2-D: no region in (v0, phi0), "
           "a curve); continued in phi0, each set's stable part ends at a located "

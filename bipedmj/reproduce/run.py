@@ -265,7 +265,7 @@ def _curve_row(m: str, ds, plan):
     """One passive leg's boundary curves over its Fig. 5 grid, the grid's check, the band at
     BOUNDARY_SPEED with its flip's class, and the MuJoCo engine's edges at the plan's speeds."""
     from ..analysis.continuation import continue_fixed_points
-    from ..analysis.curves import check_grid, curve_at_speed, curves_from_sweep, polygon_area, stable_polygon
+    from ..analysis.curves import check_grid, curves_from_sweep, polygon_area, stable_polygon
     from ..analysis.flips import classify_flip, unstable_side
     from ..analysis.metrics import periodic, stable_area
 
@@ -289,21 +289,33 @@ def _curve_row(m: str, ds, plan):
             [p.param for p in br.points], [p.stable for p in br.points], b.param_value))
         flip = (b.param_deg, fc.kind + ("" if fc.confirmed else " (not confirmed)"),
                 fc.coefficient)
-    mujoco = []
-    for v in plan.boundary_engine_speeds:
-        if not all(c.v().min() <= v <= c.v().max() for c in cs.values()):
-            continue  # a curve leaves the window below this speed
-        ref = {k: curve_at_speed(params, k, v, min(c.points, key=lambda q: abs(q.v - v)))
-               for k, c in cs.items()}
-        # the same edge on the MuJoCo engine's map, by Newton from the reference's
-        diffs = [abs(curve_at_speed(params, k, v, ref[k], engine="mujoco").phi0 - ref[k].phi0)
-                 for k in ("flip", "fold")]
-        mujoco.append((v, math.degrees(diffs[0]), math.degrees(diffs[1])))
+    mujoco = [_engine_edges(params, cs, v) for v in plan.boundary_engine_speeds
+              if all(c.v().min() <= v <= c.v().max() for c in cs.values())]
+    failed = tuple((v, why) for v, _, _, why in mujoco if why)
+    mujoco = [(v, a, b) for v, a, b, why in mujoco if not why]
     return C.CurveRow(m, polygon_area(poly), stable_area(ds),
                       (len(cs["flip"].points), len(cs["fold"].points)), g.stable_inside,
                       int(periodic(ds).sum()), len(g.misplaced), len(g.beyond()), flip,
                       max(b.param_deg for b in folds) if folds else math.nan, tuple(mujoco),
-                      _time.perf_counter() - t0, tuple(g.beyond()))
+                      _time.perf_counter() - t0, tuple(g.beyond()), failed)
+
+
+def _engine_edges(params, cs, v: float) -> tuple[float, float, float, str]:
+    """(v, |d phi0| of the flip and the fold in degrees, "") of the MuJoCo engine's band
+    edges at v against the reference's (each by Newton on its own map, the engine's from
+    the reference's point); a landing that does not converge is (v, nan, nan, why), a
+    failed item of the report, not the end of the study."""
+    from ..analysis.curves import curve_at_speed
+    from ..errors import NumericalFailure
+
+    try:
+        ref = {k: curve_at_speed(params, k, v, min(c.points, key=lambda q: abs(q.v - v)))
+               for k, c in cs.items()}
+        diffs = [abs(curve_at_speed(params, k, v, ref[k], engine="mujoco").phi0 - ref[k].phi0)
+                 for k in ("flip", "fold")]
+    except NumericalFailure as e:
+        return v, math.nan, math.nan, str(e)
+    return v, math.degrees(diffs[0]), math.degrees(diffs[1]), ""
 
 
 def _prewarm(specs: dict, workers):
