@@ -6,7 +6,7 @@ For each leg and engine: the Python call of the return map (``rmap(v, delta)``: 
 searches and sweeps pay), its result's difference between the two (0: bit-identical), and
 the machine's load.
 
-    python benchmarks/bench_legs.py [--repeat 9] [--legacy REV] [--engine E] [--case C]
+    python benchmarks/bench_legs.py [--repeat 9] [--legacy REV] [--engine E] [--case C] [--step]
 """
 
 from __future__ import annotations
@@ -60,6 +60,9 @@ def main() -> None:
                     help="only this engine (repeatable; default both)")
     ap.add_argument("--case", choices=tuple(CASES), action="append",
                     help="only this case (repeatable; default all)")
+    ap.add_argument("--step", action="store_true",
+                    help="time the map's step(v, delta) (a Stride, its start validated) "
+                         "instead of the call rmap(v, delta)")
     a = ap.parse_args()
     engines = tuple(a.engine or ENGINES)
     import bipedmj
@@ -76,8 +79,11 @@ def main() -> None:
             new_map = _maps(bipedmj, model, preset, phi0, v, engine)
             old_map = _maps(old, model, preset, phi0, v, engine)
             n = 2000 if engine == "reference" and model != "muscle" else 20
-            t_old, t_new = _medians((lambda m=old_map: m(v, d), lambda m=new_map: m(v, d)), n,
-                                    a.repeat)
+            if a.step:
+                fns = (lambda m=old_map: m.step(v, d), lambda m=new_map: m.step(v, d))
+            else:
+                fns = (lambda m=old_map: m(v, d), lambda m=new_map: m(v, d))
+            t_old, t_new = _medians(fns, n, a.repeat)
             diff = abs(new_map(v, d)[2] - old_map(v, d)[2])
             print(f"{name:<12} {engine:<10} {t_old * 1e6:10.2f} {t_new * 1e6:9.2f} "
                   f"{t_old / t_new:10.2f} {diff:13.1e}")

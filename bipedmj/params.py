@@ -201,6 +201,26 @@ class ModelParams:
 MODELS: dict[str, type[ModelParams]] = {}
 
 
+def check_touchdown(v: float, delta: float) -> None:
+    """Validate a stride's start on the section, as a map's ``step`` takes it: numbers (a
+    bool is none), a speed > 0 m/s and a descending direction in [0, pi) rad (beyond pi/2
+    backwards: BACKDROPPED). A non-finite value passes: its stride is the classified
+    outcome NUMERICAL (NONFINITE)."""
+    if type(v) is float and type(delta) is float and 0.0 < v < math.inf \
+            and 0.0 <= delta <= 0.5 * math.pi:
+        return  # the common case at a tenth of a microsecond (the stride costs ~15 us)
+    if not is_real(v):
+        raise InputError(f"v must be a number (m/s), got {v!r}")
+    if not is_real(delta):
+        raise InputError(f"delta must be a number (rad), got {delta!r}")
+    if math.isfinite(v) and not v > 0:
+        raise InputError(f"v must be > 0 m/s, got {v!r}")
+    if math.isfinite(delta) and not 0.0 <= delta < math.pi:
+        # (pi/2, pi): descending backwards, a classified BACKDROPPED before any stance
+        raise InputError(f"delta must lie in [0, pi) rad (a descending touchdown), got "
+                         f"{delta!r}")
+
+
 def check_gait(v0: float, phi0: float, delta0: float = 0.0) -> None:
     """Validate a touchdown condition: speed (m/s), leg angle and velocity direction (rad)."""
     for name, value in (("v0", v0), ("phi0", phi0), ("delta0", delta0)):

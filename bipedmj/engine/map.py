@@ -26,7 +26,7 @@ import numpy as np
 
 from .. import legs
 from ..errors import InputError
-from ..params import ModelParams, check_gait
+from ..params import ModelParams, check_gait, check_touchdown
 from ..section import OK, LiftoffState, Outcome, Reason, Stride, touchdown_velocity
 from ..slots import MAX_PARAMS, P_R0
 from . import ffi
@@ -234,6 +234,8 @@ class MujocoMap:
             return code, math.hypot(o[O_VX], o[O_VZ]), math.atan2(-o[O_VZ], o[O_VX])
 
     def step(self, v: float, delta: float) -> Stride:
+        """One stride (InputError for a start off the section)."""
+        check_touchdown(v, delta)
         with self._lock:
             code = self._run(v, delta, self._no_traj)
             return self._stride_from_out(code, v, delta)

@@ -10,7 +10,7 @@ import numpy as np
 
 from .. import legs
 from ..errors import InputError
-from ..params import ModelParams, check_gait, is_real
+from ..params import ModelParams, check_gait, check_touchdown, is_real
 from ..section import (
     NUMERICAL,
     OK,
@@ -134,7 +134,11 @@ class ReferenceMap:
 
     def step(self, v: float, delta: float, ground: float = 0.0) -> Stride:
         """One stride; ``ground``: height (m) of the ground at its closing touchdown above
-        the ground it started on (a step or an obstacle)."""
+        the ground it started on (a step or an obstacle). InputError for a start off the
+        section (an upward touchdown, a bool for a speed)."""
+        check_touchdown(v, delta)
+        if not ((type(ground) is float or is_real(ground)) and math.isfinite(ground)):
+            raise InputError(f"ground must be a finite height (m), got {ground!r}")
         with self._lock:
             code, own = self._run(v, delta, ground)
             s = self._stride_from_out(code, own.out)

@@ -22,7 +22,7 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from ..errors import RunError
+from ..errors import InputError, RunError
 from .point import chunk_variables
 from .spec import SweepSpec
 
@@ -202,7 +202,12 @@ def other_partials(out: str, key: str) -> list[str]:
 
 
 def remove_partial(path: str) -> None:
-    """Delete a checkpoint directory of this package (its chunks, spec.json, temporaries)."""
+    """Delete a checkpoint directory of this package (its chunks, spec.json, temporaries).
+    A symbolic link named like one is refused: deleting never follows a link out of the
+    output's folder (it could point at a user's own files)."""
+    if os.path.islink(path):
+        raise InputError(f"{path} is a symbolic link, not a checkpoint directory of this "
+                       f"package; not followed, nothing removed")
     names = os.listdir(path)
     foreign = [n for n in names if not n.startswith(OWN_FILES)]
     if foreign:

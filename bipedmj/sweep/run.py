@@ -93,22 +93,63 @@ def run_and_assemble(spec: SweepSpec, out: str, *, workers: int | None = None,
         raise InputError(f"--chunk-size must be >= 1, got {chunk_size}")
     with output_lock(out):
         check_output(out, force=force)  # again: another run may have finished meanwhile
-        _partials(out, spec.key(), clean=clean_partials)
+        _partials(out, spec, clean=clean_partials)
         return _run_locked(spec, out, workers=workers or os.cpu_count() or 1,
                            scheduler=scheduler, progress=progress, chunk_size=chunk_size,
                            stop_after_chunks=stop_after_chunks, command=command, label=label)
 
 
-def _partials(out: str, key: str, *, clean: bool) -> None:
-    """Mention (or, with ``clean``, delete) the checkpoints of other specs of ``out``."""
-    for path in other_partials(out, key):
+def _partials(out: str, spec, *, clean: bool) -> None:
+    """Mention (or, with ``clean``, delete) the checkpoints of other specs of ``out``; one of
+    the same study from another code or dependency version is not resumed, and says so."""
+    for path in other_partials(out, spec.key()):
         if clean:
             remove_partial(path)
             log.info("removed %s (the checkpoint of a sweep with other settings)", path)
+            continue
+        n = len(glob.glob(os.path.join(path, "chunk-*.npz")))
+        why = _differs(path, spec.canonical())
+        if why and set(why) <= {"version", "code", "deps", "leg"}:
+            log.warning("%s holds %d chunk(s) of this study from another %s (%s): not "
+                        "resumed, so that no result mixes two versions; computing afresh "
+                        "(--clean-partials deletes it)", path, n,
+                        " and ".join(_VERSION_WORDS[k] for k in why), _diff_text(path, why))
         else:
-            n = len(glob.glob(os.path.join(path, "chunk-*.npz")))
             log.info("%s holds %d chunk(s) of a sweep with other settings (not this one's); "
                      "--clean-partials deletes it", path, n)
+
+
+_VERSION_WORDS = {"version": "package version", "code": "code version (the package's "
+                  "sources)", "deps": "dependency version", "leg": "version of the leg's code"}
+
+
+def _differs(path: str, canonical: dict) -> list[str]:
+    """The top-level entries in which the checkpoint's spec.json differs from ``canonical``
+    ([] if it cannot be read)."""
+    import json
+
+    try:
+        with open(os.path.join(path, "spec.json")) as fh:
+            old = json.load(fh)
+    except (OSError, ValueError):
+        return []
+    if not isinstance(old, dict):
+        return []
+    return sorted(k for k in set(old) | set(canonical) if old.get(k) != canonical.get(k))
+
+
+def _diff_text(path: str, keys: list[str]) -> str:
+    import json
+
+    from .spec import dependency_versions
+
+    if "deps" not in keys:
+        return "the sources differ"
+    with open(os.path.join(path, "spec.json")) as fh:
+        old = json.load(fh).get("deps") or {}
+    now = dependency_versions()
+    return ", ".join(f"{k} {old.get(k, '?')} then, {now[k]} now" for k in now
+                     if old.get(k) != now[k]) or "the sources differ"
 
 
 def _remove_stale_temporaries(out: str) -> None:

@@ -15,7 +15,7 @@ import numpy as np
 from .. import __version__, legs
 from ..errors import InputError
 from ..maps import ENGINES
-from ..params import TIME_SPAN, ModelParams, check_gait, is_whole
+from ..params import TIME_SPAN, ModelParams, check_gait, is_real, is_whole
 
 #: the largest grid a sweep accepts (points over all axes): its assembled dataset, about
 #: 150 bytes a point without fixed points, stays well inside a laptop's memory, and a study
@@ -64,28 +64,63 @@ def parse_range(text: str, name: str) -> np.ndarray:
     return values
 
 
-#: the files whose content determines a grid point's result (relative to the package): a
-#: change to any of them changes the sweep key, so a checkpoint (or a reused dataset) never
-#: mixes two versions of the physics. The MJCF decides MuJoCo results as much as the code.
-PHYSICS_SOURCES = ("params.py", "slots.py", "_static.py", "section.py", "convergence.py",
-                   "maps.py", "laws", "legs", "reference", "engine", "analysis", "models",
-                   "sweep/point.py")
+#: the distributions whose versions can change a grid point's result (the integrators'
+#: arithmetic, numba's code generation, MuJoCo's physics), with the interpreter's version
+#: and the machine: part of the sweep key, so a checkpoint never mixes two of them
+DEPENDENCIES = ("numpy", "scipy", "numba", "llvmlite", "mujoco")
 
 
 @functools.lru_cache(maxsize=1)  # the sources are fixed for the life of a process
 def code_fingerprint() -> str:
-    here = Path(__file__).resolve().parent.parent
-    files: list[Path] = []
-    for name in PHYSICS_SOURCES:
-        path = here / name
-        if path.is_dir():
-            files += sorted(p for p in path.rglob("*") if p.suffix in (".py", ".xml"))
-        elif path.exists():
-            files.append(path)
+    """A digest of every Python source of the package and of its MJCF files: a change to
+    any of them changes the sweep key, so a checkpoint (or a reused dataset) never mixes two
+    versions of the code (before, a listed subset left out files the physics uses, such as
+    the event root-finder's roots.py)."""
+    return sources_digest(Path(__file__).resolve().parent.parent, _model_files())
+
+
+def sources_digest(root: Path, models: list[tuple[str, bytes]]) -> str:
+    """The digest of every ``*.py`` under ``root`` (a package's folder) and the ``models``."""
     h = hashlib.sha256()
-    for f in files:
-        h.update(f.relative_to(here).as_posix().encode() + b"\0" + f.read_bytes())
+    for f in sorted(p for p in root.rglob("*.py") if "__pycache__" not in p.parts):
+        h.update(f.relative_to(root).as_posix().encode() + b"\0" + f.read_bytes())
+    for name, data in models:
+        h.update(b"models/" + name.encode() + b"\0" + data)
     return h.hexdigest()[:16]
+
+
+def _model_files() -> list[tuple[str, bytes]]:
+    """(path, bytes) of the packaged MJCF files, wherever the install keeps them (an
+    editable install maps bipedmj.models to the top-level models/ folder)."""
+    import importlib.resources
+
+    out: list[tuple[str, bytes]] = []
+
+    def walk(node, prefix: str) -> None:
+        for child in sorted(node.iterdir(), key=lambda c: c.name):
+            if child.is_dir():
+                if child.name != "__pycache__":
+                    walk(child, f"{prefix}{child.name}/")
+            elif child.name.endswith((".xml", ".py")):
+                out.append((prefix + child.name, child.read_bytes()))
+
+    walk(importlib.resources.files("bipedmj.models"), "")
+    return out
+
+
+@functools.lru_cache(maxsize=1)
+def dependency_versions() -> dict[str, str]:
+    """The versions that can change a result: DEPENDENCIES, Python, the machine."""
+    import platform
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"python": platform.python_version(), "machine": platform.machine()}
+    for name in DEPENDENCIES:
+        try:
+            out[name] = version(name)
+        except PackageNotFoundError:
+            out[name] = "absent"
+    return out
 
 
 def leg_fingerprint(model: str) -> str | None:
@@ -129,16 +164,9 @@ class SweepSpec:
 
     def __post_init__(self) -> None:
         legs.of(self.params)  # TypeError for anything but a leg's parameters
-        object.__setattr__(self, "v0", tuple(float(x) for x in self.v0))
-        object.__setattr__(self, "phi0_deg", tuple(float(x) for x in self.phi0_deg))
-        if self.mass is not None:
-            object.__setattr__(self, "mass", tuple(float(x) for x in self.mass))
-        if not self.v0 or not self.phi0_deg or (self.mass is not None and not self.mass):
-            raise InputError("every grid axis needs at least one value")
         for axis in ("v0", "phi0_deg", "mass"):
-            values = getattr(self, axis)
-            if values is not None and len(set(values)) != len(values):
-                raise InputError(f"the {axis} axis repeats a value: {list(values)!r}")
+            if getattr(self, axis) is not None:
+                object.__setattr__(self, axis, _axis(axis, getattr(self, axis)))
         if self.size > MAX_GRID_POINTS:
             raise InputError(f"the grid has {self.size} points, more than a sweep may hold "
                              f"({MAX_GRID_POINTS}); split the study")
@@ -204,6 +232,7 @@ class SweepSpec:
             "phi0_deg": list(self.phi0_deg), "mass": None if self.mass is None else list(self.mass),
             "delta0": self.delta0, "time": self.time, "engine": self.engine,
             "fixed_points": self.fixed_points, "version": __version__, "code": code_fingerprint(),
+            "deps": dependency_versions(),
             **({"fp_grid": list(self.fp_grid)} if self.fp_grid is not None else {}),
             **({"robustness": True} if self.robustness else {}),
             **({"basins": True} if self.basins else {}),
@@ -214,6 +243,26 @@ class SweepSpec:
     def key(self) -> str:
         text = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _axis(name: str, values) -> tuple[float, ...]:
+    """A grid axis as floats: a non-empty sequence of real numbers (a string is refused, not
+    read as its characters: v0='45' was the grid (4, 5)), strictly increasing (the
+    dataset's coordinate order, which every reader relies on)."""
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
+        raise InputError(f"the {name} axis must be a sequence of numbers, got {values!r}")
+    values = list(values)
+    bad = [x for x in values if not is_real(x)]
+    if bad:
+        raise InputError(f"the {name} axis must hold numbers, got {bad[0]!r}")
+    out = tuple(float(x) for x in values)
+    if not out:
+        raise InputError("every grid axis needs at least one value")
+    if len(set(out)) != len(out):
+        raise InputError(f"the {name} axis repeats a value: {list(out)!r}")
+    if any(b <= a for a, b in zip(out, out[1:])):
+        raise InputError(f"the {name} axis must increase, got {list(out)!r}")
+    return out
 
 
 def spec_from_args(model: str, params: ModelParams, *, v0: str, phi0: str, mass: str | None,

@@ -152,7 +152,13 @@ def limited_bounds(base: MuscleParams, limits: O.Limits | None) -> list[tuple[fl
                                            (1.0 if n == "ce_touchdown_length" else
                                             getattr(base, n)) for n in NAMES], base))
     lo, hi = out[k]
-    out[k] = (lo, max(lo * 1.0001, min(hi, limits.touchdown_bw / full)))
+    top = limits.touchdown_bw / full
+    if not top > lo:  # an empty range: every set the search could try breaks the limit
+        raise InputError(
+            f"--max-touchdown-bw {limits.touchdown_bw:g}: no STIM0 in the search's range "
+            f"[{lo:g}, {hi:g}] lands below it (STIM0 = {lo:g} lands with "
+            f"{lo * full:.3g} BW at the CE's optimal length); raise the limit")
+    out[k] = (lo, min(hi, top))
     return out
 
 
@@ -198,6 +204,11 @@ def tune(objective: str = "area", *, budget: int = 200, seed: int = 0, out: str 
     if budget < per_generation:
         raise InputError(f"--budget must be >= {per_generation} (one generation), got {budget}")
     base = base or MuscleParams()
+    # every input checked before anything is written (nothing half-written on disk)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) \
+            or not 0 <= seed < 2 ** 32:
+        raise InputError(f"--seed must be a whole number in [0, 2^32), got {seed!r}")
+    limited_bounds(base, limits)  # an empty STIM0 range under the touchdown limit
     try:
         os.makedirs(out, exist_ok=True)
     except OSError as e:
