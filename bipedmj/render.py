@@ -23,7 +23,6 @@ import functools
 import math
 import os
 import shutil
-import tempfile
 import time as _time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -529,12 +528,9 @@ def write_video(traj: GaitTrajectory, path: str | os.PathLike, *, fps: float, wi
         raise InputError(f"fps must be > 0, got {fps!r}")
     use_bundled_ffmpeg()
     codec = FORMATS[out.suffix.lower()]
-    fd, tmp = tempfile.mkstemp(prefix=f".{out.stem}.", suffix=out.suffix.lower(),
-                               dir=out.parent if str(out.parent) else ".")
-    os.close(fd)
-    umask = os.umask(0)
-    os.umask(umask)
-    os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would survive the rename
+    from .files import temp_beside
+
+    tmp = temp_beside(out, out.suffix.lower())
     t_render = 0.0
     try:
         kwargs = {} if codec == "gif" else {"crf": 23.0}

@@ -104,15 +104,14 @@ def _check_out(out: str | None, force: bool) -> Path | None:
 
 def _write(path: Path, text: str) -> None:
     """Write under a temporary name in the same directory, then rename (atomic)."""
-    import tempfile
+    from ..files import temp_beside
 
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp",
-                                   dir=path.parent.resolve())
+        tmp = temp_beside(path.parent.resolve() / path.name)
     except OSError as e:
         raise UsageError(f"--out {path}: cannot write there ({e.strerror})") from None
     try:
-        with os.fdopen(fd, "w") as f:
+        with open(tmp, "w") as f:
             f.write(text)
         os.replace(tmp, path)
     except BaseException:

@@ -5,7 +5,8 @@ the scientific stack only inside ``run``, so ``--help`` and ``--version`` stay f
 
 Exit statuses: 0 success; 1 with one line on stderr: the run was stopped by its environment
 (a worker that kept dying, a full disk, a lost scheduler; :class:`~bipedmj.errors.RunError`);
-2 bad input (one line on stderr naming what was typed); 130 interrupted (Ctrl-C); 141 the
+2 bad input (one line on stderr naming what was typed); 1 also for a write the environment
+refused (a full or read-only disk, a name too long: one line); 130 interrupted (Ctrl-C); 141 the
 reader of stdout went away (``bipedmj ... | head``: a quiet stop, as Unix tools end on
 SIGPIPE); 143 terminated (SIGTERM). Anything else is a bug and ends with its traceback
 (status 1). A sweep's checkpoints survive 1, 130 and 143.
@@ -16,6 +17,7 @@ SIGPIPE); 143 terminated (SIGTERM). Anything else is a bug and ends with its tra
 from __future__ import annotations
 
 import argparse
+import errno
 import logging
 import os
 import signal
@@ -131,7 +133,27 @@ def _silence_stdout() -> None:
         os.close(devnull)
 
 
+#: write failures of the environment (a full or read-only disk, a quota, a name too long for
+#: the file system, an I/O error): one line and exit 1, as a sweep's full disk
+WRITE_ERRNOS = frozenset(getattr(errno, n) for n in (
+    "ENOSPC", "EDQUOT", "EROFS", "EIO", "ENAMETOOLONG", "EFBIG", "EACCES", "EPERM", "EBADF")
+    if hasattr(errno, n))
+
+
+def _streams() -> bool:
+    """Make stdout and stderr unable to fail on a character their encoding lacks (an ASCII
+    locale, PYTHONIOENCODING=ascii): backslash escapes instead of a traceback after the
+    work is done. False if stdout is closed (``>&-``)."""
+    for stream in (sys.stdout, sys.stderr):
+        if stream is not None and hasattr(stream, "reconfigure"):
+            stream.reconfigure(errors="backslashreplace")
+    return sys.stdout is not None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    if not _streams():
+        print("bipedmj: error: standard output is closed; nothing was run", file=sys.stderr)
+        return 1
     previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         args = build_parser().parse_args(argv)
@@ -157,5 +179,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise  # some other pipe (a bug or a dead worker's): its traceback
         _silence_stdout()
         return 128 + signal.SIGPIPE
+    except OSError as e:
+        if e.errno not in WRITE_ERRNOS:
+            raise  # not the environment's: a bug, with its traceback
+        where = f": {e.filename}" if e.filename else " (standard output)" if e.errno in (
+            errno.ENOSPC, errno.EBADF, errno.EIO) else ""
+        print(f"bipedmj: error: {e.strerror}{where}", file=sys.stderr)
+        _silence_stdout()
+        return 1
     finally:
         signal.signal(signal.SIGTERM, previous)

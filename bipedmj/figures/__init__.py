@@ -70,8 +70,6 @@ def make_figure(name: str, data: Sequence[str], out: str, *, keep: bool = False,
     Returns the path written, or with ``keep`` the matplotlib Figure (for tests and
     notebooks). ``options`` go to the figure's function (fig5: ``boundaries``).
     """
-    import tempfile
-
     import matplotlib
 
     from .common import STYLE
@@ -79,16 +77,12 @@ def make_figure(name: str, data: Sequence[str], out: str, *, keep: bool = False,
     if name not in FIGURES:
         raise InputError(f"unknown figure {name!r}; choose one of {', '.join(FIGURES)}")
     out = output_path(out)
-    head, tail = os.path.split(out)
-    stem, ext = os.path.splitext(tail)
-    fd, tmp = tempfile.mkstemp(prefix=f".{stem}.", suffix=ext, dir=head or ".")
-    os.close(fd)
+    from ..files import temp_beside
+
+    tmp = temp_beside(out, os.path.splitext(out)[1])
     try:
         with matplotlib.rc_context({**STYLE, **({"savefig.dpi": dpi} if dpi else {})}):
             fig = FIGURES[name](tmp, list(data), **(options or {}))
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp's 0600 would survive the rename
         os.replace(tmp, out)
     except BaseException:
         with contextlib.suppress(OSError):
