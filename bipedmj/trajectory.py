@@ -295,19 +295,9 @@ def gait_from_results(path: str, model: str, at: tuple[float, float], *,
     """
     import os
 
-    import xarray as xr
+    from .sweep.dataset import load
 
-    if not os.path.isfile(path):
-        raise InputError(f"results file {path!r} does not exist")
-    try:
-        with xr.open_dataset(path) as f:
-            ds = f.load()
-    except Exception as e:  # noqa: BLE001 - any reader failure is a bad input file
-        raise InputError(f"cannot read results {path!r}: {' '.join(str(e).split())}") from None
-    missing = [k for k in ("v0", "phi0_deg") if k not in ds.coords] + \
-        [k for k in ("v_td", "delta_td_deg", "outcome") if k not in ds]
-    if missing:
-        raise InputError(f"results {path!r} lack {', '.join(missing)}: not a saved sweep")
+    ds = load(path)  # the one validator every reader of a sweep uses
     file_model = str(ds.attrs.get("model", model))
     if file_model != model:
         raise InputError(f"results {path!r} are for model {file_model!r}, not {model!r}")

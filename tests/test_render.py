@@ -274,7 +274,7 @@ def test_cli_from_results_renders_the_grid_point(tmp_path, capsys):
     (["--from", "SWEEP", "--at", "a,b"], "--at expects V,PHI0"),
     (["--from", "SWEEP", "--at", "9,22"], "outside the grid"),
     (["--from", "SWEEP"], "--from needs --at"),
-    (["--from", "nowhere.nc", "--at", "5,22"], "does not exist"),
+    (["--from", "nowhere.nc", "--at", "5,22"], "no such data file"),
     (["--from", "SWEEP", "--at", "5,22", "--v0", "5"], "leave them out"),
     (["--set", "bogus=1"], "unknown parameter 'bogus'"),
 ])

@@ -58,3 +58,54 @@ def test_tune_refuses_an_empty_search_before_writing_anything(tmp_path, argv, fr
                        text=True, timeout=120)
     assert r.returncode == 2 and fragment in r.stderr and r.stderr.count("\n") == 1, r.stderr
     assert not out.exists()
+
+
+def _fig5(tmp_path, name, ds):
+    path = tmp_path / f"{name}.nc"
+    ds.to_netcdf(path)
+    out = tmp_path / f"{name}.png"
+    r = subprocess.run([sys.executable, "-m", "bipedmj", "figure", "fig5", "--data", str(path),
+                        "--out", str(out), "-q"], capture_output=True, text=True, timeout=300)
+    return r, out
+
+
+def test_every_reader_sorts_or_refuses_a_dataset_by_its_coordinates(tmp_path):
+    # two halves of a sweep concatenated in the wrong order (README: split a study along
+    # v0), and the sweep transposed: the figure is the original's, byte for byte (before:
+    # exit 0 with the cells misplaced, and a traceback for a non-square transpose)
+    import hashlib
+    import os
+
+    import numpy as np
+    import xarray as xr
+
+    from bipedmj.sweep.dataset import load
+
+    src = os.path.join(os.path.dirname(__file__), "..", "renders", "data", "fig5-slip.nc")
+    ds = load(src)
+    digests = []
+    for name, variant in (("plain", ds),
+                          ("concat", xr.concat([ds.isel(v0=slice(30, None)),
+                                                ds.isel(v0=slice(0, 30))], dim="v0")),
+                          ("transposed", ds.transpose("phi0_deg", "v0"))):
+        r, out = _fig5(tmp_path, name, variant)
+        assert r.returncode == 0, r.stderr
+        digests.append(hashlib.sha256(out.read_bytes()).hexdigest())
+    assert len(set(digests)) == 1
+    r, _ = _fig5(tmp_path, "narrow", ds.isel(v0=slice(0, 20)).transpose("phi0_deg", "v0"))
+    assert r.returncode == 0, r.stderr
+    # what cannot be read right is refused in one line naming the file (before: tracebacks,
+    # and blank panels with exit 0 for an unknown outcome code)
+    codes = ds["outcome"].values.copy()
+    codes[0, 0] = 42
+    v = ds["v0"].values.copy()
+    v[3] = np.nan
+    for name, variant, fragment in (
+            ("nonjson", ds.assign_attrs(outcome_names="nope"), "not a JSON mapping"),
+            ("code", ds.assign(outcome=(ds["outcome"].dims, codes)), "outcome code 42"),
+            ("nov", ds.drop_vars("v_td"), "lacks v_td"),
+            ("nancoord", ds.assign_coords(v0=v), "non-finite value"),
+            ("repeat", xr.concat([ds, ds.isel(v0=slice(0, 2))], dim="v0"), "repeats a value")):
+        r, out = _fig5(tmp_path, name, variant)
+        assert r.returncode == 2 and fragment in r.stderr, (name, r.stderr)
+        assert r.stderr.count("\n") == 1 and not out.exists()

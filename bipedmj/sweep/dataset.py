@@ -163,8 +163,51 @@ def load(path: str):
             ds = ds.load()
     except Exception:  # noqa: BLE001 - any reader failure means: not a netCDF sweep
         raise InputError(f"cannot read {path}: not a netCDF sweep file") from None
-    missing = [k for k in ("outcome",) if k not in ds] + \
+    return checked(ds, path)
+
+
+#: the grid's coordinates, in the order every reader indexes them
+GRID_DIMS = ("v0", "phi0_deg", "mass")
+#: the variables every sweep holds
+SWEEP_VARS = ("outcome", "v_td", "delta_td_deg")
+
+
+def checked(ds, path: str = "the dataset"):
+    """A sweep as every reader may rely on it, or InputError naming the file and the fault:
+    its variables and attributes present, its outcome names a JSON mapping holding every
+    outcome code, its grid coordinates finite and without repeats, sorted ascending and in
+    the order (v0, phi0_deg[, mass], others) whatever a concatenation or transpose left
+    (a figure drew such a dataset's cells in the wrong places, and exited 0)."""
+    import json
+
+    import numpy as np
+
+    missing = [k for k in SWEEP_VARS if k not in ds] + \
         [k for k in ("model", "outcome_names") if k not in ds.attrs]
     if missing:
         raise InputError(f"{path} is not a bipedmj sweep (it lacks {', '.join(missing)})")
-    return ds
+    try:
+        names = {int(k): str(v) for k, v in json.loads(ds.attrs["outcome_names"]).items()}
+    except (TypeError, ValueError, AttributeError):
+        raise InputError(f"{path}: its outcome_names attribute is not a JSON mapping of "
+                         f"codes to names") from None
+    codes = set(np.unique(ds["outcome"].values).tolist())
+    unknown = sorted(c for c in codes if c not in names and c != -1)
+    if unknown:
+        raise InputError(f"{path}: outcome code {unknown[0]} has no name in outcome_names")
+    dims = [d for d in GRID_DIMS if d in ds.dims]
+    if dims[:2] != ["v0", "phi0_deg"]:
+        raise InputError(f"{path}: a sweep's grid has the dimensions v0 and phi0_deg, this "
+                         f"one {list(ds.dims)}")
+    for d in dims:
+        if d not in ds.coords:
+            raise InputError(f"{path}: the {d} axis has no coordinate values")
+        c = ds[d].values.astype(float)
+        if not np.isfinite(c).all():
+            raise InputError(f"{path}: the {d} coordinate holds a non-finite value")
+        if np.unique(c).size != c.size:
+            raise InputError(f"{path}: the {d} coordinate repeats a value (two sweeps "
+                             f"concatenated over one grid?)")
+    if any((np.diff(ds[d].values) < 0).any() for d in dims):
+        ds = ds.sortby(dims)
+    return ds.transpose(*dims, ...)
