@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from procs import alive, children
+from procs import alive, children, spawn
 
 from bipedmj import SweepSpec, params_for
 from bipedmj.errors import InputError, RunError
@@ -103,7 +103,7 @@ def one_go(tmp_path_factory):
 def _held(tmp_path: Path, phase: str, out: Path, extra=()):
     gate = tmp_path / "gate"
     env = dict(os.environ, BIPEDMJ_TEST_HOLD=phase, BIPEDMJ_TEST_GATE=str(gate))
-    proc = subprocess.Popen([sys.executable, "-c", HOOK, *ARGS, *extra, "--out", str(out)],
+    proc = spawn([sys.executable, "-c", HOOK, *ARGS, *extra, "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
                             cwd=tmp_path)
     return proc, gate

@@ -12,6 +12,7 @@ PACKAGE = Path(__file__).resolve().parents[1] / "bipedmj"
 #: layer of each module or subpackage, bottom up (a dotted key overrides its package's)
 LAYERS = {
     "errors": 0, "params": 0, "_numba_cache": 0, "_inner": 0, "engines": 0, "_static": 0, "slots": 0,
+    "files": 0,
     "laws": 1, "roots": 1,
     "section": 2, "convergence": 2,
     # the engines' leg-generic kernels, below the legs that specialise them

@@ -16,7 +16,7 @@ import time
 
 import pytest
 import xarray as xr
-from procs import alive, children
+from procs import alive, children, spawn
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="uses /proc")
 
@@ -55,7 +55,7 @@ def _stop_and_check_workers(proc, sig, outlived: str) -> None:
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
 def test_a_stopped_sweep_leaves_no_worker_and_resumes(tmp_path, sig):
     out = tmp_path / "s.nc"
-    proc = subprocess.Popen([sys.executable, "-c", HELD, *ARGS, "--out", str(out)],
+    proc = spawn([sys.executable, "-c", HELD, *ARGS, "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=tmp_path)  # outside the checkout: the installed package
     deadline = time.monotonic() + 180  # a fresh machine compiles the kernels first
@@ -93,7 +93,7 @@ sys.exit(main(sys.argv[1:]))
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL], ids=["SIGTERM", "SIGKILL"])
 def test_a_reproduction_stopped_while_compiling_leaves_no_worker(tmp_path, sig):
     out = tmp_path / "out"
-    proc = subprocess.Popen([sys.executable, "-c", HELD_COMPILE, "reproduce", "--quick",
+    proc = spawn([sys.executable, "-c", HELD_COMPILE, "reproduce", "--quick",
                              "--workers", "2", "--out", str(out)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=tmp_path)
@@ -118,7 +118,7 @@ call_all([(time.sleep, (60,), {}, "a long call"), (time.sleep, (60,), {}, "anoth
 
 def test_a_pool_worker_busy_when_its_parent_is_killed_dies_with_it(tmp_path):
     # before, such a worker finished its task and then waited for the next one forever
-    proc = subprocess.Popen([sys.executable, "-c", HELD_CALLS], stdout=subprocess.PIPE,
+    proc = spawn([sys.executable, "-c", HELD_CALLS], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, cwd=tmp_path)
     deadline = time.monotonic() + 60
     while len(children(proc.pid)) < 2:
