@@ -19,7 +19,7 @@ import pytest
 
 from bipedmj import legs
 from bipedmj.analysis.grf import stance_grf
-from bipedmj.laws.muscle import ECC_SHAPE, fv_asymptote, force_velocity
+from bipedmj.laws.muscle import ECC_SHAPE, force_velocity, fv_asymptote
 from bipedmj.legs.segmented import SegmentedParams, energy, force
 from bipedmj.maps import make_map
 
