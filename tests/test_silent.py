@@ -109,3 +109,27 @@ def test_every_reader_sorts_or_refuses_a_dataset_by_its_coordinates(tmp_path):
         r, out = _fig5(tmp_path, name, variant)
         assert r.returncode == 2 and fragment in r.stderr, (name, r.stderr)
         assert r.stderr.count("\n") == 1 and not out.exists()
+
+
+def test_render_bounds_its_length_before_sampling(tmp_path):
+    # --time 1e6 grew the memory by ~3.5 MB a simulated second with no bound and no word
+    out = tmp_path / "x.mp4"
+    for argv, fragment in ((["--time", "1e6"], "more than 36000"),
+                           (["--strides", "5000"], "--strides must lie in 1..2000"),
+                           (["--slowmo", "inf"], "--slowmo must be a finite number > 0")):
+        r = subprocess.run([sys.executable, "-m", "bipedmj", "render", "slip", "--v0", "5",
+                            "--phi0", "22", "--out", str(out), *argv], capture_output=True,
+                           text=True, timeout=120)
+        assert r.returncode == 2 and fragment in r.stderr and r.stderr.count("\n") == 1
+        assert not out.exists()
+
+
+@pytest.mark.parametrize("v0", ["1e-320", "1e308"])
+def test_an_extreme_speed_is_an_outcome_without_numpy_warnings(v0, tmp_path):
+    # NUMERICAL (NONFINITE), the first touchdown at t = 0, and no RuntimeWarning with
+    # source lines on stderr (the compile notice of a fresh install is the one line allowed)
+    r = subprocess.run([sys.executable, "-m", "bipedmj", "simulate", "slip", "--v0", v0,
+                        "--phi0", "22"], capture_output=True, text=True, timeout=300,
+                       cwd=tmp_path)
+    assert r.returncode == 0 and "NUMERICAL (NONFINITE)" in r.stdout, r.stderr
+    assert "Warning" not in r.stderr and "t = 0.0000 s" in r.stdout

@@ -70,15 +70,29 @@ def _parse_at(text: str | None) -> tuple[float, float]:
     return v, phi
 
 
+#: the longest video render makes: its frames are sampled into memory first (about 3.5 MB
+#: a simulated second at the defaults), so an unbounded --time filled the memory
+MAX_FRAMES, MAX_STRIDES = 36_000, 2_000
+
+
 def _check_numbers(args: argparse.Namespace) -> None:
     if args.fps is not None and not (math.isfinite(args.fps) and args.fps > 0):
-        raise UsageError(f"--fps must be > 0, got {args.fps:g}")
+        raise UsageError(f"--fps must be a finite number > 0, got {args.fps:g}")
     if not (math.isfinite(args.slowmo) and args.slowmo > 0):
-        raise UsageError(f"--slowmo must be > 0, got {args.slowmo:g}")
-    if args.strides is not None and args.strides < 1:
-        raise UsageError(f"--strides must be >= 1, got {args.strides}")
+        raise UsageError(f"--slowmo must be a finite number > 0, got {args.slowmo:g}")
+    if args.strides is not None and not 1 <= args.strides <= MAX_STRIDES:
+        raise UsageError(f"--strides must lie in 1..{MAX_STRIDES}, got {args.strides}")
     if args.time is not None and not (math.isfinite(args.time) and args.time > 0):
-        raise UsageError(f"--time must be > 0 s, got {args.time:g}")
+        raise UsageError(f"--time must be a finite number > 0 s, got {args.time:g}")
+    if args.time is not None:
+        from ..render import default_fps
+
+        fps = args.fps or default_fps(args.out)
+        frames = args.time * fps * args.slowmo
+        if frames > MAX_FRAMES:
+            raise UsageError(f"--time {args.time:g} s makes {frames:.3g} frames at {fps:g} "
+                             f"fps and slow motion x{args.slowmo:g}, more than {MAX_FRAMES} "
+                             f"(10 min at 60 fps); shorten it or render pieces")
     if args.results is None and args.at is not None:
         raise UsageError("--at needs --from RESULTS")
 

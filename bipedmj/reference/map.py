@@ -103,7 +103,7 @@ class ReferenceMap:
     @property
     def time_unit(self) -> float:
         """Seconds per unit of the kernels' dimensionless time, r0 / v_scale."""
-        return self.p[P_R0] / self.v_scale
+        return float(self.p[P_R0]) / self.v_scale  # (inf, not a warning, at v ~ 1e-320)
 
     def _buffer(self, ground: float = 0.0, n_traj: int = 0) -> Buffer:
         """The locked methods' buffer (one of ``n_traj`` trajectory rows made for the call),
@@ -200,7 +200,9 @@ class ReferenceMap:
                 (own.out, own.traj, own.work))
         td = td[:k + 1]
         tu = self.time_unit
-        rows = np.column_stack([td[:, 0] * tu, td[:, 1] * v0, td[:, 2]])
+        with np.errstate(over="ignore", invalid="ignore"):  # an extreme v0's inf * 0: NaN,
+            rows = np.column_stack([td[:, 0] * tu, td[:, 1] * v0, td[:, 2]])  # as classified
+        rows[0, 0] = 0.0  # the first touchdown is the clock's origin, whatever the unit
         events = [(rows[j, 0], rows[j, 0] + td[j + 1, 3] * tu, td[j + 1, 3] * tu,
                    td[j + 1, 4] * tu, OK) for j in range(k)]
         if code not in (RUNNING, PERIODIC):  # the failing stride
