@@ -60,6 +60,7 @@ def test_view_prints_touchdowns_and_takes_the_options(capsys):
     (["--steps", "10", "--timestep", "-1"], "timestep must be > 0"),
     (["--steps", "10", "--screenshot", "x.jpg"], ".png"),
     (["--v0", "5", "--phi0", "95", "--steps", "10"], "phi0 must lie in"),
+    (["--steps", "10", "--screenshot", "/nonexistent/x.png"], "no such folder"),  # before the run
 ])
 def test_view_bad_input_exits_2_naming_it(capsys, argv, message):
     code, out, err = run(capsys, "view", "slip", *argv)
@@ -126,3 +127,24 @@ def test_render_cli_draws_in_the_legs_own_scene(tmp_path, capsys):
     code, _, err = run(capsys, "render", "slip", "--v0", "5", "--phi0", "22", "--scene",
                        "model", "--camera", "close", "--out", str(tmp_path / "x.gif"))
     assert code == 2 and "close" in err and not (tmp_path / "x.gif").exists()
+
+
+def test_without_a_display_view_says_what_to_do_and_writes_nothing(tmp_path):
+    # before: MuJoCo's "could not initialize GLFW", exit 0, MUJOCO_LOG.TXT in the folder;
+    # and --screenshot without a display a mujoco.FatalError traceback: it renders offscreen
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY",
+                                                            "MUJOCO_GL")}
+    r = subprocess.run([sys.executable, "-m", "bipedmj", "view", "slip"], capture_output=True,
+                       text=True, timeout=120, cwd=tmp_path, env=env)
+    assert r.returncode == 2 and "run headless with --steps N, or under xvfb-run" in r.stderr
+    assert r.stderr.count("\n") == 1 and os.listdir(tmp_path) == []
+    shot = tmp_path / "shot.png"
+    r = subprocess.run([sys.executable, "-m", "bipedmj", "view", "slip", "--steps", "100",
+                        "--screenshot", str(shot)], capture_output=True, text=True,
+                       timeout=300, cwd=tmp_path, env=env)
+    assert r.returncode == 0, r.stderr
+    assert shot.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and sorted(os.listdir(tmp_path)) == ["shot.png"]

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 
@@ -59,13 +60,17 @@ def run(args: argparse.Namespace) -> int:
         raise UsageError("--json needs --steps N (the window prints as it runs)")
     if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
         raise UsageError(f"--duration must be > 0 s, got {args.duration:g}")
-    if args.screenshot is not None and not args.screenshot.endswith(".png"):
-        raise UsageError(f"--screenshot must name a .png file, got {args.screenshot!r}")
+    if args.screenshot is not None:
+        _check_screenshot(args.screenshot)
     params = params_from(args.model, args.sets, args.preset)
     v0, phi0, delta0 = _gait(args, legs.get(args.model))
     for name, value in (("--v0", v0), ("--phi0", phi0), ("--delta0", delta0)):
         if not math.isfinite(value):
             raise UsageError(f"{name} must be a finite number, got {value!r}")
+    if args.steps is None and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        # before: MuJoCo's "could not initialize GLFW", exit 0 and MUJOCO_LOG.TXT written
+        raise UsageError("no display for MuJoCo's viewer (DISPLAY is not set); run headless "
+                         "with --steps N, or under xvfb-run")
     m, d = runner.mujoco_runner(params, v0=v0, phi0_deg=phi0, delta0_deg=delta0,
                                 timestep=args.timestep)
     if args.steps is None:
@@ -145,19 +150,41 @@ def _window(m, d, args) -> int:
     return 0
 
 
+def _check_screenshot(path: str) -> None:
+    """--screenshot's path, checked before the run: a .png in an existing folder."""
+    from pathlib import Path
+
+    if not path.endswith(".png"):
+        raise UsageError(f"--screenshot must name a .png file, got {path!r}")
+    parent = Path(path).parent
+    if not parent.is_dir():
+        raise UsageError(f"--screenshot {path}: no such folder {str(parent)!r}")
+
+
 def _screenshot(m, d, path: str) -> None:
     """The side camera's view (the viewer's) of the current state, as a PNG written whole
-    (a temporary file renamed into place)."""
-    import os
-
+    (a temporary file renamed into place), rendered offscreen (EGL without a display, as
+    render does; a missing GL backend is one line, not MuJoCo's FatalError)."""
     import mujoco
     import numpy as np
     from PIL import Image
 
+    from ..files import temp_beside
+    from ..render import RenderBackendError, open_renderer
+
     mujoco.mj_forward(m, d)
-    with mujoco.Renderer(m, height=360, width=640) as r:
+    try:
+        r = open_renderer(m, 640, 360)
+    except RenderBackendError as e:
+        raise UsageError(f"--screenshot: {e}") from None
+    with r:
         r.update_scene(d, camera="side")
         pixels = np.asarray(r.render())
-    tmp = f"{path}.part"
-    Image.fromarray(pixels).save(tmp, format="PNG")
-    os.replace(tmp, path)
+    tmp = temp_beside(path, ".png")
+    try:
+        Image.fromarray(pixels).save(tmp, format="PNG")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
