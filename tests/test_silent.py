@@ -133,3 +133,26 @@ def test_an_extreme_speed_is_an_outcome_without_numpy_warnings(v0, tmp_path):
                        cwd=tmp_path)
     assert r.returncode == 0 and "NUMERICAL (NONFINITE)" in r.stdout, r.stderr
     assert "Warning" not in r.stderr and "t = 0.0000 s" in r.stdout
+
+
+def test_a_broken_plug_in_breaks_only_the_commands_that_ask_for_it(monkeypatch, capsys):
+    # a plug-in declared by an entry point whose module fails to import: asking for it is a
+    # one-line error naming it; listing the legs leaves it out with a warning; a command
+    # about another leg says what it would have said (before: `fixed-points slip --v-range
+    # 1:2` named the broken plug-in instead of --v-range's rule)
+    from importlib.metadata import EntryPoint
+
+    from bipedmj import legs
+    from bipedmj.cli import main
+
+    broken = EntryPoint("broken", "bipedmj_no_such_module:LEG", legs.ENTRY_POINT_GROUP)
+    monkeypatch.setattr(legs, "_entry_points", lambda: {"broken": broken})
+    with pytest.raises(InputError, match="leg 'broken': its entry point"):
+        legs.get("broken")
+    assert "broken" not in [leg.name for leg in legs.legs()]
+    code = main(["fixed-points", "slip", "--v0", "5", "--phi0", "22", "--v-range", "1:2"])
+    err = capsys.readouterr().err
+    assert code == 2 and "--v-range applies to legs with a 2-D map only" in err
+    assert "muscle" in err
+    code = main(["simulate", "broken", "--v0", "5", "--phi0", "22"])
+    assert code == 2 and "failed to load" in capsys.readouterr().err

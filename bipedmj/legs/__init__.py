@@ -117,8 +117,21 @@ def names() -> list[str]:
 
 
 def legs() -> list[Leg]:
-    """Every leg (importing them)."""
-    return [get(n) for n in names()]
+    """Every leg (importing them). A plug-in that fails to load is left out with a warning
+    naming it: it breaks only the commands that ask for it (get), not a listing of the
+    others (before, `fixed-points slip --v-range 1:2` named the broken plug-in instead of
+    saying that --v-range is for the 2-D legs)."""
+    import logging
+
+    out = []
+    for n in names():
+        try:
+            out.append(get(n))
+        except InputError as e:
+            if n in BUILTIN:
+                raise
+            logging.getLogger(__name__).warning("%s (left out)", e)
+    return out
 
 
 def get(name: str) -> Leg:
