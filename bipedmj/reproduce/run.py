@@ -142,6 +142,11 @@ def reproduce(out: str, *, quick: bool = False, workers: int | None = None,
     report = prepare_output(out, force=force)
     # one reproduction per folder: a second would rewrite the report the first is writing
     with output_lock(report):
+        from .stage import recover
+
+        what = recover(out)  # what a stopped run left half-moved or half-written
+        if what is not None:
+            log.info("%s the report and figures a stopped run left in %s/.staging", what, out)
         return _reproduce_locked(out, report, plan, workers, scheduler, progress)
 
 
@@ -182,13 +187,18 @@ def _reproduce(out, report, plan, workers, scheduler, label, progress) -> Reprod
     control = _control(out, plan, data, run, workers, progress)
     boundaries = done["boundaries"]
     grf = _grf_study()
-    figs = _figures(out, plan, run.paths, workers)
+    from .stage import commit, staging
+
+    stage = staging(out)  # the new figures and report, moved into place together
+    figs = _figures(out, plan, run.paths, workers, into=stage)
+    staged = list(figs.values())
     if history is not None:
         figs["tuning"] = os.path.relpath(os.path.join(out, "tune-vmax", "convergence.png"), out)
     findings = judge(plan, data, history, perturb, limited, control, boundaries, grf)
     wall = _time.perf_counter() - t_start
-    atomic_write_text(report, write(findings, figs, run.log, wall, workers=workers,
-                                    scheduler=label))
+    atomic_write_text(os.path.join(stage, REPORT), write(findings, figs, run.log, wall,
+                                                         workers=workers, scheduler=label))
+    commit(out, staged + [REPORT])
     return Reproduction(report, summary_rows(findings), wall)
 
 
@@ -436,9 +446,10 @@ def _perturbations(out: str, plan, data: dict, run: _Runner) -> dict:
     return {"records": records, "basins": basins, "gaits": gaits}
 
 
-def _figures(out: str, plan, paths: dict[str, str], workers: int | None = None
-             ) -> dict[str, str]:
-    """Draw every figure, on ``workers`` local processes (each figure is independent)."""
+def _figures(out: str, plan, paths: dict[str, str], workers: int | None = None,
+             into: str | None = None) -> dict[str, str]:
+    """Draw every figure, on ``workers`` local processes (each figure is independent), into
+    the folder ``into`` (default ``out``); their file names, by figure."""
     groups = {"fig3": [], "fig4": [], "fig5": [paths[f"fig5-{m}"] for m in MODELS_3],
               "engines": [paths[n] for pair in engine_pairs(plan).values() for n in pair],
               "multipliers": [p for n, p in paths.items() if n in ("fp-slip", "fp-segmented",
@@ -452,12 +463,13 @@ def _figures(out: str, plan, paths: dict[str, str], workers: int | None = None
                         for p in glob.glob(os.path.join(out, "data", f"basin-{m}.nc"))]
     groups["nu"] = ([p for n, p in paths.items() if n.startswith("nu-")]
                     + [paths["sens-segmented-c705-psi170"], paths["band-segmented"]])
-    jobs = [("fig5" if name == "muscle-band" else name, files, os.path.join(out, f"{name}.png"),
+    into = into or out
+    jobs = [("fig5" if name == "muscle-band" else name, files, os.path.join(into, f"{name}.png"),
              {}) for name, files in groups.items()]
     if not plan.quick:  # the boundaries by continuation (~40 s of continuation)
-        jobs += [("fig5", groups["fig5"], os.path.join(out, "fig5-boundaries.png"),
+        jobs += [("fig5", groups["fig5"], os.path.join(into, "fig5-boundaries.png"),
                   {"boundaries": True}),
-                 ("bifurcation", [], os.path.join(out, "bifurcation.png"), {})]
+                 ("bifurcation", [], os.path.join(into, "bifurcation.png"), {})]
     _draw(jobs, QUICK_DPI if plan.quick else None, min(len(jobs), workers or os.cpu_count() or 1))
     return {os.path.splitext(os.path.basename(j[2]))[0]: os.path.basename(j[2]) for j in jobs}
 
