@@ -60,15 +60,6 @@ def test_tune_refuses_an_empty_search_before_writing_anything(tmp_path, argv, fr
     assert not out.exists()
 
 
-def _fig5(tmp_path, name, ds):
-    path = tmp_path / f"{name}.nc"
-    ds.to_netcdf(path)
-    out = tmp_path / f"{name}.png"
-    r = subprocess.run([sys.executable, "-m", "bipedmj", "figure", "fig5", "--data", str(path),
-                        "--out", str(out), "-q"], capture_output=True, text=True, timeout=300)
-    return r, out
-
-
 def test_every_reader_sorts_or_refuses_a_dataset_by_its_coordinates(tmp_path):
     # two halves of a sweep concatenated in the wrong order (README: split a study along
     # v0), and the sweep transposed: the figure is the original's, byte for byte (before:
@@ -79,6 +70,7 @@ def test_every_reader_sorts_or_refuses_a_dataset_by_its_coordinates(tmp_path):
     import numpy as np
     import xarray as xr
 
+    from bipedmj.figures import make_figure
     from bipedmj.sweep.dataset import load
 
     src = os.path.join(os.path.dirname(__file__), "..", "renders", "data", "fig5-slip.nc")
@@ -88,12 +80,13 @@ def test_every_reader_sorts_or_refuses_a_dataset_by_its_coordinates(tmp_path):
                           ("concat", xr.concat([ds.isel(v0=slice(30, None)),
                                                 ds.isel(v0=slice(0, 30))], dim="v0")),
                           ("transposed", ds.transpose("phi0_deg", "v0"))):
-        r, out = _fig5(tmp_path, name, variant)
-        assert r.returncode == 0, r.stderr
-        digests.append(hashlib.sha256(out.read_bytes()).hexdigest())
+        variant.to_netcdf(tmp_path / f"{name}.nc")
+        out = make_figure("fig5", [str(tmp_path / f"{name}.nc")], str(tmp_path / f"{name}.png"),
+                          dpi=40)
+        digests.append(hashlib.sha256(open(out, "rb").read()).hexdigest())
     assert len(set(digests)) == 1
-    r, _ = _fig5(tmp_path, "narrow", ds.isel(v0=slice(0, 20)).transpose("phi0_deg", "v0"))
-    assert r.returncode == 0, r.stderr
+    ds.isel(v0=slice(0, 20)).transpose("phi0_deg", "v0").to_netcdf(tmp_path / "narrow.nc")
+    assert load(str(tmp_path / "narrow.nc"))["outcome"].dims == ("v0", "phi0_deg")
     # what cannot be read right is refused in one line naming the file (before: tracebacks,
     # and blank panels with exit 0 for an unknown outcome code)
     codes = ds["outcome"].values.copy()
@@ -106,9 +99,17 @@ def test_every_reader_sorts_or_refuses_a_dataset_by_its_coordinates(tmp_path):
             ("nov", ds.drop_vars("v_td"), "lacks v_td"),
             ("nancoord", ds.assign_coords(v0=v), "non-finite value"),
             ("repeat", xr.concat([ds, ds.isel(v0=slice(0, 2))], dim="v0"), "repeats a value")):
-        r, out = _fig5(tmp_path, name, variant)
-        assert r.returncode == 2 and fragment in r.stderr, (name, r.stderr)
-        assert r.stderr.count("\n") == 1 and not out.exists()
+        path = tmp_path / f"{name}.nc"
+        variant.to_netcdf(path)
+        with pytest.raises(InputError, match=fragment):
+            load(str(path))
+    # the command line: exit 2, one line, no figure
+    out = tmp_path / "code.png"
+    r = subprocess.run([sys.executable, "-m", "bipedmj", "figure", "fig5", "--data",
+                        str(tmp_path / "code.nc"), "--out", str(out)], capture_output=True,
+                       text=True, timeout=300)
+    assert r.returncode == 2 and "outcome code 42" in r.stderr and r.stderr.count("\n") == 1
+    assert not out.exists()
 
 
 def test_render_bounds_its_length_before_sampling(tmp_path):
@@ -156,3 +157,33 @@ def test_a_broken_plug_in_breaks_only_the_commands_that_ask_for_it(monkeypatch, 
     assert "muscle" in err
     code = main(["simulate", "broken", "--v0", "5", "--phi0", "22"])
     assert code == 2 and "failed to load" in capsys.readouterr().err
+
+
+def test_a_basin_that_reaches_its_speed_window_is_flagged_as_a_bound(monkeypatch):
+    # the muscle's basin is scanned over 0.5-1.5 v*: attracted starts on the window's first
+    # or last speed mean the basin goes on beyond it, so its size is a lower bound (flagged
+    # in the dataset, printed with ">=" in the report); one inside the window is measured
+    import types
+
+    import bipedmj.analysis.basins as B
+
+    orbit = types.SimpleNamespace(v=6.0, delta=0.09, delta_deg=5.2, multipliers=(0.9, 0.5))
+    P = params_for("muscle")
+    for inside, bound in ((lambda v, d: True, 1), (lambda v, d: 5.0 < v < 7.0, 0)):
+        monkeypatch.setattr(B, "attracted", lambda p, phi, o, v, d, inside=inside, **k:
+                            inside(v, d))
+        ds = B.basin_dataset(P, 6.0, 0.13, orbit, n_v=5, n_delta=4)
+        assert ds.attrs["basin_size_is_bound"] == bound
+
+
+def test_a_tuned_parameter_at_its_search_bound_is_said_to_be_one():
+    # a best set whose feedback gain sits at the search's upper bound 3.0 is the search's
+    # limit, not an optimum inside it (the same rule as a scan's limit)
+    import dataclasses
+
+    from bipedmj.cli.tune import _at_bound
+
+    base = params_for("muscle")
+    assert _at_bound(base, base, None) == []  # the default set lies inside every range
+    edge = dataclasses.replace(base, feedback_gain=3.0, stim0=0.01)
+    assert _at_bound(edge, base, None) == ["stim0", "feedback_gain"]

@@ -76,6 +76,10 @@ def basin_dataset(params: ModelParams, v0: float, phi0: float, orbit: FixedPoint
                           attrs={**attrs, "basin_size": size, "basin_units": "deg"})
     v, d, mask, size = basin_2d(params, phi0, orbit, n_v=n_v, n_delta=n_delta or 46,
                                 engine=engine, time=time)
+    # attracted starts on the window's first or last speed: the basin goes on beyond the
+    # scan, so its size is a lower bound (the 1-D basin's window is the whole section)
+    bound = int(bool(mask[0].any() or mask[-1].any()))
     return xr.Dataset({"attracted": (("v", "delta_deg"), mask.astype("i1"))},
                       coords={"v": v, "delta_deg": np.degrees(d)},
-                      attrs={**attrs, "basin_size": size, "basin_units": "m/s x deg"})
+                      attrs={**attrs, "basin_size": size, "basin_units": "m/s x deg",
+                             "basin_size_is_bound": bound})

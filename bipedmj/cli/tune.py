@@ -27,6 +27,20 @@ def limits_of(args: argparse.Namespace):
     return None if td is None and peak is None else Limits(td, peak)
 
 
+def _at_bound(best, base, limits) -> list[str]:
+    """The searched parameters whose best value lies within 1e-3 of its range from a bound
+    (the STIM0 bound lowered under a touchdown-force limit included)."""
+    from ..tune.search import limited_bounds
+    from ..tune.space import NAMES
+
+    out = []
+    for name, (lo, hi) in zip(NAMES, limited_bounds(base, limits)):
+        x = getattr(best, name)
+        if min(x - lo, hi - x) <= 1e-3 * (hi - lo):
+            out.append(name)
+    return out
+
+
 def register(sub) -> None:
     from ..tune import OBJECTIVES
 
@@ -72,17 +86,24 @@ def run(args: argparse.Namespace) -> int:
                force=args.force, limits=limits_of(args))
     best = res.best_params(base)
     lim = limits_of(args)
+    edge = _at_bound(best, base, lim)
     doc = {"objective": res.objective, "limits": lim.as_dict() if lim else None,
            "value": res.best.score(res.objective),
            "default_value": res.default.score(res.objective),
            "params": {n: getattr(best, n) for n in NAMES}, "best": res.best.as_dict(),
-           "default": res.default.as_dict(), "evaluations": res.evaluations, "files": res.files}
+           "default": res.default.as_dict(), "evaluations": res.evaluations, "files": res.files,
+           # parameters of the best set at the search's bound: the optimum may lie beyond it
+           "at_bound": edge}
     if args.json:
         print(dump_json(doc))
     else:
         print(f"best {res.objective} = {doc['value']:g} (default {doc['default_value']:g}) "
               f"after {res.evaluations} evaluations")
-        print("  " + ", ".join(f"{n} = {v:.4g}" for n, v in doc["params"].items()))
+        print("  " + ", ".join(f"{n} = {v:.4g}" + (" (the search's bound)" if n in edge else "")
+                               for n, v in doc["params"].items()))
+        if edge:
+            print(f"  {', '.join(edge)} at the search's bound: the best set there is a bound "
+                  f"of the search, not an optimum inside it")
         for f in res.files.values():
             print(f)
     return 0

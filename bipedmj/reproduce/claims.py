@@ -888,6 +888,7 @@ class Basin:
     size: float
     units: str
     max_abs_multiplier: float    #: of the orbit
+    bound: bool = False          #: the basin reaches the scan's window: size a lower bound
 
 
 @dataclass(frozen=True)
@@ -930,7 +931,8 @@ def judge_robustness(perturb: dict, grids: dict) -> RobustnessStudy:
         agree = all(abs(r.step_down - o.step_down) <= RESOLUTION
                     and abs(r.step_up - o.step_up) <= RESOLUTION for r, o in pairs)
     basins = {m: Basin(float(ds.attrs["basin_size"]), ds.attrs["basin_units"],
-                       float(ds.attrs["orbit_max_abs_multiplier"]))
+                       float(ds.attrs["orbit_max_abs_multiplier"]),
+                       bool(ds.attrs.get("basin_size_is_bound", 0)))
               for m, ds in perturb.get("basins", {}).items()}
     grid = {}
     for m, ds in grids.items():

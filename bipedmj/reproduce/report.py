@@ -835,7 +835,9 @@ def _robustness(w, r, figs, plan) -> None:
     w("| leg | basin size | orbit max abs(lambda) |")
     w("|---|---|---|")
     for m, bs in r.basins.items():
-        w(f"| {m} | {bs.size:.3g} {bs.units} | {bs.max_abs_multiplier:.3g} |")
+        size = (f">= {bs.size:.3g} {bs.units} (reaches the scan's speed window)" if bs.bound
+                else f"{bs.size:.3g} {bs.units}")
+        w(f"| {m} | {size} | {bs.max_abs_multiplier:.3g} |")
     w("")
 
 
