@@ -23,3 +23,13 @@ def temp_beside(path: str | os.PathLike, suffix: str = ".tmp") -> str:
     os.umask(umask)
     os.chmod(tmp, 0o666 & ~umask)
     return tmp
+
+
+def missing_folder(parent: str | os.PathLike) -> str:
+    """Why ``parent`` cannot hold an output: "is a file, not a folder" or "does not exist"."""
+    p = Path(parent)
+    for up in (p, *p.parents):
+        if up.exists():
+            return (f"{str(up)!r} is a file, not a folder" if not up.is_dir() else
+                    f"{str(p)!r} does not exist")
+    return f"{str(p)!r} does not exist"

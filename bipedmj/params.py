@@ -53,18 +53,18 @@ def _check_finite(obj: Any) -> None:
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
         if not is_real(value):
-            raise ParameterError(f.name, f"{f.name} must be a number, got {value!r}")
+            raise ParameterError(f.name, f"{f.name} must be a number, got {shown(value)}")
         if math.isnan(value) and f.metadata.get("derived"):
             continue
         if not math.isfinite(value):
-            raise ParameterError(f.name, f"{f.name} must be finite, got {value!r}")
+            raise ParameterError(f.name, f"{f.name} must be finite, got {shown(value)}")
 
 
 def positive(obj: Any, *names: str) -> None:
     for name in names:
         value = getattr(obj, name)
         if not value > 0:
-            raise ParameterError(name, f"{name} must be > 0, got {value!r}")
+            raise ParameterError(name, f"{name} must be > 0, got {shown(value)}")
 
 
 def require(ok: bool, name: str, message: str) -> None:
@@ -201,6 +201,15 @@ class ModelParams:
 MODELS: dict[str, type[ModelParams]] = {}
 
 
+def shown(x) -> str:
+    """A value for a message: a numpy scalar as the Python number it holds ("inf", not
+    "np.float64(inf)")."""
+    item = getattr(x, "item", None)
+    if item is not None and getattr(x, "shape", None) == ():
+        x = item()
+    return repr(x)
+
+
 def check_touchdown(v: float, delta: float) -> None:
     """Validate a stride's start on the section, as a map's ``step`` takes it: numbers (a
     bool is none), a speed > 0 m/s and a descending direction in [0, pi) rad (beyond pi/2
@@ -210,24 +219,24 @@ def check_touchdown(v: float, delta: float) -> None:
             and 0.0 <= delta <= 0.5 * math.pi:
         return  # the common case at a tenth of a microsecond (the stride costs ~15 us)
     if not is_real(v):
-        raise InputError(f"v must be a number (m/s), got {v!r}")
+        raise InputError(f"v must be a number (m/s), got {shown(v)}")
     if not is_real(delta):
-        raise InputError(f"delta must be a number (rad), got {delta!r}")
+        raise InputError(f"delta must be a number (rad), got {shown(delta)}")
     if math.isfinite(v) and not v > 0:
-        raise InputError(f"v must be > 0 m/s, got {v!r}")
+        raise InputError(f"v must be > 0 m/s, got {shown(v)}")
     if math.isfinite(delta) and not 0.0 <= delta < math.pi:
         # (pi/2, pi): descending backwards, a classified BACKDROPPED before any stance
         raise InputError(f"delta must lie in [0, pi) rad (a descending touchdown), got "
-                         f"{delta!r}")
+                         f"{shown(delta)}")
 
 
 def check_gait(v0: float, phi0: float, delta0: float = 0.0) -> None:
     """Validate a touchdown condition: speed (m/s), leg angle and velocity direction (rad)."""
     for name, value in (("v0", v0), ("phi0", phi0), ("delta0", delta0)):
         if not (is_real(value) and math.isfinite(value)):
-            raise InputError(f"{name} must be a finite number, got {value!r}")
+            raise InputError(f"{name} must be a finite number, got {shown(value)}")
     if not v0 > 0:
-        raise InputError(f"v0 must be > 0 m/s, got {v0!r}")
+        raise InputError(f"v0 must be > 0 m/s, got {shown(v0)}")
     if not 0.0 <= phi0 < math.pi / 2:
         raise InputError(f"phi0 must lie in [0 deg, 90 deg), got {math.degrees(phi0):g} deg")
     if not 0.0 <= delta0 <= math.pi / 2:  # the section: touchdown height, descending

@@ -496,7 +496,9 @@ def check_output(path: str | os.PathLike) -> Path:
         raise InputError(f"output {str(p)!r} is a directory")
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
-        raise InputError(f"output directory {str(parent)!r} does not exist")
+        from .files import missing_folder
+
+        raise InputError(f"output directory: {missing_folder(parent)}")
     if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
         raise InputError(f"output {str(p)!r} is not writable")
     return p

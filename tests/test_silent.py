@@ -187,3 +187,31 @@ def test_a_tuned_parameter_at_its_search_bound_is_said_to_be_one():
     assert _at_bound(base, base, None) == []  # the default set lies inside every range
     edge = dataclasses.replace(base, feedback_gain=3.0, stim0=0.01)
     assert _at_bound(edge, base, None) == ["stim0", "feedback_gain"]
+
+
+@pytest.mark.parametrize("engine", ["reference", "mujoco"])
+def test_a_map_pickles_and_copies_into_a_map_of_its_own(engine):
+    # pickling raised "Can't pickle local object", deepcopy "a Static is immutable", and
+    # copy.copy shared the buffer (two threads on a "copy" overwrote each other's strides):
+    # each now gives a new map of the same definition, with the same strides
+    import copy
+    import pickle
+
+    m = make_map(SLIP, math.radians(22.0), engine=engine, v_scale=5.0)
+    want = m(5.0, 0.1)
+    for c in (pickle.loads(pickle.dumps(m)), copy.copy(m), copy.deepcopy(m)):
+        assert c is not m and type(c) is type(m) and c(5.0, 0.1) == want
+
+
+def test_messages_show_numbers_as_typed_and_say_a_file_is_in_the_way(tmp_path):
+    import numpy as np
+
+    from bipedmj.params import check_gait
+
+    with pytest.raises(InputError, match=r"got inf$"):  # not "np.float64(inf)"
+        check_gait(np.float64("inf"), 0.3)
+    (tmp_path / "afile").write_text("")
+    r = subprocess.run([sys.executable, "-m", "bipedmj", "figure", "fig3", "--out",
+                        str(tmp_path / "afile" / "x.png")], capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 2 and "is a file, not a folder" in r.stderr  # not "does not exist"

@@ -98,7 +98,9 @@ def _check_out(out: str | None, force: bool) -> Path | None:
     if path.is_dir():
         raise UsageError(f"--out {out}: is a directory")
     if not path.parent.resolve().is_dir():
-        raise UsageError(f"--out {out}: no such directory {str(path.parent)!r}")
+        from ..files import missing_folder
+
+        raise UsageError(f"--out {out}: {missing_folder(path.parent)}")
     return path
 
 

@@ -164,6 +164,7 @@ class MujocoMap:
         if self.p.size > MAX_PARAMS:
             raise InputError(f"leg {leg.name!r}: its packed vector is longer than {MAX_PARAMS}")
         self.kernels = kernels(leg.name, leg.engine)
+        self.terrain, self.floor = tuple(terrain), float(floor)
         self.model = m = build_model(params, terrain=terrain, floor=floor)
         self.data = d = mujoco.MjData(m)
         ffi.check_data(d)
@@ -180,6 +181,11 @@ class MujocoMap:
         #: one stride at a time: it steps this engine's mjData, sets its mjModel's timestep
         #: before every step and leaves its results in self.out (see the class docstring)
         self._lock = threading.Lock()
+
+    def __reduce__(self):
+        # pickled or copied, a map is made anew (its mjModel, mjData and lock are its own)
+        return _rebuilt, (self.params, self.phi0, self.v_scale, self.settings, self.terrain,
+                          self.floor)
 
     def _index_table(self, m: mujoco.MjModel) -> np.ndarray:
         ia = np.full(N_IA, -1, dtype=np.int64)
@@ -292,3 +298,9 @@ class MujocoMap:
             x0 = rows[-1, 1]
             v, delta = s.v, s.delta
         return EngineRecord(np.concatenate(chunks), tuple(result))
+
+
+def _rebuilt(params, phi0, v_scale, settings, terrain, floor) -> MujocoMap:
+    """A map equal to a pickled or copied one (MujocoMap.__reduce__)."""
+    return MujocoMap(params, phi0, v_scale=v_scale, settings=settings, terrain=terrain,
+                     floor=floor)

@@ -56,7 +56,9 @@ def output_path(out: str | os.PathLike) -> str:
                          + ", ".join("." + f for f in image_formats()))
     parent = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(parent):
-        raise InputError(f"output directory {parent} does not exist")
+        from ..files import missing_folder
+
+        raise InputError(f"output directory: {missing_folder(parent)}")
     return out
 
 

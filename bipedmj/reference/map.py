@@ -82,6 +82,12 @@ class ReferenceMap:
         self._own = None  # the locked methods' buffer, made on first use
         self._lock = threading.Lock()
 
+    def __reduce__(self):
+        # pickled or copied, a map is made anew from what defines it (its compiled kernels,
+        # buffers and lock are the process's own): copy.copy shared the buffer before, so
+        # two threads on the "copies" overwrote each other's strides
+        return _rebuilt, (self.params, self.phi0, self.v_scale, self.rtol, self.atol)
+
     def _new_buffer(self, p: np.ndarray, n_traj: int = 0) -> Buffer:
         return new_buffer(self.leg.reference.memory.work_rows, p,
                           (self.v_scale, self.phi0, self.rtol, self.atol), n_traj)
@@ -219,3 +225,8 @@ def stride_cap(params: ModelParams, v0: float, time: float) -> int:
     """Most strides a run of ``time`` seconds may take: generous (a stride lasts at least its
     stance, more than ~0.02 r0/v), bounded so the touchdown array stays small."""
     return int(min(1_000_000, max(1000, 50 * time * max(v0, 1.0) / params.touchdown_length)))
+
+
+def _rebuilt(params, phi0, v_scale, rtol, atol) -> ReferenceMap:
+    """A map equal to a pickled or copied one (ReferenceMap.__reduce__)."""
+    return ReferenceMap(params, phi0, v_scale=v_scale, rtol=rtol, atol=atol)

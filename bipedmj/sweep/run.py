@@ -47,7 +47,9 @@ def check_output(out: str, *, force: bool) -> None:
         raise InputError(output_exists_error(out))
     parent = os.path.dirname(os.path.abspath(out))
     if not os.path.isdir(parent):
-        raise InputError(f"output directory {parent} does not exist")
+        from ..files import missing_folder
+
+        raise InputError(f"output directory: {missing_folder(parent)}")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise InputError(f"output directory {parent} is not writable")
 
