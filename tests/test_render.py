@@ -265,7 +265,7 @@ def test_cli_from_results_renders_the_grid_point(tmp_path, capsys):
     (["--width", "0"], "width must be a positive"),
     (["--height", "0"], "height must be a positive"),
     (["--width", "4000"], "exceeds the offscreen buffer"),
-    (["--fps", "0"], "--fps must be a finite number > 0"),
+    (["--fps", "0"], "--fps must lie in (0, 240]"),
     (["--slowmo", "-1"], "--slowmo must be a finite number > 0"),
     (["--strides", "0"], "--strides must lie in 1..2000"),
     (["OUT=missing/dir/x.mp4"], "does not exist"),

@@ -73,11 +73,13 @@ def _parse_at(text: str | None) -> tuple[float, float]:
 #: the longest video render makes: its frames are sampled into memory first (about 3.5 MB
 #: a simulated second at the defaults), so an unbounded --time filled the memory
 MAX_FRAMES, MAX_STRIDES = 36_000, 2_000
+#: the fastest frame rate a video is written at (players show at most a few hundred)
+MAX_FPS = 240.0
 
 
 def _check_numbers(args: argparse.Namespace) -> None:
-    if args.fps is not None and not (math.isfinite(args.fps) and args.fps > 0):
-        raise UsageError(f"--fps must be a finite number > 0, got {args.fps:g}")
+    if args.fps is not None and not (math.isfinite(args.fps) and 0 < args.fps <= MAX_FPS):
+        raise UsageError(f"--fps must lie in (0, {MAX_FPS:g}], got {args.fps:g}")
     if not (math.isfinite(args.slowmo) and args.slowmo > 0):
         raise UsageError(f"--slowmo must be a finite number > 0, got {args.slowmo:g}")
     if args.strides is not None and not 1 <= args.strides <= MAX_STRIDES:
