@@ -109,7 +109,44 @@ def load_spec(model: str | ModelParams, *, phi0_deg: float | None = None,
         if j.name not in ("body_x", "body_z"):
             j.stiffness, j.damping = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
     spec.nuserdata = max(spec.nuserdata, NUD_PASSIVE + leg.engine_userdata)
+    _record(spec, params, phi0)
     return spec, params, phi0
+
+
+#: the custom text element that keeps a scene's parameters and touchdown angle through
+#: MjSpec.to_xml (a text is written verbatim; numbers and positions only to 6 digits)
+RUNNER_TEXT = "bipedmj_params"
+
+
+def _record(spec: mujoco.MjSpec, params: ModelParams, phi0: float) -> None:
+    """Write the parameters and phi0 into the spec's RUNNER_TEXT, exactly (repr: 17
+    digits), replacing an older record."""
+    import dataclasses
+    import json
+
+    for t in list(spec.texts):
+        if t.name == RUNNER_TEXT:
+            spec.delete(t)
+    values = {f.name: float(getattr(params, f.name)) for f in dataclasses.fields(params)}
+    spec.add_text(name=RUNNER_TEXT, data=json.dumps(
+        {"model": params.model, "params": values, "phi0": float(phi0)}))
+
+
+def _saved(m: mujoco.MjModel) -> tuple[ModelParams, float] | None:
+    """(params, phi0) a saved scene's RUNNER_TEXT holds, or None without one."""
+    import json
+
+    i = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_TEXT, RUNNER_TEXT)
+    if i < 0:
+        return None
+    adr, n = m.text_adr[i], m.text_size[i]
+    try:
+        rec = json.loads(bytes(m.text_data[adr:adr + n]).split(b"\0")[0].decode())
+        cls = legs.get(rec["model"]).params
+        return cls(**rec["params"]), float(rec["phi0"])
+    except (ValueError, KeyError, TypeError) as e:
+        raise InputError(f"the model's {RUNNER_TEXT!r} text is not a parameter record "
+                         f"({e})") from None
 
 
 def compile_spec(spec: mujoco.MjSpec, params: ModelParams, phi0: float) -> mujoco.MjModel:
@@ -206,17 +243,36 @@ def callbacks(m: mujoco.MjModel, params: ModelParams | None = None) -> Iterator[
     defaults) with the toe's angle as phi0."""
     b = _block(m)
     if params is not None or b[N_MAGIC] != MODEL_MAGIC:
-        params = params if params is not None else _leg_of(m).params()
-        r0 = params.touchdown_length
-        pos = m.geom("toe").pos
-        if abs(math.hypot(pos[0], pos[2]) - r0) > 1e-9 * r0:
-            raise InputError(f"the toe lies {math.hypot(pos[0], pos[2]):.6g} m from the body; "
-                             f"these parameters touch down at r0 = {r0:.6g} m")
-        write_block(m, params, _toe_angle(pos))
+        params, phi0 = _params_of(m, params)
+        write_block(m, params, phi0)
     elif b[N_PID] != os.getpid():
         _write_callbacks(m, _leg_of(m))
     with installed():
         yield m
+
+
+def _params_of(m: mujoco.MjModel, params: ModelParams | None) -> tuple[ModelParams, float]:
+    """The parameters and phi0 a model's block is written from: ``params`` with the toe's
+    angle; else a saved scene's record (MjSpec.to_xml kept it verbatim, the toe only to 6
+    digits: the toe is put back exactly where the record's parameters and phi0 place it);
+    else the leg's defaults with the toe's angle."""
+    saved = _saved(m) if params is None else None
+    if saved is not None:
+        params, phi0 = saved
+        r0 = params.touchdown_length
+        if abs(math.hypot(m.geom("toe").pos[0], m.geom("toe").pos[2]) - r0) > 1e-5 * r0:
+            raise InputError(f"the toe was moved from where the model's saved parameters put "
+                             f"it (r0 = {r0!r} m at phi0 = {math.degrees(phi0)!r} deg)")
+        m.geom("toe").pos[:] = [r0 * math.sin(phi0), 0.0, -r0 * math.cos(phi0)]
+        return params, phi0
+    params = params if params is not None else _leg_of(m).params()
+    r0 = params.touchdown_length
+    pos = m.geom("toe").pos
+    lies = math.hypot(pos[0], pos[2])
+    if abs(lies - r0) > 1e-9 * r0:
+        raise InputError(f"the toe lies {lies!r} m from the body; these parameters touch down "
+                         f"at r0 = {r0!r} m ({abs(lies - r0):.2g} m apart)")
+    return params, _toe_angle(pos)
 
 
 class Touchdown(NamedTuple):

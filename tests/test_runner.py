@@ -215,3 +215,39 @@ def test_a_step_retaken_from_the_integration_state_repeats_bit_for_bit():
         mujoco.mj_setState(m, d, saved, spec)
         again = run(m, d, time=1.0)
     assert len(first) >= 2 and again == first and np.array_equal(d.qpos, q1)
+
+
+@pytest.mark.parametrize("leg", ["slip", "segmented"])
+def test_a_scene_saved_with_to_xml_runs_with_its_own_parameters(leg):
+    # MjSpec.to_xml writes numbers (the toe's position, the runner's numeric block) to 6
+    # digits or not at all: reloading the shipped scene raised "the toe lies 1 m from the
+    # body; these parameters touch down at r0 = 1 m", and an edited k = 30 kN/m ran with the
+    # default. The scene keeps its parameters and phi0 in a custom text, written verbatim:
+    # reloaded, its body runs bit for bit as in the scene it was saved from, not as the default
+    import dataclasses
+
+    from bipedmj import legs as L
+    from bipedmj.runner import callbacks, compile_spec, load_spec, set_touchdown
+
+    base = L.get(leg).params()
+    field = "stiffness" if leg == "slip" else "knee_stiffness"
+    edited = dataclasses.replace(base, **{field: 1.5 * getattr(base, field)})
+
+    def run(m, steps=20000):
+        with callbacks(m):
+            d = mujoco.MjData(m)
+            set_touchdown(m, d, 5.0, 0.0)
+            for _ in range(steps):
+                mujoco.mj_step(m, d)
+            # the body's state (the drawn leg's joints, placed by the callbacks from rounded
+            # visual geometry, differ at 1e-25 in their velocities)
+            return np.array([d.joint(j).qpos[0] for j in ("body_x", "body_z")]
+                            + [d.joint(j).qvel[0] for j in ("body_x", "body_z")])
+
+    for params in (base, edited):
+        spec, p, phi0 = load_spec(params, phi0_deg=24.0)
+        direct = run(compile_spec(spec, p, phi0))
+        saved = run(mujoco.MjSpec.from_string(spec.to_xml()).compile())
+        assert np.array_equal(direct, saved)
+    spec, p, phi0 = load_spec(base, phi0_deg=24.0)
+    assert not np.array_equal(run(compile_spec(spec, p, phi0)), direct)  # k mattered
