@@ -242,6 +242,7 @@ def callbacks(m: mujoco.MjModel, params: ModelParams | None = None) -> Iterator[
     keeps its parameters; one loaded from its file gets ``params`` (default: its leg's
     defaults) with the toe's angle as phi0."""
     b = _block(m)
+    _check_stepping(m)
     if params is not None or b[N_MAGIC] != MODEL_MAGIC:
         params, phi0 = _params_of(m, params)
         write_block(m, params, phi0)
@@ -249,6 +250,36 @@ def callbacks(m: mujoco.MjModel, params: ModelParams | None = None) -> Iterator[
         _write_callbacks(m, _leg_of(m))
     with installed():
         yield m
+
+
+#: the model files' stepping, at which the runner's accuracy is documented and tested
+FILE_TIMESTEP = 1e-4
+#: models already warned about (one warning per model and setting, not per install)
+_WARNED: set = set()
+
+
+def _check_stepping(m: mujoco.MjModel) -> None:
+    """Warn once when the model steps otherwise than the files (RK4 at 1e-4 s), at which
+    the runner's accuracy holds: measured elsewhere, the SLIP lost 0.041 m/s in 60 s and the
+    muscle fell from 6.045 to 5.263 m/s at MuJoCo's defaults (Euler, 2 ms), and with RK4
+    at 5 ms the muscle fell after one stride."""
+    import logging
+
+    rk4 = m.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
+    dt = float(m.opt.timestep)
+    key = (m._address, int(m.opt.integrator), dt)
+    if (rk4 and dt <= FILE_TIMESTEP * (1 + 1e-9)) or key in _WARNED:
+        return
+    _WARNED.add(key)
+    what = [] if rk4 else [f"the {mujoco.mjtIntegrator(m.opt.integrator).name[6:]} "
+                           f"integrator (the files': RK4)"]
+    if dt > FILE_TIMESTEP * (1 + 1e-9):
+        what.append(f"a timestep of {dt:g} s (the files': {FILE_TIMESTEP:g} s)")
+    logging.getLogger(__name__).warning(
+        "this model steps with %s: the runner's tested accuracy holds for RK4 at <= %g s; "
+        "expect the gait to drift or fall "
+        "(at MuJoCo's defaults, Euler at 2 ms, the SLIP loses 0.041 m/s in 60 s)",
+        " and ".join(what), FILE_TIMESTEP)
 
 
 def _params_of(m: mujoco.MjModel, params: ModelParams | None) -> tuple[ModelParams, float]:

@@ -251,3 +251,25 @@ def test_a_scene_saved_with_to_xml_runs_with_its_own_parameters(leg):
         assert np.array_equal(direct, saved)
     spec, p, phi0 = load_spec(base, phi0_deg=24.0)
     assert not np.array_equal(run(compile_spec(spec, p, phi0)), direct)  # k mattered
+
+
+def test_stepping_unlike_the_files_is_warned_once(caplog):
+    # MuJoCo's defaults (Euler, 2 ms) drift the SLIP by 0.041 m/s in 60 s; RK4 at 5 ms
+    # drops the muscle after a stride: the callbacks say so once per model and setting,
+    # and nothing for the files' RK4 at 1e-4 s
+    import logging
+
+    from bipedmj.runner import callbacks, load
+
+    m = load("slip")
+    with caplog.at_level(logging.WARNING, logger="bipedmj"):
+        with callbacks(m):
+            pass
+        assert not caplog.records
+        m.opt.integrator = mujoco.mjtIntegrator.mjINT_EULER
+        m.opt.timestep = 0.002
+        for _ in range(2):
+            with callbacks(m):
+                pass
+    (rec,) = caplog.records
+    assert "EULER integrator" in rec.getMessage() and "timestep of 0.002 s" in rec.getMessage()
