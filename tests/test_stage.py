@@ -16,17 +16,22 @@ def _folder(tmp_path, report="old", fig="old"):
     return out
 
 
+def _staged(out, names=("fig5.png", "REPRODUCTION.md")) -> str:
+    """The staging folder of ``out`` holding the new ``names``."""
+    s = stage.staging(str(out))
+    for name in names:
+        with open(os.path.join(s, name), "w") as fh:
+            fh.write("new")
+    return s
+
+
 def test_a_run_stopped_before_its_commit_record_leaves_the_old_pair(tmp_path):
     # SIGKILL after the new figure was drawn, before (or while) the report was written:
     # the output still holds the old report and the old figure, and the next run deletes
     # the half-written new state (before: new figures beside the old report, and a
     # REPRODUCTION.md.tmpPID that even a later --force run left)
     out = _folder(tmp_path)
-    s = stage.staging(str(out))
-    with open(os.path.join(s, "fig5.png"), "w") as fh:
-        fh.write("new")
-    with open(os.path.join(s, "REPRODUCTION.md.tmp123"), "w") as fh:
-        fh.write("half")
+    _staged(out, ("fig5.png", "REPRODUCTION.md.tmp123"))
     assert (out / "REPRODUCTION.md").read_text() == "old" and (out / "fig5.png").read_text() == "old"
     assert stage.recover(str(out)) == "discarded"
     assert sorted(os.listdir(out)) == ["REPRODUCTION.md", "fig5.png"]
@@ -37,10 +42,7 @@ def test_a_run_stopped_after_its_commit_record_is_completed_by_the_next(tmp_path
     # SIGKILL half-way through the renames: the record lists the new pair, the next run
     # moves the rest into place, so the report and its figures are the new ones together
     out = _folder(tmp_path)
-    s = stage.staging(str(out))
-    for name in ("fig5.png", "REPRODUCTION.md"):
-        with open(os.path.join(s, name), "w") as fh:
-            fh.write("new")
+    s = _staged(out)
     with open(os.path.join(s, stage.COMMIT), "w") as fh:
         fh.write('["REPRODUCTION.md", "fig5.png"]')
     os.replace(os.path.join(s, "fig5.png"), out / "fig5.png")  # one rename done, then killed
@@ -52,10 +54,7 @@ def test_a_run_stopped_after_its_commit_record_is_completed_by_the_next(tmp_path
 
 def test_commit_moves_the_pair_and_leaves_nothing(tmp_path):
     out = _folder(tmp_path)
-    s = stage.staging(str(out))
-    for name in ("fig5.png", "REPRODUCTION.md"):
-        with open(os.path.join(s, name), "w") as fh:
-            fh.write("new")
+    _staged(out)
     stage.commit(str(out), ["fig5.png", "REPRODUCTION.md"])
     assert sorted(os.listdir(out)) == ["REPRODUCTION.md", "fig5.png"]
     assert (out / "fig5.png").read_text() == "new"

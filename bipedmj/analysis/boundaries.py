@@ -104,15 +104,11 @@ def bands_from_sweep(ds, params: ModelParams | None = None) -> list[Band]:
     (``ds``: a Fig. 5 dataset of a conservative leg), its edges located by continuation from
     the run's middle cell's steady orbit, within the sweep's phi0 window; runs on one band
     give it once."""
-    import json
-
     from .. import legs
     from ..section import Outcome
 
     if params is None:
-        leg = legs.get(str(ds.attrs["model"]))
-        params = leg.params.from_cli({k: str(v) for k, v in
-                                      json.loads(ds.attrs["params_json"]).items()})
+        params = legs.saved_params(ds.attrs)
     phi = np.radians(ds.phi0_deg.values)
     lo, hi = float(phi.min()), float(phi.max())
     stable = ds.outcome.values == int(Outcome.PERIODIC)

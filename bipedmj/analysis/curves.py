@@ -342,10 +342,7 @@ def curves_from_sweep(ds, params: ModelParams | None = None, max_step: float = 5
     from .metrics import periodic
 
     if params is None:
-        import json
-
-        params = legs.get(str(ds.attrs["model"])).params.from_cli(
-            {k: str(x) for k, x in json.loads(ds.attrs["params_json"]).items()})
+        params = legs.saved_params(ds.attrs)
     st = periodic(ds)
     if not st.any():
         raise InputError("the sweep has no stable cell to start the curves from")

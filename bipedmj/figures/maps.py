@@ -104,8 +104,6 @@ def _boundary_layers(ds, model: str):
 def _muscle_branch(ds):
     """The branch through the stable orbit a survivor of the sweep ends next to (nearest
     the grid's middle), continued in phi0 over the window's leg angles; None if none."""
-    import json
-
     from .. import legs
     from ..analysis.continuation2d import continue_2d
     from ..analysis.metrics import near_orbit
@@ -115,8 +113,7 @@ def _muscle_branch(ds):
         return None
     idx = np.argwhere(near)
     i, j = idx[len(idx) // 2]
-    params = legs.get(str(ds.attrs["model"])).params.from_cli(
-        {k: str(x) for k, x in json.loads(ds.attrs["params_json"]).items()})
+    params = legs.saved_params(ds.attrs)
     phis = ds["phi0_deg"].values
     return continue_2d(params, np.radians(float(phis[j])), float(ds["orbit_v"].values[i, j]),
                        np.radians(float(ds["orbit_delta_deg"].values[i, j])),

@@ -142,6 +142,15 @@ def get(name: str) -> Leg:
     return leg
 
 
+def saved_params(attrs):
+    """The parameter set a saved dataset was made with: its attributes' ``model`` and
+    ``params_json`` (command-line names and units), read back as the command line would."""
+    import json
+
+    values = json.loads(attrs["params_json"])
+    return get(str(attrs["model"])).params.from_cli({k: str(x) for k, x in values.items()})
+
+
 def of(params) -> Leg:
     """The leg whose parameter class ``params`` is an instance of (TypeError for anything
     but a leg's parameters)."""

@@ -723,8 +723,7 @@ def _credited_stance(ds, credited: np.ndarray) -> tuple[float, tuple[tuple[float
     ``credited``, each stance from one stride of the dataset's own parameter set."""
     from ..maps import make_map
 
-    params = legs.get(str(ds.attrs["model"])).params.from_cli(
-        {k: str(x) for k, x in json.loads(ds.attrs["params_json"]).items()})
+    params = legs.saved_params(ds.attrs)
     times = []
     for i in np.flatnonzero(credited):
         v = float(ds["orbit_v"].values[i])
@@ -1195,6 +1194,5 @@ def judge_engines(pairs: dict) -> EngineComparison:
 
 
 def _reason_names(ds) -> dict[int, str]:
-    import json
 
     return {int(k): v for k, v in json.loads(ds.attrs.get("reason_names", "{}")).items()}
